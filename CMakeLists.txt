@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.25)
+project(uavkf VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Kalman filtering for unmanned aerial vehicles")
+
+set(UAVKF_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+option(UAVKF_BUILD_TESTS "Build the test suite" ${UAVKF_TOP_LEVEL})
+option(UAVKF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${UAVKF_TOP_LEVEL})
+option(UAVKF_BUILD_APPS "Build the uavkf command-line tool" ${UAVKF_TOP_LEVEL})
+option(UAVKF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(UAVKF_TOP_LEVEL)
+  set(CMAKE_CXX_STANDARD 20)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  set(CMAKE_CXX_EXTENSIONS OFF)
+  set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+  add_compile_options(-Wall -Wextra -Wpedantic)
+  if(UAVKF_SANITIZE)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                        -fno-sanitize-recover=undefined)
+    add_link_options(-fsanitize=address,undefined)
+  endif()
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)   # header-only Boost.Math, private to the library
+
+# --- the library -------------------------------------------------------------
+add_library(uavkf
+  src/core/chi_square.cpp)
+add_library(uavkf::uavkf ALIAS uavkf)
+target_compile_features(uavkf PUBLIC cxx_std_20)
+target_include_directories(uavkf PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(uavkf PUBLIC Eigen3::Eigen PRIVATE Boost::headers)
+set_target_properties(uavkf PROPERTIES EXPORT_NAME uavkf POSITION_INDEPENDENT_CODE ON)
+
+# --- install and exported package ---------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS uavkf EXPORT uavkfTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/uavkf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+set(UAVKF_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/uavkf)
+install(EXPORT uavkfTargets NAMESPACE uavkf:: DESTINATION ${UAVKF_CMAKE_DIR})
+configure_package_config_file(cmake/uavkfConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/uavkfConfig.cmake INSTALL_DESTINATION ${UAVKF_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/uavkfConfig.cmake
+              ${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
+        DESTINATION ${UAVKF_CMAKE_DIR})
+
+if(UAVKF_BUILD_APPS)
+  add_subdirectory(apps/uavkf)
+endif()
+if(UAVKF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(UAVKF_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

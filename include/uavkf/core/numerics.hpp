@@ -1,0 +1,89 @@
+#pragma once
+// Covariance numerics: symmetrisation, checked Cholesky factorisations, PSD tests and the
+// rank-one Cholesky update/downdate. None of these ever returns a NaN silently: a failure is
+// reported to the caller, which leaves the belief untouched.
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "uavkf/core/types.hpp"
+
+namespace uavkf {
+
+template <class Derived> void symmetrize(Eigen::MatrixBase<Derived>& P) {
+  P = (0.5 * (P + P.transpose())).eval();
+}
+
+template <class Derived> bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  return m.allFinite();
+}
+
+// Checked LLT: true only when A is finite, numerically positive definite and the factor is
+// finite. Eigen's LLT alone may report success on a matrix holding NaN.
+template <class M> bool factor_llt(const M& A, Eigen::LLT<M>& llt) {
+  if (!A.allFinite()) return false;
+  llt.compute(A);
+  if (llt.info() != Eigen::Success) return false;
+  const auto& L = llt.matrixLLT();
+  return L.allFinite() && (L.diagonal().array() > 0.0).all();
+}
+
+// Checked LDLT (robust pivoting for PSD matrices): success when D >= -tol * max|D|.
+template <class M> bool factor_ldlt(const M& A, Eigen::LDLT<M>& ldlt, double tol = 1e-12) {
+  if (!A.allFinite()) return false;
+  ldlt.compute(A);
+  if (ldlt.info() != Eigen::Success) return false;
+  const auto d = ldlt.vectorD();
+  const double scale = d.cwiseAbs().maxCoeff();
+  return d.allFinite() && (d.array() >= -tol * (scale > 0 ? scale : 1.0)).all();
+}
+
+// A square root F with F Fᵀ = A for a symmetric PSD A (singular allowed), from the pivoted
+// LDLT A = Pᵀ L D Lᵀ P: F = Pᵀ L D^½. False when A is not PSD within tolerance.
+template <class M> bool psd_sqrt(const M& A, M& F) {
+  Eigen::LDLT<M> ldlt(A.rows());
+  if (!factor_ldlt(A, ldlt)) return false;
+  M LD = ldlt.matrixL();
+  LD = LD * ldlt.vectorD().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+  F = ldlt.transpositionsP().transpose() * LD;
+  return F.allFinite();
+}
+
+// Symmetric positive semi-definite within tolerance (relative to the largest entry).
+template <class Derived>
+bool is_symmetric_psd(const Eigen::MatrixBase<Derived>& P, double tol = 1e-9) {
+  using M = typename Derived::PlainObject;
+  if (P.rows() != P.cols() || !P.allFinite()) return false;
+  const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
+  if ((P - P.transpose()).cwiseAbs().maxCoeff() > tol * scale) return false;
+  Eigen::LDLT<M> ldlt;
+  return factor_ldlt(M(P), ldlt, tol);
+}
+
+// Rank-one update of a lower Cholesky factor: L Lᵀ + sign·v vᵀ = L' L'ᵀ, in place.
+// Golub & Van Loan, Matrix Computations (4th ed.), sec. 6.5.4; the downdate (sign < 0) fails
+// when the result would not be positive definite, and then L is left unchanged.
+// Written by hand: Eigen offers this only on an LLT object (whose factor we do not own).
+template <class MatL, class VecV> bool cholupdate(MatL& L, VecV v, double sign) {
+  const typename MatL::PlainObject L0 = L;
+  const auto n = L.rows();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double Lkk = L(k, k);
+    const double r2 = Lkk * Lkk + sign * v(k) * v(k);
+    if (!(Lkk > 0.0) || !(r2 > 0.0) || !std::isfinite(r2)) {
+      L = L0;
+      return false;
+    }
+    const double r = std::sqrt(r2);
+    const double c = r / Lkk;
+    const double s = v(k) / Lkk;
+    L(k, k) = r;
+    for (Eigen::Index i = k + 1; i < n; ++i) {
+      L(i, k) = (L(i, k) + sign * s * v(i)) / c;
+      v(i) = c * v(i) - s * L(i, k);
+    }
+  }
+  return true;
+}
+
+}  // namespace uavkf

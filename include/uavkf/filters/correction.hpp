@@ -1,0 +1,132 @@
+#pragma once
+// The single correction every filter uses, written once on the moments (ẑ, Pzz, C):
+//
+//   S = Pzz + R_eff,  K = C S⁻¹ (by Cholesky solve, never S⁻¹),  x⁺ = x ⊞ K ν,
+//   P⁺ = P − K Cᵀ − C Kᵀ + K S Kᵀ.
+//
+// With C = PHᵀ and Pzz = HPHᵀ the covariance line is exactly the Joseph form
+// (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968), expanded so it needs no H and holds for
+// the UKF too. Like Joseph, it is first-order insensitive to errors in K: an error δK changes
+// P⁺ only by δK S δKᵀ. A square-root belief is corrected by Cholesky downdates of its factor
+// with the columns of K·chol(S) (Van der Merwe & Wan 2001, eq. 25-27) instead.
+//
+// Iteration: the moments come from a callable evaluated at a linearisation point, so the
+// iterated EKF (Bell & Cathey 1993) and iterative policies re-evaluate them at the latest
+// posterior mean. Every failure leaves the belief untouched.
+#include "uavkf/core/gaussian.hpp"
+#include "uavkf/core/numerics.hpp"
+#include "uavkf/core/update_report.hpp"
+#include "uavkf/filters/correction_policy.hpp"
+#include "uavkf/filters/moments.hpp"
+
+namespace uavkf {
+
+// Covariance correction per representation; false (and `out` untouched) on numerical failure.
+template <ManifoldState X, int M>
+bool correct_covariance(CovOf<X>& P_out, const Gaussian<X>& prior, const Mat<kDof<X>, M>& K,
+                        const Mat<M, M>& S_eff, const Eigen::LLT<Mat<M, M>>&,
+                        const Mat<kDof<X>, M>& C) {
+  CovOf<X> P = prior.cov - K * C.transpose() - C * K.transpose() + K * S_eff * K.transpose();
+  symmetrize(P);
+  if (!P.allFinite() || (P.diagonal().array() < 0.0).any()) return false;
+  P_out = P;
+  return true;
+}
+
+template <ManifoldState X, int M>
+bool correct_covariance(CovOf<X>& L_out, const SqrtGaussian<X>& prior, const Mat<kDof<X>, M>& K,
+                        const Mat<M, M>&, const Eigen::LLT<Mat<M, M>>& S_llt,
+                        const Mat<kDof<X>, M>&) {
+  const Mat<kDof<X>, M> U = K * S_llt.matrixL();
+  CovOf<X> L = prior.sqrt_cov;
+  for (Eigen::Index j = 0; j < U.cols(); ++j) {
+    if (!cholupdate(L, Vec<kDof<X>>(U.col(j)), -1.0)) return false;
+  }
+  L_out = L;
+  return true;
+}
+
+template <class Belief> auto& covariance_storage(Belief& b) {
+  if constexpr (requires { b.sqrt_cov; }) {
+    return b.sqrt_cov;
+  } else {
+    return b.cov;
+  }
+}
+
+// moments_at(point, out) -> bool fills the moments linearised at `point` (relative to the
+// prior mean); residual(z, z_hat) is z ⊟ ẑ in measurement space.
+template <class Belief, int M, class MomentsAt, class Residual, class Policy>
+UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
+                        double tolerance, const Vec<M>& z, const Mat<M, M>& R,
+                        Residual&& residual, Policy&& policy) {
+  using X = typename Belief::State;
+  constexpr int N = kDof<X>;
+  const int m = static_cast<int>(z.size());
+  const int n = dof(belief.mean);
+
+  UpdateReport<M> report;
+  report.innovation = Vec<M>::Zero(m);
+  report.S = Mat<M, M>::Zero(m, m);
+
+  MeasurementMoments<N, M> mo{Vec<M>(m), Mat<M, M>(m, m), Mat<N, M>(n, m)};
+  Mat<M, M> S(m, m), R_eff(m, m), S_eff(m, m);
+  Eigen::LLT<Mat<M, M>> S_llt(m);
+  Mat<N, M> K(n, m);
+  X point = belief.mean;
+  X posterior = belief.mean;
+  Decision decision;
+
+  for (int it = 0; it < max_iterations; ++it) {
+    report.iterations = it + 1;
+    if (!moments_at(point, mo) || !mo.z_hat.allFinite() || !mo.Pzz.allFinite() ||
+        !mo.C.allFinite()) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    report.innovation = residual(z, mo.z_hat);
+    S = mo.Pzz + R;
+    symmetrize(S);
+    report.S = S;
+    if (!factor_llt(S, S_llt)) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    report.nis = report.innovation.dot(S_llt.solve(report.innovation));
+
+    R_eff = R;
+    decision = policy(Innovation<M>{report.innovation, mo.Pzz, R, report.nis, it}, R_eff);
+    report.weight = decision.accept ? decision.weight : 0.0;
+    if (!decision.accept) {
+      report.status = Status::GatedOut;
+      return report;
+    }
+    S_eff = mo.Pzz + R_eff;
+    symmetrize(S_eff);
+    if (!factor_llt(S_eff, S_llt)) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
+    const TangentOf<X> dx = K * report.innovation;
+    if (!dx.allFinite()) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    posterior = boxplus(belief.mean, dx);
+    if (it + 1 < max_iterations) {
+      if (boxminus(posterior, point).norm() <= tolerance) break;
+      point = posterior;
+    }
+  }
+
+  if (!correct_covariance<X, M>(covariance_storage(belief), belief, K, S_eff, S_llt, mo.C)) {
+    report.status = Status::NumericalFailure;
+    return report;
+  }
+  belief.mean = posterior;
+  report.status = Status::Accepted;
+  return report;
+}
+
+}  // namespace uavkf

@@ -1,0 +1,55 @@
+#pragma once
+// Extended Kalman filter, error-state on manifolds: the covariance lives in the tangent space,
+// Jacobians are ∂(f(x ⊞ δ) ⊟ f(x))/∂δ (analytic, automatic or numeric; see core/model.hpp).
+// Optional iterated update (IEKF, Bell & Cathey 1993): relinearise h at the latest posterior
+// mean x_i, with ẑ_i = h(x_i) + H_i (x̄ ⊟ x_i), until the step is below 1e-10.
+#include "uavkf/filters/prediction.hpp"
+
+namespace uavkf {
+
+struct EkfOptions {
+  int iterations = 1;  ///< measurement linearisations per update; > 1 gives the iterated EKF
+};
+
+template <ProcessModel Fm>
+class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
+ public:
+  using State = typename Fm::State;
+  using Belief = Gaussian<State>;
+  static constexpr int N = kDof<State>;
+
+  Fm model;
+  EkfOptions options;
+
+  explicit Ekf(Fm process_model, EkfOptions opts = {})
+      : model(std::move(process_model)), options(opts) {}
+
+  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+    if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
+    const int n = dof(b.mean);
+    CovOf<State> F(n, n);
+    const State x = propagate_with_jacobian(model, b.mean, dt, F);
+    const CovOf<State> PFt = b.cov * F.transpose();
+    CovOf<State> P = F * PFt + model.Q(dt);
+    symmetrize(P);
+    if (!P.allFinite() || !F.allFinite()) return Status::NumericalFailure;
+    if (C_prev_next) *C_prev_next = PFt;
+    b.mean = x;
+    b.cov = P;
+    return Status::Accepted;
+  }
+
+  template <class Hm>
+  bool measurement_moments(const Belief& prior, const Hm& h, const State& point,
+                           MeasurementMoments<N, Hm::kDim>& out) const {
+    MeasJac<Hm, State> H(out.z_hat.size(), dof(point));
+    out.z_hat = measure_with_jacobian(h, point, H);
+    out.z_hat += H * boxminus(prior.mean, point);  // zero unless iterating
+    out.C = prior.cov * H.transpose();
+    out.Pzz = H * out.C;
+    return H.allFinite();
+  }
+  int iterations() const { return options.iterations < 1 ? 1 : options.iterations; }
+};
+
+}  // namespace uavkf

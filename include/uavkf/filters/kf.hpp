@@ -1,0 +1,50 @@
+#pragma once
+// Linear Kalman filter (Kalman 1960): x⁺ = F x, P⁺ = F P Fᵀ + Q; measurement moments
+// ẑ = H x, Pzz = H P Hᵀ, C = P Hᵀ, corrected by the shared moment correction.
+// Written on the matrices F and H directly, so it is an independent formulation against which
+// the EKF and UKF are checked on linear models.
+#include "uavkf/filters/prediction.hpp"
+
+namespace uavkf {
+
+template <LinearProcessModel Fm>
+class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
+ public:
+  using State = typename Fm::State;
+  using Belief = Gaussian<State>;
+  static constexpr int N = kDof<State>;
+
+  Fm model;
+
+  explicit Kf(Fm process_model) : model(std::move(process_model)) {}
+
+  /// Propagates the belief by dt. `C_prev_next`, if given, receives cov(x_k, x_k+1) = P Fᵀ
+  /// for the RTS smoother.
+  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+    if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
+    const CovOf<State> F = model.F(dt);
+    const CovOf<State> PFt = b.cov * F.transpose();
+    CovOf<State> P = F * PFt + model.Q(dt);
+    symmetrize(P);
+    const State x = F * b.mean;
+    if (!P.allFinite() || !x.allFinite()) return Status::NumericalFailure;
+    if (C_prev_next) *C_prev_next = PFt;
+    b.mean = x;
+    b.cov = P;
+    return Status::Accepted;
+  }
+
+  template <class Hm>
+    requires LinearMeasurementModel<Hm, State>
+  bool measurement_moments(const Belief& prior, const Hm& h, const State&,
+                           MeasurementMoments<N, Hm::kDim>& out) const {
+    const MeasJac<Hm, State> H = h.H();
+    out.z_hat = H * prior.mean;
+    out.C = prior.cov * H.transpose();
+    out.Pzz = H * out.C;
+    return true;
+  }
+  int iterations() const { return 1; }
+};
+
+}  // namespace uavkf

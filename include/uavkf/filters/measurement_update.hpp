@@ -1,0 +1,145 @@
+#pragma once
+// The measurement-update interface every filter shares (CRTP mixin). A filter supplies only
+// how it computes the moments:
+//
+//   template <class Hm> bool measurement_moments(const Belief& prior, const Hm& h,
+//                                                const X& point, MeasurementMoments<N, M>&) const;
+//   int iterations() const;    // linearisations per update (1 unless iterated)
+//
+// and receives batch and sequential updates, input validation and reports. The measurement
+// size comes from the model, so one filter takes a 3-D GNSS position now and a 6-D
+// position+velocity fix next, or a Dynamic-size model whose size changes per call.
+#include <algorithm>
+
+#include "uavkf/core/model.hpp"
+#include "uavkf/filters/correction.hpp"
+
+namespace uavkf {
+
+template <class Belief> bool belief_is_valid(const Belief& b) {
+  const auto& P = covariance_storage(b);
+  const int n = dof(b.mean);
+  return P.rows() == n && P.cols() == n && P.allFinite();
+}
+
+template <int M> bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
+  return z.size() == m && R.rows() == m && R.cols() == m && z.allFinite() && R.allFinite();
+}
+
+template <class Derived, class Belief> class MeasurementUpdates {
+ public:
+  using X = typename Belief::State;
+  static constexpr int N = kDof<X>;
+
+  /// Batch update with one correction policy (Standard, ChiSquareGate, ...).
+  template <class Hm, class Policy = Standard>
+    requires MeasurementModel<Hm, X>
+  UpdateReport<Hm::kDim> update(Belief& belief, const Hm& h, const MeasVec<Hm, X>& z,
+                                const MeasCov<Hm, X>& R, Policy&& policy = {}) const {
+    constexpr int M = Hm::kDim;
+    UpdateReport<M> report;
+    const int m = measurement_dim<Hm, X>(h);
+    if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) {
+      report.innovation = Vec<M>::Zero(z.size());
+      report.S = Mat<M, M>::Zero(z.size(), z.size());
+      return report;  // Status::InvalidInput
+    }
+    const Belief prior = belief;
+    auto moments_at = [&](const X& point, MeasurementMoments<N, M>& out) {
+      return self().measurement_moments(prior, h, point, out);
+    };
+    auto residual = [](const Vec<M>& a, const Vec<M>& b) {
+      return measurement_residual<Hm, M>(a, b);
+    };
+    return correct(belief, moments_at, self().iterations(), kIterationTolerance, z, R, residual,
+                   policy);
+  }
+
+  /// Sequential update: R is decorrelated by its Cholesky factor (R = L Lᵀ, z̃ = L⁻¹ z) and the
+  /// whitened rows are fused one at a time, each through the policy as a scalar measurement.
+  /// The remaining rows' moments are conditioned on each fused row, so with Standard the
+  /// result equals the batch update exactly for linear models (the joint Gaussian of x and z
+  /// is conditioned row by row), for every filter alike.
+  template <class Hm, class Policy = Standard>
+    requires MeasurementModel<Hm, X>
+  SequentialReport<Hm::kDim> update_sequential(Belief& belief, const Hm& h,
+                                               const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
+                                               Policy&& policy = {}) const {
+    constexpr int M = Hm::kDim;
+    const int m = measurement_dim<Hm, X>(h);
+    SequentialReport<M> report;
+    if constexpr (M == Dynamic) {
+      report.row_status.assign(std::max(m, 0), Status::InvalidInput);
+    } else {
+      report.row_status.fill(Status::InvalidInput);
+    }
+    report.innovation = report.nis = report.weight = Vec<M>::Zero(std::max(m, 0));
+    if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) return report;
+
+    Eigen::LLT<Mat<M, M>> R_llt(m);
+    MeasurementMoments<N, M> mo{Vec<M>(m), Mat<M, M>(m, m), Mat<N, M>(dof(belief.mean), m)};
+    if (!factor_llt(R, R_llt)) return report;  // R must be positive definite to decorrelate
+    if (!self().measurement_moments(belief, h, belief.mean, mo) || !mo.z_hat.allFinite() ||
+        !mo.Pzz.allFinite() || !mo.C.allFinite()) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    // Whitened joint moments: ν̃ = L⁻¹ν, P̃zz = L⁻¹ Pzz L⁻ᵀ, C̃ = C L⁻ᵀ, R̃ = I.
+    const auto L = R_llt.matrixL();
+    Vec<M> nu = L.solve(measurement_residual<Hm, M>(z, mo.z_hat));
+    Mat<M, M> Pzz = L.solve(L.solve(mo.Pzz).transpose());
+    Mat<N, M> C = L.solve(mo.C.transpose()).transpose();
+
+    Belief work = belief;
+    TangentOf<X> dx = TangentOf<X>::Zero(dof(belief.mean));
+    report.status = Status::GatedOut;
+    for (int i = 0; i < m; ++i) {
+      Mat<1, 1> pzz_i{Pzz(i, i)}, r_eff{1.0}, r{1.0};
+      Vec<1> nu_i{nu(i)};
+      Mat<1, 1> s{Pzz(i, i) + 1.0};
+      const double nis = nu_i(0) * nu_i(0) / s(0, 0);
+      report.innovation(i) = nu_i(0);
+      report.nis(i) = nis;
+      const Decision d = policy(Innovation<1>{nu_i, pzz_i, r, nis, 0}, r_eff);
+      if (!d.accept) {
+        report.row_status[i] = Status::GatedOut;
+        continue;
+      }
+      Mat<1, 1> s_eff{Pzz(i, i) + r_eff(0, 0)};
+      Eigen::LLT<Mat<1, 1>> s_llt;
+      const Mat<N, 1> c_i = C.col(i);
+      if (!factor_llt(s_eff, s_llt) ||
+          !correct_covariance<X, 1>(covariance_storage(work), work, Mat<N, 1>(c_i / s_eff(0, 0)),
+                                    s_eff, s_llt, c_i)) {
+        report.status = Status::NumericalFailure;
+        report.row_status[i] = Status::NumericalFailure;
+        return report;  // belief untouched: only `work` was modified
+      }
+      // Condition the remaining joint moments on row i (gain [c_i; Pzz_i] / s_eff).
+      const double gain_nu = nu(i) / s_eff(0, 0);
+      dx += c_i * gain_nu;
+      const Vec<M> pzz_col = Pzz.col(i);
+      nu -= pzz_col * gain_nu;
+      C -= c_i * (pzz_col.transpose() / s_eff(0, 0));
+      Pzz -= pzz_col * (pzz_col.transpose() / s_eff(0, 0));
+      report.weight(i) = d.weight;
+      report.row_status[i] = Status::Accepted;
+      ++report.fused;
+    }
+    if (report.fused == 0) return report;
+    if (!dx.allFinite()) {
+      report.status = Status::NumericalFailure;
+      return report;
+    }
+    covariance_storage(belief) = covariance_storage(work);
+    belief.mean = boxplus(belief.mean, dx);
+    report.status = Status::Accepted;
+    return report;
+  }
+
+ private:
+  static constexpr double kIterationTolerance = 1e-10;  // tangent-norm change ending iteration
+  const Derived& self() const { return static_cast<const Derived&>(*this); }
+};
+
+}  // namespace uavkf

@@ -1,0 +1,53 @@
+#pragma once
+// Unscented Kalman filter (Julier & Uhlmann 1997; Wan & Van der Merwe 2000) on manifolds:
+// sigma points in the tangent space, means by the manifold fixed point, measurement residuals
+// through the model's residual (angle wrapping). The correction is the shared moment one.
+#include "uavkf/filters/prediction.hpp"
+#include "uavkf/filters/unscented_transform.hpp"
+
+namespace uavkf {
+
+template <ProcessModel Fm, SigmaPointScheme Sigma = MerweScaledSigmaPoints>
+class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::State>> {
+ public:
+  using State = typename Fm::State;
+  using Belief = Gaussian<State>;
+  static constexpr int N = kDof<State>;
+
+  Fm model;
+  Sigma sigma;
+
+  explicit Ukf(Fm process_model, Sigma scheme = {})
+      : model(std::move(process_model)), sigma(scheme) {}
+
+  /// `C_prev_next` receives the sigma-point cross-covariance Σ Wc (X_j ⊟ x)(Y_j ⊟ x⁺)ᵀ,
+  /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).
+  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+    if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
+    Eigen::LLT<CovOf<State>> llt(dof(b.mean));
+    if (!factor_llt(b.cov, llt)) return Status::NumericalFailure;
+    const SigmaWeights w = sigma.weights(dof(b.mean));
+    UnscentedPropagation<State> up;
+    if (!unscented_propagate(model, b.mean, CovOf<State>(llt.matrixL()), dt, w, up))
+      return Status::NumericalFailure;
+    CovOf<State> P = weighted_outer(up.deviations, up.deviations, w) + model.Q(dt);
+    symmetrize(P);
+    if (!P.allFinite()) return Status::NumericalFailure;
+    if (C_prev_next) *C_prev_next = weighted_outer(up.prior_offsets, up.deviations, w);
+    b.mean = up.mean;
+    b.cov = P;
+    return Status::Accepted;
+  }
+
+  template <class Hm>
+  bool measurement_moments(const Belief& prior, const Hm& h, const State&,
+                           MeasurementMoments<N, Hm::kDim>& out) const {
+    Eigen::LLT<CovOf<State>> llt(dof(prior.mean));
+    if (!factor_llt(prior.cov, llt)) return false;
+    return unscented_measurement_moments(h, prior.mean, CovOf<State>(llt.matrixL()),
+                                         sigma.weights(dof(prior.mean)), out);
+  }
+  int iterations() const { return 1; }
+};
+
+}  // namespace uavkf

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Installs the Debian packages uavkf needs, only when some are missing.
+# Idempotent and silent when everything is present; uses sudo when not root.
+set -euo pipefail
+
+packages=(
+  cmake make g++ pkg-config
+  libeigen3-dev        # linear algebra, fixed-size and dynamic (Eigen 3.4)
+  libboost-dev         # Boost.Math chi-square quantiles (header-only, private to the library)
+  libgtest-dev libgmock-dev   # unit tests
+  libbenchmark-dev     # make bench
+  libcli11-dev         # command line
+  libfmt-dev           # tables and messages
+  nlohmann-json3-dev   # --json output
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "uavkf: installing missing Debian packages: ${missing[*]}"
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

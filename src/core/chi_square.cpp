@@ -1,0 +1,35 @@
+#include "uavkf/core/chi_square.hpp"
+
+#include <stdexcept>
+
+#include <boost/math/distributions/chi_squared.hpp>
+
+namespace uavkf {
+
+namespace {
+void check_dof(double dof) {
+  if (!(dof > 0.0)) throw std::domain_error("chi-square: degrees of freedom must be > 0");
+}
+}  // namespace
+
+double chi_square_quantile(double p, double dof) {
+  check_dof(dof);
+  if (!(p > 0.0 && p < 1.0)) throw std::domain_error("chi-square quantile: p must be in (0, 1)");
+  return boost::math::quantile(boost::math::chi_squared_distribution<double>(dof), p);
+}
+
+double chi_square_cdf(double x, double dof) {
+  check_dof(dof);
+  if (!(x > 0.0)) return 0.0;
+  return boost::math::cdf(boost::math::chi_squared_distribution<double>(dof), x);
+}
+
+ChiSquareInterval average_chi_square_interval(double probability, int dof, int runs) {
+  if (!(probability > 0.0 && probability < 1.0) || dof <= 0 || runs <= 0)
+    throw std::domain_error("chi-square interval: need 0 < probability < 1, dof > 0, runs > 0");
+  const double tail = 0.5 * (1.0 - probability);
+  const double k = static_cast<double>(dof) * runs;
+  return {chi_square_quantile(tail, k) / runs, chi_square_quantile(1.0 - tail, k) / runs};
+}
+
+}  // namespace uavkf
