@@ -36,7 +36,8 @@ target_compile_features(uavkf PUBLIC cxx_std_20)
 target_include_directories(uavkf PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(uavkf PUBLIC Eigen3::Eigen PRIVATE Boost::headers)
+# Boost.Math is header-only and used only in src/: keep it out of the installed interface.
+target_link_libraries(uavkf PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:Boost::headers>)
 set_target_properties(uavkf PROPERTIES EXPORT_NAME uavkf POSITION_INDEPENDENT_CODE ON)
 
 # --- install and exported package ---------------------------------------------

@@ -23,7 +23,9 @@ template <int N, class F> auto autodiff_jacobian(const F& f, const Vec<N>& x) {
   const auto ya = f(xa);
   constexpr int M = std::decay_t<decltype(ya)>::RowsAtCompileTime;
   const auto m = ya.size();
-  std::pair<Vec<M>, Mat<M, N>> out{Vec<M>(m), Mat<M, N>(m, n)};
+  std::pair<Vec<M>, Mat<M, N>> out;
+  out.first.resize(m);
+  out.second.resize(m, n);
   for (Eigen::Index i = 0; i < m; ++i) {
     out.first(i) = ya(i).value();
     // A component that does not depend on x carries an empty derivative (dynamic sizes).

@@ -19,7 +19,7 @@ template <ManifoldState X> class RtsSmoother {
   /// The first filtered belief (after any update at time 0).
   void start(const Gaussian<X>& filtered) {
     steps_.clear();
-    steps_.push_back({filtered, filtered, CovOf<X>()});
+    steps_.push_back({filtered, filtered, CovOf<X>::Zero(dof(filtered.mean), dof(filtered.mean))});
   }
   /// One forward step: the prediction to k+1, cov(x_k, x_k+1), and the filtered belief at k+1.
   void add(const Gaussian<X>& predicted, const CovOf<X>& C_prev_next, const Gaussian<X>& filtered) {

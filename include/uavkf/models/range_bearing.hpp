@@ -1,7 +1,7 @@
 #pragma once
 // Range and bearing from a fixed sensor to a planar target with state [px, py, vx, vy]:
 //   z = [ √(dx² + dy²) (m);  atan2(dy, dx) (rad) ],  d = p − p_sensor.
-// The bearing residual wraps to (−π, π], so a target crossing the ±π line is not a 2π jump.
+// The bearing residual wraps to [−π, π], so a target crossing the ±π line is not a 2π jump.
 #include <cmath>
 #include <numbers>
 
@@ -9,10 +9,8 @@
 
 namespace uavkf {
 
-inline double wrap_angle(double a) {
-  a = std::remainder(a, 2.0 * std::numbers::pi);  // (−π, π]
-  return a;
-}
+/// Wraps an angle (rad) to [−π, π].
+inline double wrap_angle(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 
 struct RangeBearing {
   static constexpr int kDim = 2;

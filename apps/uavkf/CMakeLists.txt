@@ -1,0 +1,14 @@
+# The uavkf command-line tool (DESIGN.md, "The command-line tool").
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_executable(uavkf_cli
+  main.cpp
+  demo_cases.cpp
+  json_output.cpp
+  table.cpp)
+set_target_properties(uavkf_cli PROPERTIES OUTPUT_NAME uavkf)
+target_link_libraries(uavkf_cli PRIVATE
+  uavkf::uavkf CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json)
+install(TARGETS uavkf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

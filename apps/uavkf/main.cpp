@@ -1,0 +1,59 @@
+// uavkf — the command-line tool. Exit codes: 0 success, 1 runtime error, 2 usage error.
+#include <cstdio>
+#include <exception>
+#include <limits>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "demo_cases.hpp"
+#include "json_output.hpp"
+#include "table.hpp"
+
+namespace {
+
+enum ExitCode : int { kSuccess = 0, kRuntimeError = 1, kUsageError = 2 };
+
+int demo(const uavkf::app::DemoOptions& options, bool json) {
+  const auto cases = uavkf::app::run_demo(options);
+  if (json) {
+    fmt::print("{}\n", uavkf::app::to_json(cases).dump(2));
+    return kSuccess;
+  }
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    if (i > 0) fmt::print("\n");
+    uavkf::app::print_table(stdout, cases[i]);
+  }
+  return kSuccess;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Kalman filtering for unmanned aerial vehicles", "uavkf"};
+  app.require_subcommand(1);
+
+  uavkf::app::DemoOptions demo_options;
+  bool json = false;
+  CLI::App* demo_cmd = app.add_subcommand(
+      "demo", "Monte Carlo comparison of the built-in filters on simulated tracking cases");
+  demo_cmd->add_option("--runs", demo_options.runs, "Monte Carlo runs per case")
+      ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+      ->capture_default_str();
+  demo_cmd->add_option("--seed", demo_options.seed, "Seed of the simulation")
+      ->capture_default_str();
+  demo_cmd->add_flag("--json", json, "Print the results as JSON instead of tables");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kSuccess : kUsageError;  // --help is a ParseError with code 0
+  }
+  try {
+    if (*demo_cmd) return demo(demo_options, json);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "uavkf: error: {}\n", e.what());
+    return kRuntimeError;
+  }
+  return kSuccess;
+}

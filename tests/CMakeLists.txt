@@ -1,0 +1,39 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per test file; tests are discovered when ctest runs (not at build time).
+function(uavkf_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
+endfunction()
+
+uavkf_test(test_manifold core/test_manifold.cpp)
+uavkf_test(test_numerics core/test_numerics.cpp)
+uavkf_test(test_jacobian core/test_jacobian.cpp)
+uavkf_test(test_filter_equivalence filters/test_filter_equivalence.cpp)
+uavkf_test(test_filter_properties filters/test_filter_properties.cpp)
+uavkf_test(test_riccati filters/test_riccati.cpp)
+uavkf_test(test_smoothers filters/test_smoothers.cpp)
+uavkf_test(test_consistency filters/test_consistency.cpp)
+uavkf_test(test_bad_input filters/test_bad_input.cpp)
+uavkf_test(test_manifold_filters filters/test_manifold_filters.cpp)
+
+# Its own binary: it replaces the global operator new to count allocations.
+uavkf_test(test_no_allocation filters/test_no_allocation.cpp)
+
+# A downstream project builds against an install tree through find_package(uavkf).
+set(UAVKF_CONSUMER_FLAGS "")
+if(UAVKF_SANITIZE)
+  set(UAVKF_CONSUMER_FLAGS "-fsanitize=address,undefined")
+endif()
+add_test(NAME install_and_find_package
+         COMMAND ${CMAKE_COMMAND}
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+                 "-DCONSUMER_FLAGS=${UAVKF_CONSUMER_FLAGS}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)

@@ -1,0 +1,113 @@
+// Bad input never crashes and never corrupts: NaN/Inf or wrong-sized measurements, invalid
+// time steps and a non-positive-definite S give a status and leave the belief bit-identical.
+#include <limits>
+
+#include "filters/filter_cases.hpp"
+
+namespace uavkf {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+template <class C> class BadInput : public ::testing::Test {
+ protected:
+  using Belief = typename C::Belief;
+  using State = typename C::State;
+  using Meas = typename C::Measurement;
+  using Z = MeasVec<Meas, State>;
+  using R = MeasCov<Meas, State>;
+
+  typename C::Filter filter = C::make();
+  Belief belief = test::make_belief<Belief>(C::state(Vec<4>(1.0, 2.0, 0.1, -0.1)),
+                                            MatX(Mat<4, 4>(Mat<4, 4>::Identity())));
+  const Belief original = belief;
+  Meas h{};
+  Z z = Z(Vec<2>(1.1, 2.1));
+  R r = R(Mat<2, 2>(0.1 * Mat<2, 2>::Identity()));
+
+  void expect_untouched() const {
+    EXPECT_EQ(belief.mean, original.mean);
+    EXPECT_EQ(belief.covariance(), original.covariance());
+  }
+  void expect_update_status(const Z& zz, const R& rr, Status expected) {
+    EXPECT_EQ(filter.update(belief, h, zz, rr).status, expected);
+    expect_untouched();
+    EXPECT_EQ(filter.update_sequential(belief, h, zz, rr).status, expected);
+    expect_untouched();
+  }
+};
+TYPED_TEST_SUITE(BadInput, test::FilterCases, test::CaseNames);
+
+TYPED_TEST(BadInput, NanOrInfMeasurementIsInvalidInput) {
+  for (double bad : {kNaN, kInf, -kInf}) {
+    auto z = this->z;
+    z(1) = bad;
+    this->expect_update_status(z, this->r, Status::InvalidInput);
+  }
+}
+
+TYPED_TEST(BadInput, NonFiniteNoiseIsInvalidInput) {
+  auto r = this->r;
+  r(0, 1) = r(1, 0) = kNaN;
+  this->expect_update_status(this->z, r, Status::InvalidInput);
+}
+
+TYPED_TEST(BadInput, NonPositiveDefiniteInnovationCovarianceIsNumericalFailure) {
+  auto r = this->r;
+  r(0, 0) = -10.0;  // S = HPHᵀ + R has a negative eigenvalue
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, r).status,
+            Status::NumericalFailure);
+  this->expect_untouched();
+}
+
+TYPED_TEST(BadInput, InvalidTimeStepIsRejected) {
+  for (double dt : {-0.1, kNaN, kInf}) {
+    EXPECT_EQ(this->filter.predict(this->belief, dt), Status::InvalidInput) << dt;
+    this->expect_untouched();
+  }
+}
+
+TYPED_TEST(BadInput, CorruptBeliefIsRejectedNotPropagated) {
+  auto& P = covariance_storage(this->belief);
+  P(2, 2) = kNaN;
+  const auto corrupt = this->belief;
+  EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status,
+            Status::InvalidInput);
+  EXPECT_TRUE(covariance_storage(this->belief).hasNaN());
+  EXPECT_EQ(this->belief.mean, corrupt.mean);
+}
+
+// Wrong sizes can only be expressed with Dynamic-size measurements.
+TEST(BadInputDynamic, WrongSizedMeasurementIsInvalidInput) {
+  const Kf kf{test::DynamicConstantVelocity{}};
+  Gaussian<VecX> belief{VecX::Zero(4), MatX::Identity(4, 4)};
+  const auto original = belief;
+  const test::DynamicPosition h;
+  EXPECT_EQ(kf.update(belief, h, VecX::Zero(3), MatX::Identity(3, 3)).status, Status::InvalidInput);
+  EXPECT_EQ(kf.update(belief, h, VecX::Zero(2), MatX::Identity(3, 3)).status, Status::InvalidInput);
+  EXPECT_EQ(kf.update_sequential(belief, h, VecX::Zero(1), MatX::Identity(1, 1)).status,
+            Status::InvalidInput);
+  EXPECT_EQ(belief.mean, original.mean);
+  EXPECT_EQ(belief.cov, original.cov);
+  Gaussian<VecX> wrong_cov{VecX::Zero(4), MatX::Identity(3, 3)};
+  EXPECT_EQ(kf.predict(wrong_cov, 0.1), Status::InvalidInput);
+}
+
+// A model whose Jacobian is singular at the state: range-bearing with the target on the
+// sensor (∂r/∂p = p/|p| is 0/0) must give a status, not a NaN in the belief.
+TEST(BadInputModel, NonFiniteJacobianIsNumericalFailure) {
+  const Ekf ekf{ConstantVelocity<2>{}};
+  Gaussian<Vec<4>> belief{Vec<4>::Zero(), Mat<4, 4>::Identity()};
+  const auto original = belief;
+  const auto report = ekf.update(belief, RangeBearing{}, Vec<2>(1.0, 0.1),
+                                 Mat<2, 2>(0.01 * Mat<2, 2>::Identity()));
+  EXPECT_EQ(report.status, Status::NumericalFailure);
+  EXPECT_EQ(belief.mean, original.mean);
+  EXPECT_EQ(belief.cov, original.cov);
+  EXPECT_FALSE(belief.cov.hasNaN());
+}
+
+}  // namespace
+}  // namespace uavkf

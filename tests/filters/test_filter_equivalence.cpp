@@ -1,0 +1,161 @@
+// Independent formulations must agree: on a linear model the EKF equals the KF to 1e-12 (the
+// same algebra, rounding only), the UKF equals the KF to 1e-9 (sigma-point moments are exact
+// for linear maps; the tolerance covers cancellation in the weighted sums, which grows as
+// 1/α² for small α), the SR-UKF equals the UKF to 1e-9 on a nonlinear model, the IEKF on a
+// linear model equals the KF, and the measurement size may change from call to call.
+#include <Eigen/Eigenvalues>
+
+#include "test_support.hpp"
+#include "uavkf/uavkf.hpp"
+
+namespace uavkf {
+namespace {
+
+constexpr int N = 4;
+constexpr int M = 2;
+
+// A generic stable linear system with non-trivial coupling and correlated noises.
+struct LinearProblem {
+  LinearProcess<N> process;
+  LinearObservation<M, N> observation;
+  Mat<M, M> R;
+  Gaussian<Vec<N>> prior;
+  std::vector<Vec<M>> z;
+};
+
+LinearProblem make_linear_problem(int steps) {
+  LinearProblem p;
+  Mat<N, N> F = Mat<N, N>::Identity() + 0.1 * test::randn_mat<N, N>();
+  F /= 1.05 * F.eigenvalues().cwiseAbs().maxCoeff();  // spectral radius < 1
+  p.process = LinearProcess<N>{F, test::random_spd<N>(N, 0.05)};
+  p.observation = LinearObservation<M, N>{test::randn_mat<M, N>()};
+  p.R = test::random_spd<M>(M, 0.2);
+  p.prior = {test::randn<N>(), test::random_spd<N>(N, 2.0)};
+  std::mt19937_64 g(11);
+  Vec<N> x = test::sample<N>(p.prior.mean, p.prior.cov, g);
+  for (int k = 0; k < steps; ++k) {
+    x = test::sample<N>(Vec<N>(F * x), p.process.noise, g);
+    p.z.push_back(test::sample<M>(Vec<M>(p.observation.matrix * x), p.R, g));
+  }
+  return p;
+}
+
+template <class Filter, class Belief>
+std::vector<Gaussian<Vec<N>>> run(const Filter& f, Belief b, const LinearProblem& p) {
+  std::vector<Gaussian<Vec<N>>> out;
+  for (const Vec<M>& z : p.z) {
+    EXPECT_EQ(f.predict(b, 1.0), Status::Accepted);
+    EXPECT_EQ(f.update(b, p.observation, z, p.R).status, Status::Accepted);
+    out.push_back({b.mean, b.covariance()});
+  }
+  return out;
+}
+
+void expect_same(const std::vector<Gaussian<Vec<N>>>& a, const std::vector<Gaussian<Vec<N>>>& b,
+                 double tol) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_LT(test::max_abs_diff(a[k].mean, b[k].mean), tol) << "step " << k;
+    ASSERT_LT(test::max_abs_diff(a[k].cov, b[k].cov), tol) << "step " << k;
+  }
+}
+
+TEST(Equivalence, EkfEqualsKfOnLinearModel) {
+  const LinearProblem p = make_linear_problem(100);
+  expect_same(run(Ekf{p.process}, p.prior, p), run(Kf{p.process}, p.prior, p), 1e-12);
+}
+
+TEST(Equivalence, IteratedEkfEqualsKfOnLinearModel) {
+  const LinearProblem p = make_linear_problem(100);
+  expect_same(run(Ekf{p.process, EkfOptions{.iterations = 5}}, p.prior, p),
+              run(Kf{p.process}, p.prior, p), 1e-12);
+}
+
+TEST(Equivalence, UkfEqualsKfOnLinearModelForEverySigmaScheme) {
+  const LinearProblem p = make_linear_problem(100);
+  const auto kf = run(Kf{p.process}, p.prior, p);
+  expect_same(run(Ukf{p.process}, p.prior, p), kf, 1e-9);
+  expect_same(run(Ukf{p.process, MerweScaledSigmaPoints{.alpha = 1e-3}}, p.prior, p), kf, 1e-9);
+  expect_same(run(Ukf{p.process, JulierSigmaPoints{}}, p.prior, p), kf, 1e-9);
+}
+
+TEST(Equivalence, SrUkfEqualsKfOnLinearModel) {
+  const LinearProblem p = make_linear_problem(100);
+  const SqrtGaussian<Vec<N>> prior{p.prior.mean, p.prior.cov.llt().matrixL()};
+  expect_same(run(SrUkf{p.process}, prior, p), run(Kf{p.process}, p.prior, p), 1e-9);
+}
+
+TEST(Equivalence, SrUkfEqualsUkfOnNonlinearRangeBearing) {
+  const ConstantVelocity<2> cv{.q = 0.1};
+  const RangeBearing h{.sensor_position = Vec<2>(-50.0, 20.0)};
+  const Mat<2, 2> R = Vec<2>(0.5 * 0.5, 0.01 * 0.01).asDiagonal();
+  Gaussian<Vec<4>> full{Vec<4>(100.0, 50.0, -3.0, 2.0), Vec<4>(25, 25, 1, 1).asDiagonal()};
+  SqrtGaussian<Vec<4>> sqrt_belief{full.mean, full.cov.llt().matrixL()};
+  const Ukf ukf{cv};
+  const SrUkf srukf{cv};
+  std::mt19937_64 g(3);
+  Vec<4> x = full.mean;
+  for (int k = 0; k < 200; ++k) {
+    x = test::sample<4>(cv(x, 0.5), cv.Q(0.5), g);
+    const Vec<2> z = test::sample<2>(h(x), R, g);
+    ASSERT_EQ(ukf.predict(full, 0.5), Status::Accepted);
+    ASSERT_EQ(srukf.predict(sqrt_belief, 0.5), Status::Accepted);
+    ASSERT_EQ(ukf.update(full, h, z, R).status, Status::Accepted);
+    ASSERT_EQ(srukf.update(sqrt_belief, h, z, R).status, Status::Accepted);
+    ASSERT_LT(test::max_abs_diff(full.mean, sqrt_belief.mean), 1e-9) << k;
+    ASSERT_LT(test::max_abs_diff(full.cov, sqrt_belief.covariance()), 1e-9) << k;
+  }
+}
+
+// A GNSS-like receiver: position only, or position and velocity, from one filter.
+struct PositionVelocity {
+  static constexpr int kDim = 4;
+  Mat<4, 4> H() const { return Mat<4, 4>::Identity(); }
+  template <class T> VecT<T, 4> operator()(const VecT<T, 4>& x) const { return x; }
+};
+
+TEST(Equivalence, MeasurementSizeMayChangeBetweenCalls) {
+  const Kf kf{ConstantVelocity<2>{.q = 0.2}};
+  Gaussian<Vec<4>> fixed{Vec<4>::Zero(), Mat<4, 4>::Identity()};
+  Gaussian<Vec<4>> dynamic = fixed;
+  const Mat<4, 4> R4 = 0.1 * Mat<4, 4>::Identity();
+  for (int k = 0; k < 10; ++k) {
+    kf.predict(fixed, 0.1);
+    kf.predict(dynamic, 0.1);
+    const Vec<4> z(0.1 * k, 0.2, 1.0, 0.0);
+    const bool with_velocity = k % 3 == 0;
+    // Fixed-size models of two sizes...
+    if (with_velocity)
+      ASSERT_EQ(kf.update(fixed, PositionVelocity{}, z, R4).status, Status::Accepted);
+    else
+      ASSERT_EQ(kf.update(fixed, PositionMeasurement<2>{}, Vec<2>(z.head<2>()),
+                          Mat<2, 2>(R4.topLeftCorner<2, 2>()))
+                    .status,
+                Status::Accepted);
+    // ...equal one Dynamic-size model whose number of rows changes per call.
+    const int m = with_velocity ? 4 : 2;
+    const LinearObservation<Dynamic, 4> h{MatX(Mat<4, 4>::Identity()).topRows(m)};
+    const auto r = kf.update(dynamic, h, VecX(z.head(m)), MatX(R4.topLeftCorner(m, m)));
+    ASSERT_EQ(r.status, Status::Accepted);
+    ASSERT_EQ(r.innovation.size(), m);
+    ASSERT_LT(test::max_abs_diff(fixed.mean, dynamic.mean), 1e-14);
+    ASSERT_LT(test::max_abs_diff(fixed.cov, dynamic.cov), 1e-14);
+  }
+}
+
+TEST(Equivalence, MomentCorrectionEqualsJosephForm) {
+  // P − KCᵀ − CKᵀ + KSKᵀ with C = PHᵀ equals (I − KH)P(I − KH)ᵀ + KRKᵀ for ANY gain K.
+  const Mat<4, 4> P = test::random_spd<4>();
+  const Mat<2, 4> H = test::randn_mat<2, 4>();
+  const Mat<2, 2> R = test::random_spd<2>();
+  const Mat<4, 2> K = test::randn_mat<4, 2>();  // deliberately not the optimal gain
+  const Mat<4, 2> C = P * H.transpose();
+  const Mat<2, 2> S = H * P * H.transpose() + R;
+  const Mat<4, 4> I = Mat<4, 4>::Identity();
+  const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
+  const Mat<4, 4> moments = P - K * C.transpose() - C * K.transpose() + K * S * K.transpose();
+  EXPECT_LT(test::max_abs_diff(joseph, moments), 1e-12);
+}
+
+}  // namespace
+}  // namespace uavkf

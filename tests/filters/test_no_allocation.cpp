@@ -1,0 +1,101 @@
+// A fixed-size predict + update performs no heap allocation: the global operator new is
+// replaced by a counting one, and the count must not move across the filter calls.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "test_support.hpp"
+#include "uavkf/uavkf.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t size) {
+  ++g_allocations;
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, std::align_val_t align) {
+  ++g_allocations;
+  const auto a = static_cast<std::size_t>(align);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace uavkf {
+namespace {
+
+// Runs `step` 100 times and returns the allocations it made.
+template <class Step> long allocations_during(Step&& step) {
+  const long before = g_allocations.load();
+  for (int k = 0; k < 100; ++k) step(k);
+  return g_allocations.load() - before;
+}
+
+const ConstantVelocity<2> cv{.q = 0.5};
+const Mat<2, 2> R = 0.2 * Mat<2, 2>::Identity();
+const Gaussian<Vec<4>> prior{Vec<4>(50.0, 40.0, 1.0, -1.0), Mat<4, 4>::Identity()};
+
+Vec<2> position(int k) { return Vec<2>(50.0 + 0.1 * k, 40.0 - 0.1 * k); }
+Vec<2> range_bearing(int k) { return RangeBearing{}(Vec<4>(50.0 + 0.1 * k, 40.0 - 0.1 * k, 1, -1)); }
+
+TEST(NoAllocation, CountingAllocatorSeesHeapUse) {
+  // A direct call of the allocation function cannot be elided, unlike a new-expression.
+  const long n = allocations_during([](int) { ::operator delete(::operator new(16)); });
+  EXPECT_EQ(n, 100);  // proves the replacement is in effect
+}
+
+TEST(NoAllocation, KfPredictUpdate) {
+  const Kf kf{cv};
+  auto b = prior;
+  EXPECT_EQ(allocations_during([&](int k) {
+              kf.predict(b, 0.1);
+              kf.update(b, PositionMeasurement<2>{}, position(k), R);
+              kf.update_sequential(b, PositionMeasurement<2>{}, position(k), R);
+            }),
+            0);
+}
+
+TEST(NoAllocation, EkfAndIteratedEkfWithAutomaticJacobians) {
+  const Ekf ekf{cv};
+  const Ekf iekf{cv, EkfOptions{.iterations = 3}};
+  auto b = prior, c = prior;
+  EXPECT_EQ(allocations_during([&](int k) {
+              ekf.predict(b, 0.1);
+              ekf.update(b, RangeBearing{}, range_bearing(k), R);
+              iekf.predict(c, 0.1);
+              iekf.update(c, RangeBearing{}, range_bearing(k), R);
+            }),
+            0);
+}
+
+TEST(NoAllocation, UkfAndSrUkfWithGate) {
+  const Ukf ukf{cv};
+  const SrUkf srukf{cv};
+  auto b = prior;
+  SqrtGaussian<Vec<4>> s{prior.mean, Mat<4, 4>::Identity()};
+  ChiSquareGate gate;
+  Mat<2, 2> r_eff = R;
+  gate(Innovation<2>{Vec<2>::Zero(), R, R, 0.0, 0}, r_eff);  // the quantile is cached after this
+  EXPECT_EQ(allocations_during([&](int k) {
+              ukf.predict(b, 0.1);
+              ukf.update(b, RangeBearing{}, range_bearing(k), R, gate);
+              srukf.predict(s, 0.1);
+              srukf.update(s, RangeBearing{}, range_bearing(k), R, gate);
+            }),
+            0);
+}
+
+}  // namespace
+}  // namespace uavkf
