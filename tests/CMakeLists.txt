@@ -37,3 +37,27 @@ add_test(NAME install_and_find_package
                  "-DCONSUMER_FLAGS=${UAVKF_CONSUMER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
+
+# The command-line tool: output shape and exit codes (0 success, 2 usage error).
+if(TARGET uavkf_cli)
+  function(uavkf_cli_test name expected match)
+    add_test(NAME ${name}
+             COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli> "-DARGS=${ARGN}"
+                     -DEXPECTED=${expected} "-DMATCH=${match}"
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  endfunction()
+  uavkf_cli_test(cli_help 0 "demo" --help)
+  uavkf_cli_test(cli_demo_tables 0 "constant-velocity tracking.*SR-UKF.*range-bearing tracking.*IEKF" demo --runs 3)
+  uavkf_cli_test(cli_demo_json 0 "\"cases\".*\"filter\": \"KF\".*\"ns_per_step\"" demo --json --runs 3)
+  uavkf_cli_test(cli_unknown_flag 2 "" demo --no-such-flag)
+  uavkf_cli_test(cli_no_subcommand 2 "")
+  uavkf_cli_test(cli_bad_runs 2 "" demo --runs 0)
+endif()
+
+# The README's worked example runs and gates its outlier.
+if(TARGET example_range_bearing_tracking)
+  add_test(NAME example_range_bearing_tracking COMMAND ${CMAKE_COMMAND}
+           -DEXE=$<TARGET_FILE:example_range_bearing_tracking> -DEXPECTED=0
+           "-DMATCH=step 25: gated out[^\n]*\nposition"
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+endif()

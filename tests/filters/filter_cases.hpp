@@ -1,7 +1,8 @@
 #pragma once
 // The typed list of filters every property test runs over (STYLE.md 8): each case names a
 // filter on the 2-D constant-velocity model with position measurements, in fixed and dynamic
-// sizes, with the full or the square-root covariance.
+// sizes, with the full or the square-root covariance. (Other sigma-point schemes are checked
+// against the KF in test_filter_equivalence.cpp.)
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
@@ -60,13 +61,13 @@ using CV = ConstantVelocity<2>;
 using Pos = PositionMeasurement<2>;
 using FilterCases = ::testing::Types<
     Case<Kf<CV>, Pos>, Case<Ekf<CV>, Pos>, Case<Ukf<CV>, Pos>, Case<SrUkf<CV>, Pos>,
-    Case<Ukf<CV, JulierSigmaPoints>, Pos>, Case<Kf<DynamicConstantVelocity>, DynamicPosition>,
+    Case<Kf<DynamicConstantVelocity>, DynamicPosition>,
     Case<Ukf<DynamicConstantVelocity>, DynamicPosition>>;
 
 // Names for the typed tests' output.
 struct CaseNames {
   template <class T> static std::string GetName(int i) {
-    static const char* names[] = {"Kf", "Ekf", "Ukf", "SrUkf", "UkfJulier", "KfDynamic", "UkfDynamic"};
+    static const char* names[] = {"Kf", "Ekf", "Ukf", "SrUkf", "KfDynamic", "UkfDynamic"};
     return names[i];
   }
 };

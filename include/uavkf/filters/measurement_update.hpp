@@ -44,9 +44,10 @@ template <class Derived, class Belief> class MeasurementUpdates {
       report.S = Mat<M, M>::Zero(z.size(), z.size());
       return report;  // Status::InvalidInput
     }
-    const Belief prior = belief;
+    // correct() writes the belief only after its last linearisation, so the moments may
+    // read it as the prior without a copy.
     auto moments_at = [&](const X& point, MeasurementMoments<N, M>& out) {
-      return self().measurement_moments(prior, h, point, out);
+      return self().measurement_moments(belief, h, point, out);
     };
     auto residual = [](const Vec<M>& a, const Vec<M>& b) {
       return measurement_residual<Hm, M>(a, b);

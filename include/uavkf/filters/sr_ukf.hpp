@@ -38,10 +38,9 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
     if (!psd_sqrt(CovOf<State>(model.Q(dt)), sqrt_Q)) return Status::NumericalFailure;
 
     constexpr int kCols = dim_sum(dim_scale(2, N), N);
-    Mat<kCols, N> A(3 * n, n);
-    A.topRows(2 * n) = std::sqrt(w.wi) * up.deviations.rightCols(2 * n).transpose();
-    A.bottomRows(n) = sqrt_Q.transpose();
-    Eigen::HouseholderQR<Mat<kCols, N>> qr(A);
+    Mat<N, kCols> At(n, 3 * n);  // the compound matrix of eq. 20, before transposition
+    At << std::sqrt(w.wi) * up.deviations.rightCols(2 * n), sqrt_Q;
+    Eigen::HouseholderQR<Mat<kCols, N>> qr(At.transpose());
     CovOf<State> L = qr.matrixQR().topRows(n).template triangularView<Eigen::Upper>().transpose();
     for (int i = 0; i < n; ++i)
       if (L(i, i) < 0.0) L.col(i) = -L.col(i);  // QR fixes R only up to the signs of its rows
