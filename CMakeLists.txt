@@ -17,6 +17,9 @@ if(UAVKF_TOP_LEVEL)
   if(NOT CMAKE_BUILD_TYPE)
     set(CMAKE_BUILD_TYPE Release)
   endif()
+  # -O2 rather than CMake's default -O3: Eigen's fixed-size kernels inline fully at -O2, and
+  # the Eigen-heavy build compiles faster on the 2-core CI machine.
+  set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
   add_compile_options(-Wall -Wextra -Wpedantic)
   if(UAVKF_SANITIZE)
     # GCC 12's -Wmaybe-uninitialized misfires on Eigen expressions under ASan at -O1.

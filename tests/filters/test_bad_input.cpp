@@ -61,6 +61,17 @@ TYPED_TEST(BadInput, NonPositiveDefiniteInnovationCovarianceIsNumericalFailure) 
   this->expect_untouched();
 }
 
+TYPED_TEST(BadInput, NanMeanIsInvalidInputNotPropagated) {
+  this->belief.mean(1) = kNaN;
+  const auto corrupt = this->belief;
+  EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status,
+            Status::InvalidInput);
+  EXPECT_EQ(this->filter.update_sequential(this->belief, this->h, this->z, this->r).status,
+            Status::InvalidInput);
+  EXPECT_EQ(this->belief.covariance(), corrupt.covariance());
+}
+
 TYPED_TEST(BadInput, InvalidTimeStepIsRejected) {
   for (double dt : {-0.1, kNaN, kInf}) {
     EXPECT_EQ(this->filter.predict(this->belief, dt), Status::InvalidInput) << dt;

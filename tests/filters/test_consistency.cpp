@@ -55,7 +55,7 @@ void expect_consistent(const std::vector<double>& average, int dof, const char* 
   EXPECT_NEAR(grand, dof, 0.1 * dof) << what;
 }
 
-TEST(Consistency, ConstantVelocityKfEkfUkfNeesAndNisInsideBounds) {
+TEST(Consistency, ConstantVelocityKfAndUkfNeesAndNisInsideBounds) {
   const ConstantVelocity<2> cv{.q = 0.5};
   const PositionMeasurement<2> h;
   const Mat<2, 2> R = 0.5 * Mat<2, 2>::Identity();

@@ -144,7 +144,8 @@ TEST(Equivalence, MeasurementSizeMayChangeBetweenCalls) {
 }
 
 TEST(Equivalence, MomentCorrectionEqualsJosephForm) {
-  // P − KCᵀ − CKᵀ + KSKᵀ with C = PHᵀ equals (I − KH)P(I − KH)ᵀ + KRKᵀ for ANY gain K.
+  // The library's P − KCᵀ − CKᵀ + KSKᵀ with C = PHᵀ equals the Joseph form
+  // (I − KH)P(I − KH)ᵀ + KRKᵀ for ANY gain K.
   const Mat<4, 4> P = test::random_spd<4>();
   const Mat<2, 4> H = test::randn_mat<2, 4>();
   const Mat<2, 2> R = test::random_spd<2>();
@@ -153,8 +154,10 @@ TEST(Equivalence, MomentCorrectionEqualsJosephForm) {
   const Mat<2, 2> S = H * P * H.transpose() + R;
   const Mat<4, 4> I = Mat<4, 4>::Identity();
   const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
-  const Mat<4, 4> moments = P - K * C.transpose() - C * K.transpose() + K * S * K.transpose();
-  EXPECT_LT(test::max_abs_diff(joseph, moments), 1e-12);
+  const Gaussian<Vec<4>> prior{Vec<4>::Zero(), P};
+  Mat<4, 4> corrected;
+  ASSERT_TRUE((correct_covariance<Vec<4>, 2>(corrected, prior, K, S, S.llt(), C)));
+  EXPECT_LT(test::max_abs_diff(joseph, corrected), 1e-12);
 }
 
 }  // namespace

@@ -8,11 +8,13 @@
 // (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968), expanded so it needs no H and holds for
 // the UKF too. Like Joseph, it is first-order insensitive to errors in K: an error δK changes
 // P⁺ only by δK S δKᵀ. A square-root belief is corrected by Cholesky downdates of its factor
-// with the columns of K·chol(S) (Van der Merwe & Wan 2001, eq. 25-27) instead.
+// with the columns of K·chol(S) (the update step of Van der Merwe & Wan 2001) instead.
 //
 // Iteration: the moments come from a callable evaluated at a linearisation point, so the
 // iterated EKF (Bell & Cathey 1993) and iterative policies re-evaluate them at the latest
 // posterior mean. Every failure leaves the belief untouched.
+#include <algorithm>
+
 #include "uavkf/core/gaussian.hpp"
 #include "uavkf/core/numerics.hpp"
 #include "uavkf/core/update_report.hpp"
@@ -26,9 +28,10 @@ template <ManifoldState X, int M>
 bool correct_covariance(CovOf<X>& P_out, const Gaussian<X>& prior, const Mat<kDof<X>, M>& K,
                         const Mat<M, M>& S_eff, const Eigen::LLT<Mat<M, M>>&,
                         const Mat<kDof<X>, M>& C) {
-  CovOf<X> P = prior.cov - K * C.transpose() - C * K.transpose() + K * S_eff * K.transpose();
+  const CovOf<X> KCt = K * C.transpose();
+  CovOf<X> P = prior.cov - KCt - KCt.transpose() + K * S_eff * K.transpose();
   symmetrize(P);
-  if (!P.allFinite() || (P.diagonal().array() < 0.0).any()) return false;
+  if (!all_finite(P) || (P.diagonal().array() < 0.0).any()) return false;
   P_out = P;
   return true;
 }
@@ -69,18 +72,19 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
   report.innovation = Vec<M>::Zero(m);
   report.S = Mat<M, M>::Zero(m, m);
 
-  MeasurementMoments<N, M> mo{Vec<M>(m), Mat<M, M>(m, m), Mat<N, M>(n, m)};
-  Mat<M, M> S(m, m), R_eff(m, m), S_eff(m, m);
+  // Zero-initialised: the commit after the loop reads the last iteration's values.
+  MeasurementMoments<N, M> mo{Vec<M>::Zero(m), Mat<M, M>::Zero(m, m), Mat<N, M>::Zero(n, m)};
+  Mat<M, M> S(m, m), R_eff(m, m), S_eff = Mat<M, M>::Zero(m, m);
   Eigen::LLT<Mat<M, M>> S_llt(m);
-  Mat<N, M> K(n, m);
+  Mat<N, M> K = Mat<N, M>::Zero(n, m);
   X point = belief.mean;
   X posterior = belief.mean;
   Decision decision;
 
-  for (int it = 0; it < max_iterations; ++it) {
+  for (int it = 0; it < std::max(1, max_iterations); ++it) {
     report.iterations = it + 1;
-    if (!moments_at(point, mo) || !mo.z_hat.allFinite() || !mo.Pzz.allFinite() ||
-        !mo.C.allFinite()) {
+    if (!moments_at(point, mo) || !all_finite(mo.z_hat) || !all_finite(mo.Pzz) ||
+        !all_finite(mo.C)) {
       report.status = Status::NumericalFailure;
       return report;
     }
@@ -92,7 +96,7 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
       report.status = Status::NumericalFailure;
       return report;
     }
-    report.nis = report.innovation.dot(S_llt.solve(report.innovation));
+    report.nis = S_llt.matrixL().solve(report.innovation).squaredNorm();  // ‖L⁻¹ν‖²
 
     R_eff = R;
     decision = policy(Innovation<M>{report.innovation, mo.Pzz, R, report.nis, it}, R_eff);
@@ -101,15 +105,18 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
       report.status = Status::GatedOut;
       return report;
     }
-    S_eff = mo.Pzz + R_eff;
-    symmetrize(S_eff);
-    if (!factor_llt(S_eff, S_llt)) {
-      report.status = Status::NumericalFailure;
-      return report;
+    S_eff = S;
+    if (R_eff != R) {  // the policy re-weighted: factor the new S
+      S_eff = mo.Pzz + R_eff;
+      symmetrize(S_eff);
+      if (!factor_llt(S_eff, S_llt)) {
+        report.status = Status::NumericalFailure;
+        return report;
+      }
     }
     K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
     const TangentOf<X> dx = K * report.innovation;
-    if (!dx.allFinite()) {
+    if (!all_finite(dx)) {
       report.status = Status::NumericalFailure;
       return report;
     }

@@ -29,13 +29,15 @@ struct Standard {
 
 /// Chi-square innovation gate: reject when NIS exceeds the `probability` quantile of
 /// chi-square(m) (Bar-Shalom, Li & Kirubarajan 2001, sec. 5.4). The lock-out recovery of a
-/// gated filter belongs to the robust-filter layer.
+/// gated filter belongs to the robust-filter layer. In update_sequential each whitened row is
+/// gated on its own against chi-square(1).
 class ChiSquareGate {
  public:
   explicit ChiSquareGate(double probability = 0.9973)  // 0.9973 ≈ a 3σ gate in 1-D
       : probability_(probability) {}
 
   template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>&) {
+    if (in.iteration > 0) return {};  // gate once, on the prior's innovation
     const auto m = static_cast<double>(in.nu.size());
     if (m != dof_) {  // the quantile is iterative: cache it per measurement size
       threshold_ = chi_square_quantile(probability_, m);

@@ -3,6 +3,9 @@
 // Jacobians are ∂(f(x ⊞ δ) ⊟ f(x))/∂δ (analytic, automatic or numeric; see core/model.hpp).
 // Optional iterated update (IEKF, Bell & Cathey 1993): relinearise h at the latest posterior
 // mean x_i, with ẑ_i = h(x_i) + H_i (x̄ ⊟ x_i), until the step is below 1e-10.
+// On a non-Euclidean state H_i is taken in x_i's tangent and used with P in x̄'s; the
+// tangent-space transport (≈ Jr(x_i ⊟ x̄)) and the error-state covariance reset after x ⊞ δ are
+// neglected, a first-order approximation exact for vector states.
 #include "uavkf/filters/prediction.hpp"
 
 namespace uavkf {
@@ -32,7 +35,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     const CovOf<State> PFt = b.cov * F.transpose();
     CovOf<State> P = F * PFt + model.Q(dt);
     symmetrize(P);
-    if (!P.allFinite() || !F.allFinite()) return Status::NumericalFailure;
+    if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;
     if (C_prev_next) *C_prev_next = PFt;
     b.mean = x;
     b.cov = P;
@@ -47,7 +50,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     out.z_hat += H * boxminus(prior.mean, point);  // zero unless iterating
     out.C = prior.cov * H.transpose();
     out.Pzz = H * out.C;
-    return H.allFinite();
+    return all_finite(H);
   }
   int iterations() const { return options.iterations < 1 ? 1 : options.iterations; }
 };

@@ -1,8 +1,9 @@
 #pragma once
 // Linear Kalman filter (Kalman 1960): x⁺ = F x, P⁺ = F P Fᵀ + Q; measurement moments
 // ẑ = H x, Pzz = H P Hᵀ, C = P Hᵀ, corrected by the shared moment correction.
-// Written on the matrices F and H directly, so it is an independent formulation against which
-// the EKF and UKF are checked on linear models.
+// Written on the matrices F and H directly, so its moments are computed independently of the
+// EKF's Jacobians and the UKF's sigma points, which are checked against it on linear models
+// (the shared correction is checked against the Joseph form on its own).
 #include "uavkf/filters/prediction.hpp"
 
 namespace uavkf {
@@ -22,12 +23,12 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
   /// for the RTS smoother.
   Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
-    const CovOf<State> F = model.F(dt);
+    decltype(auto) F = model.F(dt);  // a reference when the model stores F
     const CovOf<State> PFt = b.cov * F.transpose();
     CovOf<State> P = F * PFt + model.Q(dt);
     symmetrize(P);
     const State x = F * b.mean;
-    if (!P.allFinite() || !x.allFinite()) return Status::NumericalFailure;
+    if (!all_finite(P) || !all_finite(x)) return Status::NumericalFailure;
     if (C_prev_next) *C_prev_next = PFt;
     b.mean = x;
     b.cov = P;
@@ -38,10 +39,10 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
     requires LinearMeasurementModel<Hm, State>
   bool measurement_moments(const Belief& prior, const Hm& h, const State&,
                            MeasurementMoments<N, Hm::kDim>& out) const {
-    const MeasJac<Hm, State> H = h.H();
-    out.z_hat = H * prior.mean;
-    out.C = prior.cov * H.transpose();
-    out.Pzz = H * out.C;
+    decltype(auto) H = h.H();
+    out.z_hat.noalias() = H * prior.mean;
+    out.C.noalias() = prior.cov * H.transpose();
+    out.Pzz.noalias() = H * out.C;
     return true;
   }
   int iterations() const { return 1; }

@@ -16,14 +16,18 @@
 
 namespace uavkf {
 
+// A state is finite when its self-difference is: NaN/Inf in any coordinate (vector or
+// quaternion) propagates through boxminus.
+template <ManifoldState X> bool state_is_finite(const X& x) { return all_finite(boxminus(x, x)); }
+
 template <class Belief> bool belief_is_valid(const Belief& b) {
   const auto& P = covariance_storage(b);
   const int n = dof(b.mean);
-  return P.rows() == n && P.cols() == n && P.allFinite();
+  return P.rows() == n && P.cols() == n && all_finite(P) && state_is_finite(b.mean);
 }
 
 template <int M> bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
-  return z.size() == m && R.rows() == m && R.cols() == m && z.allFinite() && R.allFinite();
+  return z.size() == m && R.rows() == m && R.cols() == m && all_finite(z) && all_finite(R);
 }
 
 template <class Derived, class Belief> class MeasurementUpdates {
@@ -56,7 +60,7 @@ template <class Derived, class Belief> class MeasurementUpdates {
                    policy);
   }
 
-  /// Sequential update: R is decorrelated by its Cholesky factor (R = L Lᵀ, z̃ = L⁻¹ z) and the
+  /// Sequential update (one linearisation, also for the IEKF): R is decorrelated by its Cholesky factor (R = L Lᵀ, z̃ = L⁻¹ z) and the
   /// whitened rows are fused one at a time, each through the policy as a scalar measurement.
   /// The remaining rows' moments are conditioned on each fused row, so with Standard the
   /// result equals the batch update exactly for linear models (the joint Gaussian of x and z
@@ -78,10 +82,11 @@ template <class Derived, class Belief> class MeasurementUpdates {
     if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) return report;
 
     Eigen::LLT<Mat<M, M>> R_llt(m);
-    MeasurementMoments<N, M> mo{Vec<M>(m), Mat<M, M>(m, m), Mat<N, M>(dof(belief.mean), m)};
+    MeasurementMoments<N, M> mo{Vec<M>::Zero(m), Mat<M, M>::Zero(m, m),
+                                Mat<N, M>::Zero(dof(belief.mean), m)};
     if (!factor_llt(R, R_llt)) return report;  // R must be positive definite to decorrelate
-    if (!self().measurement_moments(belief, h, belief.mean, mo) || !mo.z_hat.allFinite() ||
-        !mo.Pzz.allFinite() || !mo.C.allFinite()) {
+    if (!self().measurement_moments(belief, h, belief.mean, mo) || !all_finite(mo.z_hat) ||
+        !all_finite(mo.Pzz) || !all_finite(mo.C)) {
       report.status = Status::NumericalFailure;
       return report;
     }
@@ -128,7 +133,7 @@ template <class Derived, class Belief> class MeasurementUpdates {
       ++report.fused;
     }
     if (report.fused == 0) return report;
-    if (!dx.allFinite()) {
+    if (!all_finite(dx)) {
       report.status = Status::NumericalFailure;
       return report;
     }

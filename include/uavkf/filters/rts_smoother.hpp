@@ -41,7 +41,7 @@ template <ManifoldState X> class RtsSmoother {
       s[k].mean = boxplus(f.mean, TangentOf<X>(G * boxminus(s[k + 1].mean, next.predicted.mean)));
       s[k].cov = f.cov + G * (s[k + 1].cov - next.predicted.cov) * G.transpose();
       symmetrize(s[k].cov);
-      if (!s[k].cov.allFinite()) return Status::NumericalFailure;
+      if (!all_finite(s[k].cov)) return Status::NumericalFailure;
     }
     out = std::move(s);
     return Status::Accepted;

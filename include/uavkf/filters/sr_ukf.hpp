@@ -1,10 +1,9 @@
 #pragma once
 // Square-root UKF (Van der Merwe & Wan, "The square-root unscented Kalman filter for state and
 // parameter estimation", ICASSP 2001). The belief carries the lower Cholesky factor L of P:
-//   predict: L⁻ = qr([√W_i (Y_i ⊟ x⁻), √Q]ᵀ)ᵀ for i = 1..2n (eq. 20), then a rank-one
-//            update (or downdate, when Wc_0 < 0) with √|Wc_0| (Y_0 ⊟ x⁻) (eq. 21);
-//   update:  the shared moment correction, which downdates L by the columns of K·chol(S)
-//            (eq. 27-28).
+//   predict: L⁻ = qr([√W_i (Y_i ⊟ x⁻), √Q]ᵀ)ᵀ for i = 1..2n, then a rank-one update (or
+//            downdate, when Wc_0 < 0) with √|Wc_0| (Y_0 ⊟ x⁻);
+//   update:  the shared moment correction, which downdates L by the columns of K·chol(S).
 // Deviation from the paper: chol(S) is taken of the moment S = Pzz + R rather than by QR of the
 // measurement sigma points, so robust and adaptive policies that change R apply unchanged.
 #include <Eigen/QR>
@@ -47,7 +46,7 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
     if (!cholupdate(L, Vec<N>(std::sqrt(std::abs(w.wc0)) * up.deviations.col(0)),
                     w.wc0 < 0.0 ? -1.0 : 1.0))
       return Status::NumericalFailure;
-    if (!L.allFinite()) return Status::NumericalFailure;
+    if (!all_finite(L)) return Status::NumericalFailure;
     if (C_prev_next) *C_prev_next = weighted_outer(up.prior_offsets, up.deviations, w);
     b.mean = up.mean;
     b.sqrt_cov = L;

@@ -32,7 +32,7 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
       return Status::NumericalFailure;
     CovOf<State> P = weighted_outer(up.deviations, up.deviations, w) + model.Q(dt);
     symmetrize(P);
-    if (!P.allFinite()) return Status::NumericalFailure;
+    if (!all_finite(P)) return Status::NumericalFailure;
     if (C_prev_next) *C_prev_next = weighted_outer(up.prior_offsets, up.deviations, w);
     b.mean = up.mean;
     b.cov = P;

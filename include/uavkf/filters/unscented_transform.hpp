@@ -3,6 +3,7 @@
 // written once for the UKF and the square-root UKF. Inputs are the mean and a lower factor L of
 // the covariance, so the square-root filter passes its factor and the UKF a fresh Cholesky.
 #include "uavkf/core/model.hpp"
+#include "uavkf/core/numerics.hpp"
 #include "uavkf/filters/moments.hpp"
 #include "uavkf/filters/sigma_points.hpp"
 
@@ -39,7 +40,7 @@ bool unscented_propagate(const Fm& f, const typename Fm::State& x, const CovOf<t
   out.mean = sigma_mean<X, N>(pts, w);
   out.deviations.resize(n, 2 * n + 1);
   for (int j = 0; j < 2 * n + 1; ++j) out.deviations.col(j) = boxminus(pts[j], out.mean);
-  return out.deviations.allFinite();
+  return all_finite(out.deviations);
 }
 
 template <class Hm, ManifoldState X>
@@ -62,7 +63,7 @@ bool unscented_measurement_moments(const Hm& h, const X& x, const CovOf<X>& L,
   for (int j = 0; j < 2 * n + 1; ++j) Z.col(j) = measurement_residual<Hm, M>(Vec<M>(Z.col(j)), out.z_hat);
   out.Pzz = weighted_outer(Z, Z, w);
   out.C = weighted_outer(offsets, Z, w);
-  return Z.allFinite();
+  return all_finite(Z);
 }
 
 }  // namespace uavkf

@@ -13,8 +13,8 @@ template <int N> struct LinearProcess {
   template <class T> VecT<T, N> operator()(const VecT<T, N>& x, double) const {
     return transition.template cast<T>() * x;
   }
-  Mat<N, N> F(double) const { return transition; }
-  Mat<N, N> Q(double) const { return noise; }
+  const Mat<N, N>& F(double) const { return transition; }
+  const Mat<N, N>& Q(double) const { return noise; }
 };
 
 template <int M, int N> struct LinearObservation {
@@ -25,7 +25,7 @@ template <int M, int N> struct LinearObservation {
   template <class T> VecT<T, M> operator()(const VecT<T, N>& x) const {
     return matrix.template cast<T>() * x;
   }
-  Mat<M, N> H() const { return matrix; }
+  const Mat<M, N>& H() const { return matrix; }
 };
 
 }  // namespace uavkf

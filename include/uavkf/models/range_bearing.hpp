@@ -10,7 +10,10 @@
 namespace uavkf {
 
 /// Wraps an angle (rad) to [−π, π].
-inline double wrap_angle(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
+inline double wrap_angle(double a) {
+  if (a >= -std::numbers::pi && a <= std::numbers::pi) return a;  // the common case, cheaply
+  return std::remainder(a, 2.0 * std::numbers::pi);
+}
 
 struct RangeBearing {
   static constexpr int kDim = 2;

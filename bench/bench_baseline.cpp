@@ -1,0 +1,116 @@
+// The hand-written baseline: a competent, straightforward Kalman filter written directly in
+// Eigen without the library, on the same matrices and measurements as KF/fixed/n6_m3.
+//   predict:  x = F x;  P = F P Fᵀ + Q
+//   update:   S = H P Hᵀ + R;  K = P Hᵀ S⁻¹ (LLT solve);  x += K (z − H x);
+//             P = (I − K H) P (I − K H)ᵀ + K R Kᵀ (Joseph), then symmetrised.
+// Before timing, each benchmark checks that the baseline and uavkf::Kf agree on the problem,
+// so both sides compute the same thing. The same code with Eigen::Dynamic matrices is the
+// dynamic baseline.
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "common.hpp"
+
+namespace uavkf_bench {
+namespace {
+
+template <int N, int M> struct HandwrittenKf {
+  Mat<N, N> F, Q;
+  Mat<M, N> H;
+  Mat<M, M> R;
+
+  void predict(Vec<N>& x, Mat<N, N>& P) const {
+    x = F * x;
+    P = F * P * F.transpose() + Q;
+  }
+
+  bool update(Vec<N>& x, Mat<N, N>& P, const Vec<M>& z) const {
+    const Mat<N, M> PHt = P * H.transpose();
+    const Mat<M, M> S = H * PHt + R;
+    const Eigen::LLT<Mat<M, M>> llt(S);
+    if (llt.info() != Eigen::Success) return false;
+    const Mat<N, M> K = llt.solve(PHt.transpose()).transpose();
+    x += K * (z - H * x);
+    const Mat<N, N> IKH = Mat<N, N>::Identity(P.rows(), P.cols()) - K * H;
+    const Mat<N, N> Pj = IKH * P * IKH.transpose() + K * R * K.transpose();
+    P = 0.5 * (Pj + Pj.transpose());
+    return true;
+  }
+};
+
+/// Largest difference between a baseline with matrices of sizes NN, MM (fixed or Dynamic) and
+/// uavkf::Kf over `steps` steps of the problem, relative to the size of the numbers.
+template <int NN, int MM, int N, int M> double disagreement(const LinearProblem<N, M>& p, int steps) {
+  const HandwrittenKf<NN, MM> base{p.F, p.Q, p.H, p.R};
+  const uavkf::Kf<uavkf::LinearProcess<N>> kf(uavkf::LinearProcess<N>{p.F, p.Q});
+  const uavkf::LinearObservation<M, N> h{p.H};
+  Vec<NN> x = p.x0;
+  Mat<NN, NN> P = p.P0;
+  uavkf::Gaussian<Vec<N>> b{p.x0, p.P0};
+  double worst = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    base.predict(x, P);
+    if (!base.update(x, P, Vec<MM>(p.z[k % kRing]))) return 1e300;
+    if (kf.predict(b, kDt) != uavkf::Status::Accepted) return 1e300;
+    if (kf.update(b, h, p.z[k % kRing], p.R).status != uavkf::Status::Accepted) return 1e300;
+    worst = std::max({worst, (x - b.mean).cwiseAbs().maxCoeff() / (1.0 + x.cwiseAbs().maxCoeff()),
+                      (P - b.cov).cwiseAbs().maxCoeff() / P.cwiseAbs().maxCoeff()});
+  }
+  return worst;
+}
+
+/// The baseline on the problem of size N, M, with matrices of size NN, MM: N, M for the
+/// fixed-size baseline, Dynamic for the dynamic one (a floor for KF/dynamic: what Eigen's heap
+/// temporaries cost without any library around them).
+template <int N, int M, int NN, int MM, Op op> void baseline(benchmark::State& state) {
+  const auto& p = linear_problem<N, M>();
+  if (const double d = disagreement<NN, MM>(p, 300); !(d < 1e-9)) {
+    state.SkipWithError("baseline disagrees with uavkf::Kf");
+    return;
+  }
+  const HandwrittenKf<NN, MM> base{p.F, p.Q, p.H, p.R};
+  const std::vector<Vec<MM>> zs(p.z.begin(), p.z.end());
+  Vec<NN> x = p.x0;
+  Mat<NN, NN> P = p.P0;
+  long failures = 0;
+  std::size_t i = 0;
+  for (int k = 0; k < kWarmup; ++k, i = next(i)) {
+    base.predict(x, P);
+    failures += !base.update(x, P, zs[i]);
+  }
+  if (op == Op::Update) base.predict(x, P);
+  const Vec<NN> x_start = x;
+  const Mat<NN, NN> P_start = P;
+  failures = 0;
+  for (auto _ : state) {
+    if constexpr (op == Op::Update) {
+      if ((i & 63) == 0) x = x_start, P = P_start;  // as run_filter does for update-only
+    }
+    if constexpr (op != Op::Update) base.predict(x, P);
+    if constexpr (op != Op::Predict) failures += !base.update(x, P, zs[i]);
+    i = next(i);
+    benchmark::DoNotOptimize(x);
+    benchmark::DoNotOptimize(P);
+    benchmark::ClobberMemory();
+  }
+  finish(state, failures, uavkf::Gaussian<Vec<NN>>{x, P});
+}
+
+template <int N, int M> void register_sizes() {
+  const std::string tag = "n" + std::to_string(N) + "_m" + std::to_string(M);
+  add("Baseline/handwritten_kf/" + tag, baseline<N, M, N, M, Op::Step>);
+  add("Baseline/handwritten_kf_dynamic/" + tag, baseline<N, M, uavkf::Dynamic, uavkf::Dynamic, Op::Step>);
+}
+
+const bool registered = [] {
+  register_sizes<4, 2>();
+  register_sizes<6, 3>();
+  register_sizes<15, 6>();
+  add("Baseline/handwritten_kf/n6_m3/predict", baseline<6, 3, 6, 3, Op::Predict>);
+  add("Baseline/handwritten_kf/n6_m3/update", baseline<6, 3, 6, 3, Op::Update>);
+  return true;
+}();
+
+}  // namespace
+}  // namespace uavkf_bench
