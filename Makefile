@@ -25,11 +25,13 @@ test: test-release test-asan
 test-release: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer, with Eigen's
-# own assertions on (no NDEBUG); -O1 -g1 keeps the compile time of this second build low.
+# The library's test suite again under AddressSanitizer + UndefinedBehaviorSanitizer, with
+# Eigen's own assertions on (no NDEBUG); -O1 -g1 and leaving out the tool, examples and
+# benchmarks (tested in the Release build) keep this second build short on 2 cores.
 test-asan: deps
 	@cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DUAVKF_SANITIZE=ON \
-	  -DUAVKF_BUILD_BENCHMARKS=OFF $(CMAKE_FLAGS) >/dev/null
+	  -DUAVKF_BUILD_BENCHMARKS=OFF -DUAVKF_BUILD_APPS=OFF -DUAVKF_BUILD_EXAMPLES=OFF \
+	  $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN) -j $(JOBS)
 	@cd $(ASAN) && ctest --output-on-failure -j $(JOBS)
 

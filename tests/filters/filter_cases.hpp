@@ -64,6 +64,24 @@ using FilterCases = ::testing::Types<
     Case<Kf<DynamicConstantVelocity>, DynamicPosition>,
     Case<Ukf<DynamicConstantVelocity>, DynamicPosition>>;
 
+// The fixture every typed suite starts from: a filter, a belief with a random SPD covariance,
+// and a consistent 2-D position measurement with R = 0.25 I (m²).
+template <class C> class FilterTest : public ::testing::Test {
+ protected:
+  using Belief = typename C::Belief;
+  using State = typename C::State;
+  using Meas = typename C::Measurement;
+  using Z = MeasVec<Meas, State>;
+  using R = MeasCov<Meas, State>;
+
+  typename C::Filter filter = C::make();
+  Belief belief = make_belief<Belief>(C::state(Vec<4>(1.0, -2.0, 0.5, 0.3)),
+                                      MatX(random_spd<4>(4, 2.0)));
+  Meas h{};
+  Z z = Z(Vec<2>(1.2, -1.8));
+  R r = R(Mat<2, 2>(0.25 * Mat<2, 2>::Identity()));
+};
+
 // Names for the typed tests' output.
 struct CaseNames {
   template <class T> static std::string GetName(int i) {

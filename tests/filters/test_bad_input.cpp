@@ -10,30 +10,20 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <class C> class BadInput : public ::testing::Test {
+template <class C> class BadInput : public test::FilterTest<C> {
  protected:
-  using Belief = typename C::Belief;
-  using State = typename C::State;
-  using Meas = typename C::Measurement;
-  using Z = MeasVec<Meas, State>;
-  using R = MeasCov<Meas, State>;
-
-  typename C::Filter filter = C::make();
-  Belief belief = test::make_belief<Belief>(C::state(Vec<4>(1.0, 2.0, 0.1, -0.1)),
-                                            MatX(Mat<4, 4>(Mat<4, 4>::Identity())));
-  const Belief original = belief;
-  Meas h{};
-  Z z = Z(Vec<2>(1.1, 2.1));
-  R r = R(Mat<2, 2>(0.1 * Mat<2, 2>::Identity()));
+  using Z = typename test::FilterTest<C>::Z;
+  using R = typename test::FilterTest<C>::R;
+  const typename C::Belief original = this->belief;
 
   void expect_untouched() const {
-    EXPECT_EQ(belief.mean, original.mean);
-    EXPECT_EQ(belief.covariance(), original.covariance());
+    EXPECT_EQ(this->belief.mean, original.mean);
+    EXPECT_EQ(this->belief.covariance(), original.covariance());
   }
   void expect_update_status(const Z& zz, const R& rr, Status expected) {
-    EXPECT_EQ(filter.update(belief, h, zz, rr).status, expected);
+    EXPECT_EQ(this->filter.update(this->belief, this->h, zz, rr).status, expected);
     expect_untouched();
-    EXPECT_EQ(filter.update_sequential(belief, h, zz, rr).status, expected);
+    EXPECT_EQ(this->filter.update_sequential(this->belief, this->h, zz, rr).status, expected);
     expect_untouched();
   }
 };
@@ -55,7 +45,7 @@ TYPED_TEST(BadInput, NonFiniteNoiseIsInvalidInput) {
 
 TYPED_TEST(BadInput, NonPositiveDefiniteInnovationCovarianceIsNumericalFailure) {
   auto r = this->r;
-  r(0, 0) = -10.0;  // S = HPHᵀ + R has a negative eigenvalue
+  r(0, 0) = -100.0;  // S = HPHᵀ + R has a negative eigenvalue
   EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, r).status,
             Status::NumericalFailure);
   this->expect_untouched();

@@ -5,6 +5,7 @@
 // (for a consistent filter the count is Binomial(100, 0.95): 90 is 2.3σ below its mean) and
 // the grand average within 10% of its expected value.
 #include <numbers>
+#include <string>
 
 #include "test_support.hpp"
 #include "uavkf/uavkf.hpp"
@@ -43,7 +44,7 @@ Consistency monte_carlo(const Filter& filter, const Truth& f, const Hm& h, const
   return c;
 }
 
-void expect_consistent(const std::vector<double>& average, int dof, const char* what) {
+void expect_consistent(const std::vector<double>& average, int dof, const std::string& what) {
   const auto bounds = average_chi_square_interval(0.95, dof, kRuns);
   int inside = 0;
   double grand = 0.0;
@@ -55,17 +56,18 @@ void expect_consistent(const std::vector<double>& average, int dof, const char* 
   EXPECT_NEAR(grand, dof, 0.1 * dof) << what;
 }
 
+void expect_consistent(const Consistency& c, const std::string& filter) {
+  expect_consistent(c.anees, 4, filter + " NEES");
+  expect_consistent(c.anis, 2, filter + " NIS");
+}
+
 TEST(Consistency, ConstantVelocityKfAndUkfNeesAndNisInsideBounds) {
   const ConstantVelocity<2> cv{.q = 0.5};
   const PositionMeasurement<2> h;
   const Mat<2, 2> R = 0.5 * Mat<2, 2>::Identity();
   const Gaussian<Vec<4>> prior{Vec<4>(0, 0, 1, 1), Vec<4>(4, 4, 1, 1).asDiagonal()};
-  const auto kf = monte_carlo(Kf{cv}, cv, h, R, prior, 0.1);
-  expect_consistent(kf.anees, 4, "KF NEES");
-  expect_consistent(kf.anis, 2, "KF NIS");
-  const auto ukf = monte_carlo(Ukf{cv}, cv, h, R, prior, 0.1);
-  expect_consistent(ukf.anees, 4, "UKF NEES");
-  expect_consistent(ukf.anis, 2, "UKF NIS");
+  expect_consistent(monte_carlo(Kf{cv}, cv, h, R, prior, 0.1), "KF");
+  expect_consistent(monte_carlo(Ukf{cv}, cv, h, R, prior, 0.1), "UKF");
 }
 
 // Nonlinear: a target ~100 m from the sensor, 1 m range and 0.5° bearing noise; the
@@ -76,12 +78,8 @@ TEST(Consistency, RangeBearingEkfAndUkfNeesAndNisInsideBounds) {
   const double bearing_sigma = 0.5 * std::numbers::pi / 180.0;
   const Mat<2, 2> R = Vec<2>(1.0, bearing_sigma * bearing_sigma).asDiagonal();
   const Gaussian<Vec<4>> prior{Vec<4>(80, 60, -1, 0.5), Vec<4>(1, 1, 0.25, 0.25).asDiagonal()};
-  const auto ekf = monte_carlo(Ekf{cv}, cv, h, R, prior, 0.5);
-  expect_consistent(ekf.anees, 4, "EKF NEES");
-  expect_consistent(ekf.anis, 2, "EKF NIS");
-  const auto ukf = monte_carlo(Ukf{cv}, cv, h, R, prior, 0.5);
-  expect_consistent(ukf.anees, 4, "UKF NEES");
-  expect_consistent(ukf.anis, 2, "UKF NIS");
+  expect_consistent(monte_carlo(Ekf{cv}, cv, h, R, prior, 0.5), "EKF");
+  expect_consistent(monte_carlo(Ukf{cv}, cv, h, R, prior, 0.5), "UKF");
 }
 
 }  // namespace

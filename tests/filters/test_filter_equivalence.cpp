@@ -82,7 +82,39 @@ TEST(Equivalence, UkfEqualsKfOnLinearModelForEverySigmaScheme) {
 TEST(Equivalence, SrUkfEqualsKfOnLinearModel) {
   const LinearProblem p = make_linear_problem(100);
   const SqrtGaussian<Vec<N>> prior{p.prior.mean, p.prior.cov.llt().matrixL()};
-  expect_same(run(SrUkf{p.process}, prior, p), run(Kf{p.process}, p.prior, p), 1e-9);
+  const auto kf = run(Kf{p.process}, p.prior, p);
+  expect_same(run(SrUkf{p.process}, prior, p), kf, 1e-9);
+  // α = 0.5 at n = 4 gives Wc₀ = −0.25 < 0: the predict takes the Cholesky downdate branch.
+  const MerweScaledSigmaPoints negative_center{.alpha = 0.5};
+  ASSERT_LT(negative_center.weights(N).wc0, 0.0);
+  expect_same(run(SrUkf{p.process, negative_center}, prior, p), kf, 1e-9);
+}
+
+// The iterated EKF is Gauss–Newton on the MAP cost
+//   J(x) = ½ (x − x̄)ᵀ P⁻¹ (x − x̄) + ½ (z − h(x))ᵀ R⁻¹ (z − h(x))   (Bell & Cathey 1993),
+// so at its fixed point the gradient P⁻¹(x − x̄) − Hᵀ R⁻¹ (z − h(x)) vanishes; one EKF step
+// leaves a clearly non-zero gradient when h is strongly nonlinear over the prior.
+TEST(Equivalence, IteratedEkfReachesTheMapEstimate) {
+  const RangeBearing h;
+  const Mat<2, 2> R = Vec<2>(0.01, 1e-6).asDiagonal();  // precise: nonlinearity dominates
+  const Gaussian<Vec<4>> prior{Vec<4>(10.0, 0.0, 0.0, 0.0), Vec<4>(9.0, 9.0, 1.0, 1.0).asDiagonal()};
+  const Vec<2> z(9.0, 0.6);  // ~35° off the prior bearing
+  const auto gradient = [&](const Vec<4>& x) {
+    Mat<2, 4> H;
+    const Vec<2> zx = measure_with_jacobian(h, x, H);
+    return Vec<4>(prior.cov.llt().solve(Vec<4>(x - prior.mean)) -
+                  H.transpose() * R.llt().solve(RangeBearing::residual(z, zx)));
+  };
+  auto ekf_belief = prior, iekf_belief = prior;
+  const ConstantVelocity<2> cv;
+  ASSERT_EQ(Ekf{cv}.update(ekf_belief, h, z, R).status, Status::Accepted);
+  const auto report = Ekf{cv, EkfOptions{.iterations = 50}}.update(iekf_belief, h, z, R);
+  ASSERT_EQ(report.status, Status::Accepted);
+  EXPECT_GT(report.iterations, 2);
+  EXPECT_LT(report.iterations, 50);  // converged: stopped on the 1e-10 step
+  const double scale = gradient(prior.mean + Vec<4>(1, 0, 0, 0)).norm();
+  EXPECT_GT(gradient(ekf_belief.mean).norm(), 1e-2 * scale);
+  EXPECT_LT(gradient(iekf_belief.mean).norm(), 1e-6 * scale);
 }
 
 TEST(Equivalence, SrUkfEqualsUkfOnNonlinearRangeBearing) {

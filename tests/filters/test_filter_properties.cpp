@@ -4,21 +4,7 @@
 namespace uavkf {
 namespace {
 
-template <class C> class FilterProperties : public ::testing::Test {
- protected:
-  using Belief = typename C::Belief;
-  using State = typename C::State;
-  using Meas = typename C::Measurement;
-  using Z = MeasVec<Meas, State>;
-  using R = MeasCov<Meas, State>;
-
-  typename C::Filter filter = C::make();
-  Belief belief = test::make_belief<Belief>(
-      C::state(Vec<4>(1.0, -2.0, 0.5, 0.3)), MatX(test::random_spd<4>(4, 2.0)));
-  Meas h{};
-  Z z = Z(Vec<2>(1.2, -1.8));
-  R r = R(Mat<2, 2>(0.25 * Mat<2, 2>::Identity()));
-};
+template <class C> class FilterProperties : public test::FilterTest<C> {};
 TYPED_TEST_SUITE(FilterProperties, test::FilterCases, test::CaseNames);
 
 TYPED_TEST(FilterProperties, CovarianceStaysSymmetricPsdOverALongRun) {
@@ -73,6 +59,30 @@ TYPED_TEST(FilterProperties, GateRejectsTwentySigmaOutlierAndKeepsBelief) {
   // A consistent measurement passes the same gate.
   EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r, gate).status,
             Status::Accepted);
+}
+
+TYPED_TEST(FilterProperties, SequentialUpdateGatesRowByRowAndReportsEachRow) {
+  // Row 1 carries a 30σ outlier, row 0 is consistent (R diagonal, so whitened rows are axes).
+  typename TestFixture::Z z = this->z;
+  z(1) += 30.0 * std::sqrt(this->belief.covariance()(1, 1) + 0.25);
+  ChiSquareGate gate(0.9973);
+  const auto before = this->belief;
+  const auto report = this->filter.update_sequential(this->belief, this->h, z, this->r, gate);
+  ASSERT_EQ(report.status, Status::Accepted);
+  EXPECT_EQ(report.fused, 1);
+  EXPECT_EQ(report.row_status[0], Status::Accepted);
+  EXPECT_EQ(report.row_status[1], Status::GatedOut);
+  EXPECT_LT(report.nis(0), chi_square_quantile(0.9973, 1.0));
+  EXPECT_GT(report.nis(1), chi_square_quantile(0.9973, 1.0));
+  EXPECT_EQ(report.weight(0), 1.0);
+  EXPECT_EQ(report.weight(1), 0.0);
+  // Fusing row 0 alone equals a batch update with the 1-D x-position model.
+  const LinearObservation<1, 4> x_only{PositionMeasurement<2>{}.H().topRows<1>()};
+  Gaussian<Vec<4>> reference{Vec<4>(before.mean), Mat<4, 4>(before.covariance())};
+  ASSERT_EQ(Kf{ConstantVelocity<2>{}}.update(reference, x_only, Vec<1>(z(0)), Mat<1, 1>(0.25)).status,
+            Status::Accepted);
+  EXPECT_LT(test::max_abs_diff(Vec<4>(this->belief.mean), reference.mean), 1e-12);
+  EXPECT_LT(test::max_abs_diff(Mat<4, 4>(this->belief.covariance()), reference.cov), 1e-12);
 }
 
 TYPED_TEST(FilterProperties, SequentialUpdateEqualsBatchUpdate) {

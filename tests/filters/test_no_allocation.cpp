@@ -11,6 +11,10 @@ namespace {
 std::atomic<long> g_allocations{0};
 }
 
+// These replacements pair malloc/aligned_alloc with free by design; GCC cannot see that the
+// operator new it pairs them with is this file's own.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t size) {
   ++g_allocations;
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;

@@ -32,14 +32,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     const int n = dof(b.mean);
     CovOf<State> F(n, n);
     const State x = propagate_with_jacobian(model, b.mean, dt, F);
-    const CovOf<State> PFt = b.cov * F.transpose();
-    CovOf<State> P = F * PFt + model.Q(dt);
-    symmetrize(P);
-    if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;
-    if (C_prev_next) *C_prev_next = PFt;
-    b.mean = x;
-    b.cov = P;
-    return Status::Accepted;
+    return commit_jacobian_prediction(b, x, F, model.Q(dt), C_prev_next);
   }
 
   template <class Hm>

@@ -24,15 +24,7 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
   Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     decltype(auto) F = model.F(dt);  // a reference when the model stores F
-    const CovOf<State> PFt = b.cov * F.transpose();
-    CovOf<State> P = F * PFt + model.Q(dt);
-    symmetrize(P);
-    const State x = F * b.mean;
-    if (!all_finite(P) || !all_finite(x)) return Status::NumericalFailure;
-    if (C_prev_next) *C_prev_next = PFt;
-    b.mean = x;
-    b.cov = P;
-    return Status::Accepted;
+    return commit_jacobian_prediction(b, State(F * b.mean), F, model.Q(dt), C_prev_next);
   }
 
   template <class Hm>
