@@ -73,7 +73,7 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
   report.S = Mat<M, M>::Zero(m, m);
 
   // Zero-initialised: the commit after the loop reads the last iteration's values.
-  MeasurementMoments<N, M> mo{Vec<M>::Zero(m), Mat<M, M>::Zero(m, m), Mat<N, M>::Zero(n, m)};
+  auto mo = MeasurementMoments<N, M>::zero(n, m);
   Mat<M, M> S(m, m), R_eff(m, m), S_eff = Mat<M, M>::Zero(m, m);
   Eigen::LLT<Mat<M, M>> S_llt(m);
   Mat<N, M> K = Mat<N, M>::Zero(n, m);
@@ -83,8 +83,7 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
 
   for (int it = 0; it < std::max(1, max_iterations); ++it) {
     report.iterations = it + 1;
-    if (!moments_at(point, mo) || !all_finite(mo.z_hat) || !all_finite(mo.Pzz) ||
-        !all_finite(mo.C)) {
+    if (!moments_at(point, mo) || !mo.is_finite()) {
       report.status = Status::NumericalFailure;
       return report;
     }

@@ -82,11 +82,9 @@ template <class Derived, class Belief> class MeasurementUpdates {
     if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) return report;
 
     Eigen::LLT<Mat<M, M>> R_llt(m);
-    MeasurementMoments<N, M> mo{Vec<M>::Zero(m), Mat<M, M>::Zero(m, m),
-                                Mat<N, M>::Zero(dof(belief.mean), m)};
+    auto mo = MeasurementMoments<N, M>::zero(dof(belief.mean), m);
     if (!factor_llt(R, R_llt)) return report;  // R must be positive definite to decorrelate
-    if (!self().measurement_moments(belief, h, belief.mean, mo) || !all_finite(mo.z_hat) ||
-        !all_finite(mo.Pzz) || !all_finite(mo.C)) {
+    if (!self().measurement_moments(belief, h, belief.mean, mo) || !mo.is_finite()) {
       report.status = Status::NumericalFailure;
       return report;
     }
