@@ -44,14 +44,19 @@ uavkf_test(test_battery sim/test_battery.cpp)
 uavkf_test(test_wind sim/test_wind.cpp)
 uavkf_test(test_kalman_ahrs nav/test_kalman_ahrs.cpp)
 uavkf_test(test_ins_ekf nav/test_ins_ekf.cpp)
+uavkf_test(test_fusion_horizon nav/test_fusion_horizon.cpp)
+uavkf_test(test_altitude_kf nav/test_altitude_kf.cpp)
 uavkf_test(test_flight_log_csv io/test_flight_log_csv.cpp)
 # PX4 logs beside the project, in ../shared/data (pyulog's test logs, PX4 ecl's replay CSV);
 # the tests that need them skip without them.
 uavkf_test(test_ulog io/test_ulog.cpp)
 target_compile_definitions(test_ulog PRIVATE UAVKF_PX4_ULOG_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_ulog")
 uavkf_test(test_px4_replay_csv io/test_px4_replay_csv.cpp)
-target_compile_definitions(test_px4_replay_csv PRIVATE
-  UAVKF_PX4_REPLAY_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_replay_optical_flow")
+uavkf_test(test_ins_replay nav/test_ins_replay.cpp)
+foreach(t test_px4_replay_csv test_ins_replay test_altitude_kf)
+  target_compile_definitions(${t} PRIVATE
+    UAVKF_PX4_REPLAY_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_replay_optical_flow")
+endforeach()
 uavkf_test(test_scenario scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
 target_compile_definitions(test_scenario PRIVATE UAVKF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")

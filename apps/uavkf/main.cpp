@@ -74,6 +74,11 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingPath);
   replay_cmd->add_flag("--json", replay_options.json, "Print the results as one JSON object");
+  replay_cmd->add_option("--gnss-outage", replay_options.gnss_outages,
+                         "Cut GNSS out from START s for DURATION s (repeatable): the drift when it returns");
+  bool no_flow = false, no_range = false;
+  replay_cmd->add_flag("--no-flow", no_flow, "Do not fuse optical flow");
+  replay_cmd->add_flag("--no-range", no_range, "Do not fuse the range finder (and no flow, which needs it)");
 
   try {
     app.parse(argc, argv);
@@ -83,6 +88,8 @@ int main(int argc, char** argv) {
   try {
     if (*demo_cmd) return demo(demo_options, json);
     if (*replay_cmd) {
+      replay_options.use_flow = !no_flow && !no_range;
+      replay_options.use_range = !no_range;
       uavkf::app::replay_command(replay_options);
       return kSuccess;
     }

@@ -77,11 +77,50 @@ Agreement agreement(const nav::InsReplayResult& r, const io::Px4Estimate& px4) {
   return a;
 }
 
+// The outage run against the run with every fix, at the fix that ends each outage: how far
+// the dead-reckoned position had drifted (horizontal, m), and the largest drift within it.
+struct OutageDrift {
+  nav::OutageReturn at_return;
+  double drift_at_return_m = NAN, max_drift_m = NAN;
+};
+
+std::vector<OutageDrift> outage_drift(const nav::InsReplayResult& cut, const nav::InsReplayResult& full) {
+  std::vector<OutageDrift> out;
+  for (const nav::OutageReturn& o : cut.outage_returns) {
+    OutageDrift d{o};
+    double worst = 0.0;
+    for (std::size_t k = 0; k < cut.track.size() && k < full.track.size(); ++k) {
+      const double t = cut.track[k].t_s;
+      if (t < o.outage.start_s || t > (std::isfinite(o.fix_s) ? o.fix_s : o.outage.end_s)) continue;
+      const double e = (cut.track[k].p_n - full.track[k].p_n).head<2>().norm();
+      worst = std::max(worst, e);
+      d.drift_at_return_m = e;  // the last one before the fix is fused
+    }
+    d.max_drift_m = worst;
+    out.push_back(d);
+  }
+  return out;
+}
+
 }  // namespace
 
 void replay_command(const ReplayOptions& options) {
   const Loaded l = load(options.log);
-  const nav::InsReplayResult r = nav::replay_ins(l.log);
+  nav::InsReplayOptions ro;
+  ro.use_flow = options.use_flow;
+  ro.use_range = options.use_range;
+  for (const auto& [start, duration] : options.gnss_outages) {
+    if (!(duration > 0.0) || !std::isfinite(start))
+      throw std::invalid_argument(fmt::format("--gnss-outage {} {}: the duration must be > 0 s", start, duration));
+    ro.gnss_outages.push_back({start, start + duration});
+  }
+  const nav::InsReplayResult r = nav::replay_ins(l.log, ro);
+  std::vector<OutageDrift> drift;
+  if (!ro.gnss_outages.empty()) {
+    nav::InsReplayOptions full = ro;
+    full.gnss_outages.clear();
+    drift = outage_drift(r, nav::replay_ins(l.log, full));
+  }
   const Agreement a = agreement(r, l.estimate);
   const double duration = l.log.imu.back().t_s - l.log.imu.front().t_s;
   if (options.json) {  // NaN (nothing to report) is written as null
@@ -101,6 +140,13 @@ void replay_command(const ReplayOptions& options) {
                                 {"test_ratio_max", (s.test_ratio_max())},
                                 {"fraction_test_ratio_below_1", (s.fraction_test_ratio_below_1())}};
     }
+    for (const OutageDrift& d : drift)
+      j["gnss_outages"].push_back({{"start_s", d.at_return.outage.start_s},
+                                   {"end_s", d.at_return.outage.end_s},
+                                   {"first_fix_after_s", d.at_return.fix_s},
+                                   {"horizontal_innovation_at_return_m", d.at_return.horizontal_innovation_m},
+                                   {"drift_at_return_m", d.drift_at_return_m},
+                                   {"max_drift_m", d.max_drift_m}});
     j["px4_agreement"] = {{"attitude_rms_deg", a.attitude_deg},
                           {"attitude_samples", a.attitude_samples},
                           {"velocity_rms_mps", a.velocity_mps},
@@ -120,13 +166,19 @@ void replay_command(const ReplayOptions& options) {
                s.rejected, num(s.innovation_rms(), "{:.3f}"), num(s.normalised_innovation_rms(), "{:.3f}"),
                num(s.test_ratio_median(), "{:.3f}"), num(100.0 * s.fraction_test_ratio_below_1(), "{:.1f}%"));
   }
+  for (const OutageDrift& d : drift)
+    fmt::print("\n  GNSS cut out {:.1f}-{:.1f} s: first fix after it at {} s, {} m from the estimate; drift from the\n"
+               "  replay with every fix {} m when it returns ({} m at most)\n",
+               d.at_return.outage.start_s, d.at_return.outage.end_s, num(d.at_return.fix_s, "{:.1f}"),
+               num(d.at_return.horizontal_innovation_m, "{:.2f}"), num(d.drift_at_return_m, "{:.2f}"),
+               num(d.max_drift_m, "{:.2f}"));
   if (a.attitude_samples || a.velocity_samples)
     fmt::print("\n  against PX4's onboard estimate: attitude {} deg RMS ({} samples), velocity {} m/s RMS ({} samples)\n",
                num(a.attitude_deg, "{:.2f}"), a.attitude_samples, num(a.velocity_mps, "{:.3f}"), a.velocity_samples);
   else
     fmt::print("\n  the log has no onboard estimate to compare with\n");
-  fmt::print("  (innovation RMS in m, m/s, m; normalised RMS is 1 for a consistent filter; mag: heading updates,\n"
-             "   counted only; no magnetic-disturbance logic in the INS yet)\n");
+  fmt::print("  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
+             "   RMS is 1 for a consistent filter; test ratio = innovation² / (gate² S) per scalar)\n");
 }
 
 }  // namespace uavkf::app

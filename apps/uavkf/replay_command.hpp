@@ -1,14 +1,19 @@
 #pragma once
 // `uavkf replay LOG [--json]`: the INS over a real log — a PX4 ULog file or the PX4 replay
 // CSV directory — with per-sensor innovation statistics and, where the log has PX4's own
-// estimate, the agreement with it.
+// estimate, the agreement with it. GNSS outages can be cut into the log: the drift when the
+// fixes return is measured against the same replay with every fix.
 #include <filesystem>
+#include <utility>
+#include <vector>
 
 namespace uavkf::app {
 
 struct ReplayOptions {
   std::filesystem::path log;
   bool json = false;
+  bool use_flow = true, use_range = true;
+  std::vector<std::pair<double, double>> gnss_outages;  ///< (start s, duration s)
 };
 
 /// Throws io::FormatError for unreadable logs, std::invalid_argument for logs without an IMU.

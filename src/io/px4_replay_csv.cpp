@@ -125,7 +125,7 @@ void flow(const Table& t, FlightLog& log) {
     const double* r = t.row(k);
     const double dt = seconds(r[0] - t.row(k - 1)[0]);
     log.flow.push_back({.t_s = seconds(r[0]), .t_received_s = seconds(r[0]), .dt_s = dt,
-                        .flow_rad = Vec<2>{r[2], r[3]} * dt,
+                        .flow_rad = (2.0 * Vec<2>{r[4], r[5]} - Vec<2>{r[2], r[3]}) * dt,  // see the header
                         .gyro_rad = {r[4] * dt, r[5] * dt, kNaN}, .quality = r[1]});
   }
 }

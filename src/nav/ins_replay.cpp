@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 
 namespace uavkf::nav {
@@ -33,16 +34,26 @@ struct ZeroHorizontalVelocity {
   }
 };
 
-template <int M> void record(InnovationStats& s, const UpdateReport<M>& r) {
+template <int M> void record(InnovationStats& s, const AidingReport<M>& r) {
   ++s.samples;
-  if (r.status == Status::GatedOut) ++s.rejected;
-  if (r.status != Status::Accepted && r.status != Status::GatedOut) return;
   if (r.status == Status::Accepted) ++s.accepted;
-  if (std::isfinite(r.test_ratio)) s.test_ratios.push_back(r.test_ratio);
-  for (int i = 0; i < r.innovation.size(); ++i) {
+  if (r.status == Status::GatedOut) ++s.rejected;
+  for (int i = 0; i < M; ++i) {
+    if (r.row_status[i] != Status::Accepted && r.row_status[i] != Status::GatedOut) continue;
+    if (!(r.innovation_sigma(i) > 0.0)) continue;  // the range finder's ground reference: no innovation
+    if (std::isfinite(r.test_ratio(i))) s.test_ratios.push_back(r.test_ratio(i));
     s.innovation_sq.push_back(r.innovation(i) * r.innovation(i));
-    s.normalised_sq.push_back(r.innovation(i) * r.innovation(i) / r.S(i, i));
+    s.normalised_sq.push_back(r.innovation(i) * r.innovation(i) / (r.innovation_sigma(i) * r.innovation_sigma(i)));
   }
+}
+
+bool in_outage(const std::vector<TimeWindow>& outages, double t) {
+  return std::any_of(outages.begin(), outages.end(), [&](const TimeWindow& w) { return t >= w.start_s && t < w.end_s; });
+}
+
+// Fuses every sample of `stream` valid up to t through `fuse`, in order.
+template <class Sample, class Fuse> void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
+  for (; next < stream.size() && stream[next].t_s <= t + 1e-9; ++next) fuse(stream[next]);
 }
 
 }  // namespace
@@ -59,47 +70,81 @@ double InnovationStats::fraction_test_ratio_below_1() const {
 double InnovationStats::normalised_innovation_rms() const { return rms(normalised_sq); }
 double InnovationStats::innovation_rms() const { return rms(innovation_sq); }
 
+const InnovationStats* InsReplayResult::find(const std::string& sensor) const {
+  for (const InnovationStats& s : sensors)
+    if (s.sensor == sensor) return &s;
+  return nullptr;
+}
+
 InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
   if (log.imu.empty()) throw std::invalid_argument("replay: the log has no IMU samples");
   InsReplayResult result;
-  for (const char* name : {"gnss position", "gnss velocity", "baro", "mag"}) {
+  for (const char* name : {"gnss position", "gnss velocity", "baro", "mag", "range", "flow", "uwb", "zero velocity"}) {
     result.sensors.emplace_back();
     result.sensors.back().sensor = name;
   }
   InnovationStats &gnss_pos = result.sensors[0], &gnss_vel = result.sensors[1], &baro = result.sensors[2],
-                  &mag = result.sensors[3];
+                  &mag = result.sensors[3], &range = result.sensors[4], &flow = result.sensors[5],
+                  &uwb = result.sensors[6], &zupt = result.sensors[7];
+  for (const TimeWindow& w : o.gnss_outages) result.outage_returns.push_back({w});
   InsEkf ins(o.ins);
-  const Vec<3>* mag0 = log.mag.empty() ? nullptr : &log.mag.front().field_b_gauss;
+  const Vec<3>* mag0 = log.mag.empty() || !o.use_mag ? nullptr : &log.mag.front().field_b_gauss;
   // Unknown position until a fix: the origin with a wide σ; the barometer's first reading is
   // its bias (its height is relative to wherever it was zeroed).
   const double baro0 = log.baro.empty() ? 0.0 : log.baro.front().altitude_m;
   if (ins.initialise(log.imu.front(), mag0, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted)
     throw std::invalid_argument("replay: the first IMU sample cannot level the filter");
   const Mat<2, 2> R_unaided = Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
-  std::size_t g = 0, b = 0, m = 0;
-  double last_fix_s = -1e300;
+  RestDetector rest(o.rest);
+  std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
+  double last_horizontal_aiding_s = -1e300;
+  std::optional<RangeSample> last_range;
   result.track.reserve(log.imu.size());
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
     if (ins.predict(s) != Status::Accepted) continue;
-    for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g) {
-      const GnssSample& fix = log.gnss[g];
-      if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) continue;
+    fuse_until(log.gnss, g, s.t_s, [&](const GnssSample& fix) {
+      if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return;
+      if (in_outage(o.gnss_outages, fix.t_s)) return;
       if (result.first_gnss_fix_s < 0.0) {  // the first fix sets the position
         result.first_gnss_fix_s = fix.t_s;
         ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m);
       }
+      for (OutageReturn& r : result.outage_returns)
+        if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
+          r.fix_s = fix.t_s;
+          r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.get<kPos>()).head<2>().norm();
+        }
       const InsEkf::GnssReport r = ins.fuse_gnss(fix);
       record(gnss_pos, r.position);
       record(gnss_vel, r.velocity);
-      last_fix_s = fix.t_s;
+      if (r.velocity.status == Status::Accepted) last_horizontal_aiding_s = fix.t_s;
+    });
+    fuse_until(log.baro, b, s.t_s, [&](const BaroSample& x) { record(baro, ins.fuse_baro(x)); });
+    if (o.use_mag) fuse_until(log.mag, m, s.t_s, [&](const MagSample& x) { record(mag, ins.fuse_mag(x)); });
+    if (o.use_range) fuse_until(log.range, rg, s.t_s, [&](const RangeSample& x) {
+      last_range = x;
+      const AidingReport<1> r = ins.fuse_range(x);
+      if (r.status != Status::OutsideValidity) record(range, r);
+    });
+    if (o.use_flow) fuse_until(log.flow, f, s.t_s, [&](const FlowSample& x) {
+      const AidingReport<2> r = ins.fuse_flow(x);
+      if (r.status == Status::OutsideValidity) return;
+      record(flow, r);
+      if (r.status == Status::Accepted) last_horizontal_aiding_s = x.t_s;
+    });
+    fuse_until(log.uwb, u, s.t_s, [&](const UwbSample& x) {
+      const auto a = std::find_if(log.uwb_anchors.begin(), log.uwb_anchors.end(),
+                                  [&](const UwbAnchor& anchor) { return anchor.id == x.anchor; });
+      if (a != log.uwb_anchors.end()) record(uwb, ins.fuse_uwb(x, a->p_n));
+    });
+    const bool still = rest.update(Vec<3>(s.delta_angle_rad / s.dt_s), Vec<3>(s.delta_velocity_mps / s.dt_s), s.dt_s);
+    const bool on_ground = last_range && s.t_s - last_range->t_s < 0.5 && last_range->range_m < o.on_ground_range_m;
+    if (o.zero_velocity_at_rest && still && on_ground) {
+      record(zupt, ins.fuse_zero_velocity());
+      last_horizontal_aiding_s = s.t_s;
     }
-    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) record(baro, ins.fuse_baro(log.baro[b]));
-    for (; m < log.mag.size() && log.mag[m].t_s <= s.t_s + 1e-9; ++m) {
-      ++mag.samples;
-      if (ins.fuse_mag(log.mag[m]) == Status::Accepted) ++mag.accepted;
-    }
-    if (s.t_s - last_fix_s > o.unaided_after_s) ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
+    if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s) ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
     const InsState& x = ins.belief().mean;
     result.track.push_back({s.t_s, x.get<kPos>(), x.get<kVel>(), x.get<kAtt>()});
   }

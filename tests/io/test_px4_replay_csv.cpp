@@ -76,7 +76,8 @@ TEST(Px4ReplayCsv, RealFlightStreamsRatesAndUnits) {
   ASSERT_EQ(log.flow.size(), 2618u);  // the first row only starts the intervals
   EXPECT_NEAR(rate_hz(log.flow), 9.6, 0.1);
   EXPECT_NEAR(log.flow[0].dt_s, 0.104636, 1e-9);
-  EXPECT_NEAR(log.flow[0].flow_rad.x(), 0.5239542626 * 0.104636, 1e-12);
+  // The line-of-sight part turned round into PX4's current convention (the reader's header).
+  EXPECT_NEAR(log.flow[0].flow_rad.x(), (2.0 * -0.2286872196 - 0.5239542626) * 0.104636, 1e-12);
   EXPECT_TRUE(std::isnan(log.flow[0].gyro_rad.z()));
   EXPECT_NEAR(log.flow[0].quality, 0.5215686275, 1e-12);
 

@@ -10,6 +10,8 @@ enum class Status : std::uint8_t {
   GatedOut,          ///< the correction policy rejected the measurement; belief unchanged
   InvalidInput,      ///< NaN/Inf, wrong size or a negative time step; belief unchanged
   NumericalFailure,  ///< a factorisation failed or a result was not finite; belief unchanged
+  OutsideValidity,   ///< a valid sample outside where its model holds (a range beyond the
+                     ///< sensor's limits, too much tilt, no ground reference); belief unchanged
 };
 
 constexpr std::string_view to_string(Status s) {
@@ -18,6 +20,7 @@ constexpr std::string_view to_string(Status s) {
     case Status::GatedOut: return "gated out";
     case Status::InvalidInput: return "invalid input";
     case Status::NumericalFailure: return "numerical failure";
+    case Status::OutsideValidity: return "outside validity";
   }
   return "unknown";
 }

@@ -17,13 +17,17 @@
 //   baro   altitude_m = height
 //   gnss   p_n = pos_ned, v_n = vel_ned; accuracies pos_error, hgt_error, spd_error
 //   mag    field_ga
-//   flow   flow_rad = (flowX, flowY) · dt_s and gyro_rad = (bodyX, bodyY) · dt_s, dt_s the time
+//   flow   gyro_rad = (bodyX, bodyY) · dt_s, flow_rad = (2 body − flow) · dt_s, dt_s the time
 //          since the previous flow row (the first row only starts the intervals); gyro_rad.z
-//          is NaN (not recorded); quality = qual
+//          is NaN (not recorded); quality = qual. The set's line-of-sight rate (flow − body)
+//          has the opposite sign of PX4's current convention, which the FlightLog's
+//          FlowSample uses; its gyro has the IMU's sign (bodyX/Y against the IMU: slope
+//          0.95/0.96, correlation 0.91/0.96). So the reader turns the line-of-sight part
+//          round: flow_rad − gyro_rad = (body − flow) · dt_s. Measured in the INS replay:
+//          flow innovation RMS 0.077 rad/s this way, 0.42 as logged, 0.24 with only the flow
+//          negated (tests/nav/test_ins_replay.cpp).
 //   range  range_m = dist
-// Values are as logged; nothing is corrected. Facts of this flight (measured, data README):
-//   - flow: a fit is far better with the flow negated: its sign looks opposite to PX4's
-//     current convention, which the FlightLog's FlowSample uses.
+// Values are as logged but for the flow's convention. Facts of this flight (measured, data README):
 //   - gnss: the first non-zero position is at 202.5 s; rows before it hold zeros and
 //     placeholder accuracies (pos_error 4294970 m). The horizontal accuracy is never better
 //     than 5.6 m; the height swings by over 40 m while the barometer moves by less than 4 m:

@@ -1,26 +1,37 @@
 #pragma once
-// Error-state INS/GNSS EKF: position, velocity, attitude, gyro and accelerometer biases and a
+// Error-state INS: position, velocity, attitude, gyro and accelerometer biases and a
 // barometer bias (nav/ins_models.hpp), propagated by the IMU's delta angles and velocities,
-// corrected by GNSS position and velocity (lever arm), barometric height and magnetometer
-// heading (the Schmidt heading-only update of the AHRS). Each correction is gated (χ²; the
-// test ratio is recorded in its UpdateReport) with the gate's lock-out recovery, so a
-// receiver that comes back after an outage is accepted again.
+// corrected by GNSS position and velocity (lever arm), barometric height, magnetometer
+// heading (the Schmidt heading-only update of the AHRS), range finder, optical flow, UWB
+// ranges and zero velocity at rest (nav/ins_aiding_models.hpp). The filter is a strategy:
+// InsEkf (error-state EKF, analytic Jacobians) and InsUkf (UKF on the same manifold models).
 //
-// This slice fuses every aiding sample at the IMU sample that follows its time of validity
-// (offline order by t_s); the fusion time horizon for real-time latency is built on top.
+// Every aiding sample is fused as sequential scalars (PX4 EKF2's per-axis fusion), each row
+// through its sensor's gate in σ (EKF2's *_GATE parameters) with the gate's lock-out
+// recovery, so a receiver that comes back after an outage is accepted again; every row's
+// innovation, predicted σ and test ratio come back in an AidingReport.
+//
+// Samples are fused in the order they are given, at the current state: offline by validity
+// time, or at the delayed horizon of nav/fusion_horizon.hpp in real time.
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 
 #include "uavkf/filters/ekf.hpp"
 #include "uavkf/filters/robust/chi_square_gate.hpp"
+#include "uavkf/filters/ukf.hpp"
 #include "uavkf/io/flight_log.hpp"
 #include "uavkf/nav/attitude_models.hpp"
+#include "uavkf/nav/ins_aiding_models.hpp"
 #include "uavkf/nav/ins_models.hpp"
 
 namespace uavkf::nav {
 
 /// Units in the names. The IMU defaults are the simulator's MEMS IMU (sim::mems_imu) with
-/// margin for its scale-factor and misalignment errors, which the filter does not model.
+/// margin for its scale-factor and misalignment errors, which the filter does not model;
+/// the aiding defaults are PX4 EKF2's (EKF2_RNG_NOISE, EKF2_OF_N_MIN/MAX, the *_GATE values).
 struct InsParams {
   double gyro_noise_density = 3e-4;        ///< rad/s/√Hz
   double accel_noise_density = 5e-3;       ///< m/s²/√Hz
@@ -38,25 +49,88 @@ struct InsParams {
   double declination_rad = 0.0;
   Vec<3> gnss_lever_arm_b = Vec<3>::Zero();
   bool gnss_height = true;                 ///< false: the barometer alone is the height reference (PX4's default)
-  double gate_probability = 0.9999;        ///< χ² quantile of every sensor's gate
+  double gnss_accuracy_scale = 1.0;        ///< R = (scale · reported accuracy)², the starting scale if adaptive
+  /// Learn the scale from the innovations (AccuracyScale): receivers often report
+  /// accuracies several times their real error, which makes the filter overly cautious.
+  bool gnss_accuracy_adaptive = false;
+  double gnss_accuracy_adaptive_rows = 100.0;  ///< averaging length, scalar rows
+  double gnss_accuracy_scale_min = 0.1;
+  double range_noise_sigma_m = 0.1;
+  double range_noise_per_m = 0.05;         ///< σ grows with the range (EKF2_RNG_SFE)
+  double range_min_m = 0.1, range_max_m = 30.0;
+  double range_max_tilt_rad = 0.7;
+  double flow_noise_min_radps = 0.15;      ///< at quality 1
+  double flow_noise_max_radps = 0.5;       ///< at quality 0
+  double flow_min_quality = 0.1;
+  double flow_min_height_m = 0.3;          ///< below it the ground is too close to resolve
+  double flow_max_rate_radps = 2.5;
+  double uwb_noise_sigma_m = 0.1;
+  Vec<3> uwb_lever_arm_b = Vec<3>::Zero();
+  double zero_velocity_sigma_mps = 0.03;
+  // Gates in σ of each scalar innovation.
+  double gnss_position_gate_sigma = 5.0, gnss_velocity_gate_sigma = 5.0, baro_gate_sigma = 5.0,
+         heading_gate_sigma = 3.0, range_gate_sigma = 5.0, flow_gate_sigma = 3.0, uwb_gate_sigma = 5.0;
   double gravity_mps2 = 9.80665;
 };
 
-class InsEkf {
+/// One aiding sample's fusion, row by row (sequential scalars): the status of each row, its
+/// innovation ν in the sensor's unit, its predicted σ = √S and its test ratio ν²/(gate² S).
+/// status: Accepted when a row was fused, GatedOut when all were rejected, InvalidInput /
+/// OutsideValidity when the sample was not used (belief unchanged).
+template <int M> struct AidingReport {
+  Status status = Status::InvalidInput;
+  std::array<Status, M> row_status = filled(Status::InvalidInput);
+  Vec<M> innovation = Vec<M>::Zero();
+  Vec<M> innovation_sigma = Vec<M>::Zero();
+  Vec<M> test_ratio = Vec<M>::Constant(std::numeric_limits<double>::quiet_NaN());
+
+ private:
+  static std::array<Status, M> filled(Status s) {
+    std::array<Status, M> a;
+    a.fill(s);
+    return a;
+  }
+};
+
+/// Covariance matching of one scale s on a receiver's reported accuracy σ (the innovation
+/// form of Mehra 1970: E[ν²] = Pzz + s²σ²): s² is the running mean of (ν² − Pzz)/σ² over
+/// about `rows` scalar innovations, clamped to [s_min², 1] — the reported accuracy is taken
+/// as an upper bound, so a wrong P can make the filter no more confident than s_min allows.
+class AccuracyScale {
+ public:
+  AccuracyScale(double initial, double rows, double min) : s2_(initial * initial), rows_(rows), min_(min) {}
+  void learn(double nu, double pzz, double sigma_reported) {
+    if (!std::isfinite(nu) || !(sigma_reported > 0.0) || !std::isfinite(pzz)) return;
+    const double sample = std::clamp((nu * nu - pzz) / (sigma_reported * sigma_reported), min_ * min_, 1.0);
+    s2_ += (sample - s2_) / rows_;
+  }
+  double value() const { return std::sqrt(s2_); }
+
+ private:
+  double s2_, rows_, min_;
+};
+
+template <class Filter> class InsFilter {
  public:
   using Belief = Gaussian<InsState>;
 
-  explicit InsEkf(InsParams p = {})
+  explicit InsFilter(InsParams p = {})
       : p_(p),
-        ekf_(InsMechanisation{.gravity_mps2 = p.gravity_mps2,
-                              .gyro_noise_density = p.gyro_noise_density,
-                              .accel_noise_density = p.accel_noise_density,
-                              .gyro_bias_random_walk = p.gyro_bias_random_walk,
-                              .accel_bias_random_walk = p.accel_bias_random_walk,
-                              .baro_bias_random_walk = p.baro_bias_random_walk}),
-        gnss_pos_gate_(GateOptions{.probability = p.gate_probability}),
-        gnss_vel_gate_(GateOptions{.probability = p.gate_probability}),
-        baro_gate_(GateOptions{.probability = p.gate_probability}) {}
+        filter_(InsMechanisation{.gravity_mps2 = p.gravity_mps2,
+                                 .gyro_noise_density = p.gyro_noise_density,
+                                 .accel_noise_density = p.accel_noise_density,
+                                 .gyro_bias_random_walk = p.gyro_bias_random_walk,
+                                 .accel_bias_random_walk = p.accel_bias_random_walk,
+                                 .baro_bias_random_walk = p.baro_bias_random_walk}),
+        gnss_pos_gate_(gate_in_sigma(p.gnss_position_gate_sigma)),
+        gnss_vel_gate_(gate_in_sigma(p.gnss_velocity_gate_sigma)),
+        baro_gate_(gate_in_sigma(p.baro_gate_sigma)),
+        heading_gate_(gate_in_sigma(p.heading_gate_sigma)),
+        range_gate_(gate_in_sigma(p.range_gate_sigma)),
+        flow_gate_(gate_in_sigma(p.flow_gate_sigma)),
+        uwb_gate_(gate_in_sigma(p.uwb_gate_sigma)),
+        gnss_position_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min),
+        gnss_velocity_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min) {}
 
   /// Levelling on one (still) IMU sample and heading on a magnetometer sample (TRIAD),
   /// position p_n with σ position_sigma_m (a first fix, or the origin with a large σ), and
@@ -66,20 +140,31 @@ class InsEkf {
     if (!(imu.dt_s > 0.0)) return Status::InvalidInput;
     const std::optional<Eigen::Quaterniond> q =
         attitude_from_accel_mag(Vec<3>(imu.delta_velocity_mps / imu.dt_s), mag_b, p_.declination_rad);
-    if (!q || !p_n.allFinite() || !(position_sigma_m > 0.0)) return Status::InvalidInput;
-    if (!std::isfinite(baro_bias_m)) return Status::InvalidInput;
-    b_.mean = InsState(p_n, Vec<3>::Zero(), *q, Vec<3>::Zero(), Vec<3>::Zero(), Vec<1>(baro_bias_m));
+    if (!q) return Status::InvalidInput;
+    const double heading = mag_b ? p_.initial_heading_sigma_rad : std::numbers::pi;
+    return initialise(*q, heading, p_n, position_sigma_m, baro_bias_m, imu.delta_angle_rad / imu.dt_s);
+  }
+
+  /// Initialisation at a given attitude with its heading σ (in-flight alignment: a heading
+  /// from elsewhere, or none with σ = π), tilt σ from the parameters.
+  Status initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad, const Vec<3>& p_n,
+                    double position_sigma_m, double baro_bias_m = 0.0, const Vec<3>& omega_b = Vec<3>::Zero()) {
+    if (!q_nb.coeffs().allFinite() || !p_n.allFinite() || !(position_sigma_m > 0.0) ||
+        !(heading_sigma_rad > 0.0) || !std::isfinite(baro_bias_m) || !omega_b.allFinite())
+      return Status::InvalidInput;
+    b_.mean = InsState(p_n, Vec<3>::Zero(), q_nb.normalized(), Vec<3>::Zero(), Vec<3>::Zero(), Vec<1>(baro_bias_m));
     b_.cov.setZero();
     b_.cov.block<3, 3>(kPosIdx, kPosIdx).diagonal().setConstant(position_sigma_m * position_sigma_m);
     b_.cov.block<3, 3>(kVelIdx, kVelIdx).diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
     const double tilt = p_.initial_tilt_sigma_rad * p_.initial_tilt_sigma_rad;
-    const double heading = mag_b ? p_.initial_heading_sigma_rad : std::numbers::pi;
-    const Vec<3> down_b = q->conjugate() * Vec<3>::UnitZ();
-    b_.cov.block<3, 3>(kAttIdx, kAttIdx) = tilt * Mat<3, 3>::Identity() + (heading * heading - tilt) * down_b * down_b.transpose();
+    const Vec<3> down_b = q_nb.conjugate() * Vec<3>::UnitZ();
+    b_.cov.block<3, 3>(kAttIdx, kAttIdx) =
+        tilt * Mat<3, 3>::Identity() + (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
     b_.cov.block<3, 3>(kBgIdx, kBgIdx).diagonal().setConstant(p_.initial_gyro_bias_sigma_radps * p_.initial_gyro_bias_sigma_radps);
     b_.cov.block<3, 3>(kBaIdx, kBaIdx).diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 * p_.initial_accel_bias_sigma_mps2);
     b_.cov(kBbIdx, kBbIdx) = p_.initial_baro_bias_sigma_m * p_.initial_baro_bias_sigma_m;
-    omega_b_ = imu.delta_angle_rad / imu.dt_s;
+    omega_b_ = omega_b;
+    ground_down_m_.reset();
     initialised_ = true;
     return Status::Accepted;
   }
@@ -89,48 +174,134 @@ class InsEkf {
     if (!initialised_) return Status::InvalidInput;
     if (!(imu.dt_s > 0.0) || !imu.delta_angle_rad.allFinite() || !imu.delta_velocity_mps.allFinite())
       return Status::InvalidInput;
-    ekf_.model.delta_angle = imu.delta_angle_rad;
-    ekf_.model.delta_velocity = imu.delta_velocity_mps;
-    const Status s = ekf_.predict(b_, imu.dt_s);
+    filter_.model.delta_angle = imu.delta_angle_rad;
+    filter_.model.delta_velocity = imu.delta_velocity_mps;
+    const Status s = filter_.predict(b_, imu.dt_s);
     if (s == Status::Accepted) omega_b_ = imu.delta_angle_rad / imu.dt_s - b_.mean.get<kGyroBias>();
     return s;
   }
 
   struct GnssReport {
-    UpdateReport<3> position;
-    UpdateReport<3> velocity;
+    AidingReport<3> position;  ///< 2 rows (north, east) without GNSS height
+    AidingReport<3> velocity;
   };
 
-  /// GNSS position and velocity, R from the receiver's accuracy fields.
+  /// GNSS position and velocity, σ from the receiver's accuracy fields.
   GnssReport fuse_gnss(const GnssSample& g) {
     GnssReport r;
-    if (!initialised_) return r;
-    // Without GNSS height the vertical variance is so large the fix carries no height.
-    const double v_var = p_.gnss_height ? g.vertical_accuracy_m * g.vertical_accuracy_m : 1e8;
-    const Vec<3> pos_var(g.horizontal_accuracy_m * g.horizontal_accuracy_m,
-                         g.horizontal_accuracy_m * g.horizontal_accuracy_m, v_var);
-    r.position = ekf_.update(b_, GnssPosition{p_.gnss_lever_arm_b}, g.p_n, Mat<3, 3>(pos_var.asDiagonal()),
-                             gnss_pos_gate_);
-    const double s2 = g.speed_accuracy_mps * g.speed_accuracy_mps;
-    r.velocity = ekf_.update(b_, GnssVelocity{p_.gnss_lever_arm_b, omega_b_}, g.v_n,
-                             Mat<3, 3>(Mat<3, 3>::Identity() * s2), gnss_vel_gate_);
+    const double h = gnss_position_scale_.value() * g.horizontal_accuracy_m;
+    const double v = gnss_position_scale_.value() * g.vertical_accuracy_m;
+    const double s = gnss_velocity_scale_.value() * g.speed_accuracy_mps;
+    const GnssPosition position{p_.gnss_lever_arm_b};
+    if (p_.gnss_height) {
+      r.position = fuse_rows(position, g.p_n, Vec<3>(h, h, v), gnss_pos_gate_);
+    } else {
+      const AidingReport<2> horizontal = fuse_rows(LeadingRows<GnssPosition, 2>{position}, Vec<2>(g.p_n.head<2>()),
+                                                   Vec<2>(h, h), gnss_pos_gate_);
+      r.position.status = horizontal.status;
+      for (int i = 0; i < 2; ++i) r.position.row_status[i] = horizontal.row_status[i];
+      r.position.innovation.template head<2>() = horizontal.innovation;
+      r.position.innovation_sigma.template head<2>() = horizontal.innovation_sigma;
+      r.position.test_ratio.template head<2>() = horizontal.test_ratio;
+      r.position.row_status[2] = Status::OutsideValidity;  // the height is not used
+    }
+    r.velocity = fuse_rows(GnssVelocity{p_.gnss_lever_arm_b, omega_b_}, g.v_n, Vec<3>::Constant(s), gnss_vel_gate_);
+    if (p_.gnss_accuracy_adaptive) {
+      const Vec<3> position_sigma(g.horizontal_accuracy_m, g.horizontal_accuracy_m, g.vertical_accuracy_m);
+      learn_scale(gnss_position_scale_, r.position, position_sigma);
+      learn_scale(gnss_velocity_scale_, r.velocity, Vec<3>::Constant(g.speed_accuracy_mps));
+    }
     return r;
   }
 
-  UpdateReport<1> fuse_baro(const BaroSample& s) {
-    if (!initialised_) return {};
-    return ekf_.update(b_, BaroHeight{}, Vec<1>(s.altitude_m),
-                       Mat<1, 1>::Constant(p_.baro_noise_sigma_m * p_.baro_noise_sigma_m), baro_gate_);
+  AidingReport<1> fuse_baro(const BaroSample& s) {
+    return fuse_rows(BaroHeight{}, Vec<1>(s.altitude_m), Vec<1>(p_.baro_noise_sigma_m), baro_gate_);
   }
 
-  /// Heading from the magnetometer (no disturbance logic here: see KalmanAhrs for it).
-  Status fuse_mag(const MagSample& m) {
-    if (!initialised_ || !m.field_b_gauss.allFinite()) return Status::InvalidInput;
-    return update_heading<kAtt, kGyroBias>(b_, observe_heading(b_.mean.get<kAtt>(), m.field_b_gauss, p_.declination_rad),
-                                p_.heading_sigma_rad * p_.heading_sigma_rad)
-               ? Status::Accepted
-               : Status::NumericalFailure;
+  /// Heading from the magnetometer (no disturbance logic here: see KalmanAhrs for it),
+  /// gated like the other sensors. OutsideValidity for a vertical field (no heading).
+  AidingReport<1> fuse_mag(const MagSample& m) {
+    AidingReport<1> r;
+    if (!initialised_ || !m.field_b_gauss.allFinite()) return r;
+    const HeadingObservation o = observe_heading(b_.mean.get<kAtt>(), m.field_b_gauss, p_.declination_rad);
+    if (!std::isfinite(o.innovation)) {
+      r.status = r.row_status[0] = Status::OutsideValidity;
+      return r;
+    }
+    const double var = p_.heading_sigma_rad * p_.heading_sigma_rad;
+    const Mat<1, 1> pzz{(o.J * b_.cov.block<3, 3>(kAttIdx, kAttIdx) * o.J.transpose())(0, 0)};
+    const Mat<1, 1> R{var};
+    Mat<1, 1> r_eff = R;
+    const Vec<1> nu{o.innovation};
+    const double S = pzz(0, 0) + var;
+    const Decision d = heading_gate_(Innovation<1>{nu, pzz, R, nu(0) * nu(0) / S, 0}, r_eff);
+    r.innovation(0) = nu(0);
+    r.innovation_sigma(0) = std::sqrt(S);
+    r.test_ratio(0) = d.test_ratio;
+    if (!d.accept)
+      r.status = Status::GatedOut;
+    else
+      r.status = update_heading<kAtt, kGyroBias>(b_, o, var) ? Status::Accepted : Status::NumericalFailure;
+    r.row_status[0] = r.status;
+    return r;
   }
+
+  /// Range finder along z_b to a flat ground. The first usable reading places the ground
+  /// plane under the current estimate (down = p_z + r cos tilt), the later ones observe the
+  /// height above it. OutsideValidity beyond the range limits or the tilt limit.
+  AidingReport<1> fuse_range(const RangeSample& s) {
+    AidingReport<1> r;
+    if (!initialised_ || !std::isfinite(s.range_m)) return r;
+    const double c = TiltCosine(b_.mean.get<kAtt>().toRotationMatrix()).value;
+    if (!(s.range_m >= p_.range_min_m && s.range_m <= p_.range_max_m) || c < std::cos(p_.range_max_tilt_rad)) {
+      r.status = r.row_status[0] = Status::OutsideValidity;
+      return r;
+    }
+    if (!ground_down_m_) {
+      ground_down_m_ = b_.mean.get<kPos>().z() + s.range_m * c;
+      r.status = r.row_status[0] = Status::Accepted;
+      return r;
+    }
+    return fuse_rows(RangeToGround{*ground_down_m_}, Vec<1>(s.range_m),
+                     Vec<1>(p_.range_noise_sigma_m + p_.range_noise_per_m * s.range_m), range_gate_);
+  }
+
+  /// Optical flow: the flow less the sensor's own gyro (the IMU's rate when the flow sensor
+  /// has none) is the ground's line-of-sight rate, σ between the noise limits by quality.
+  /// OutsideValidity without a ground plane (no range yet), below flow_min_height_m, at low
+  /// quality or beyond flow_max_rate_radps.
+  AidingReport<2> fuse_flow(const FlowSample& f) {
+    AidingReport<2> r;
+    if (!initialised_ || !(f.dt_s > 0.0) || !f.flow_rad.allFinite() || !std::isfinite(f.quality)) return r;
+    const Vec<2> gyro = f.gyro_rad.head<2>().allFinite() ? Vec<2>(f.gyro_rad.head<2>() / f.dt_s)
+                                                         : Vec<2>(omega_b_.head<2>());
+    const Vec<2> z = f.flow_rad / f.dt_s - gyro;
+    const double height = ground_down_m_ ? *ground_down_m_ - b_.mean.get<kPos>().z() : 0.0;
+    if (!ground_down_m_ || height < p_.flow_min_height_m || f.quality < p_.flow_min_quality ||
+        z.norm() > p_.flow_max_rate_radps) {
+      r.status = r.row_status[0] = r.row_status[1] = Status::OutsideValidity;
+      return r;
+    }
+    const double q = std::min(1.0, f.quality);
+    const double sigma = p_.flow_noise_max_radps - (p_.flow_noise_max_radps - p_.flow_noise_min_radps) * q;
+    return fuse_rows(OpticalFlowRate{*ground_down_m_}, z, Vec<2>::Constant(sigma), flow_gate_);
+  }
+
+  /// A UWB range to the anchor at anchor_n.
+  AidingReport<1> fuse_uwb(const UwbSample& s, const Vec<3>& anchor_n) {
+    if (!anchor_n.allFinite()) return {};
+    return fuse_rows(UwbRange{anchor_n, p_.uwb_lever_arm_b}, Vec<1>(s.range_m), Vec<1>(p_.uwb_noise_sigma_m), uwb_gate_);
+  }
+
+  /// Zero velocity (the vehicle at rest, e.g. nav/rest_detector.hpp), ungated.
+  AidingReport<3> fuse_zero_velocity() {
+    Standard none;
+    return fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(p_.zero_velocity_sigma_mps), none);
+  }
+
+  /// The scales on the receiver's position and speed accuracies (1 unless adaptive).
+  double gnss_position_accuracy_scale() const { return gnss_position_scale_.value(); }
+  double gnss_velocity_accuracy_scale() const { return gnss_velocity_scale_.value(); }
 
   /// Puts the position at p_n with σ sigma_m, uncorrelated with the rest (a first fix after
   /// an unaided start: the dead-reckoned position carries no information about it).
@@ -144,21 +315,75 @@ class InsEkf {
   /// Any other measurement model on the INS state, ungated (pseudo-measurements).
   template <class Hm> UpdateReport<Hm::kDim> fuse(const Hm& h, const Vec<Hm::kDim>& z, const Mat<Hm::kDim, Hm::kDim>& R) {
     if (!initialised_) return {};
-    return ekf_.update(b_, h, z, R);
+    return filter_.update(b_, h, z, R);
   }
 
   const Belief& belief() const { return b_; }
   bool initialised() const { return initialised_; }
+  /// The bias-corrected body rate of the last IMU sample (rad/s).
+  const Vec<3>& body_rate() const { return omega_b_; }
+  std::optional<double> ground_down_m() const { return ground_down_m_; }
+  const InsParams& params() const { return p_; }
 
  private:
+  static GateOptions gate_in_sigma(double sigma) { return {.probability = gate_probability_in_sigma(sigma)}; }
+
+  // From the rows fused (or gated: an outlier is evidence too, up to the clamp): Pzz = S − R.
+  void learn_scale(AccuracyScale& scale, const AidingReport<3>& r, const Vec<3>& sigma_reported) {
+    const double s = scale.value();
+    for (int i = 0; i < 3; ++i)
+      if (r.row_status[i] == Status::Accepted || r.row_status[i] == Status::GatedOut) {
+        const double R = s * s * sigma_reported(i) * sigma_reported(i);
+        scale.learn(r.innovation(i), r.innovation_sigma(i) * r.innovation_sigma(i) - R, sigma_reported(i));
+      }
+  }
+
+  // Row i of a measurement model, fused as a scalar at the state left by rows 0..i−1.
+  template <class Hm> struct Row {
+    static constexpr int kDim = 1;
+    const Hm& model;
+    int row;
+    Vec<1> operator()(const InsState& x, Mat<1, kInsDof>* H = nullptr) const {
+      Mat<Hm::kDim, kInsDof> full;
+      const Vec<Hm::kDim> z = model(x, H ? &full : nullptr);
+      if (H) *H = full.row(row);
+      return Vec<1>(z(row));
+    }
+  };
+
+  template <class Hm, class Policy>
+  AidingReport<Hm::kDim> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma, Policy& policy) {
+    AidingReport<Hm::kDim> r;
+    if (!initialised_ || !z.allFinite() || !sigma.allFinite() || !(sigma.array() > 0.0).all()) return r;
+    r.status = Status::GatedOut;
+    for (int i = 0; i < Hm::kDim; ++i) {
+      const UpdateReport<1> u = filter_.update(b_, Row<Hm>{h, i}, Vec<1>(z(i)), Mat<1, 1>(sigma(i) * sigma(i)), policy);
+      r.row_status[i] = u.status;
+      r.innovation(i) = u.innovation(0);
+      r.innovation_sigma(i) = std::sqrt(u.S(0, 0));
+      r.test_ratio(i) = u.test_ratio;
+      if (u.status == Status::Accepted) r.status = Status::Accepted;
+      if (u.status == Status::NumericalFailure || u.status == Status::InvalidInput) {
+        r.status = u.status;  // rows before it stay fused
+        return r;
+      }
+    }
+    return r;
+  }
+
   InsParams p_;
-  Ekf<InsMechanisation> ekf_;
-  ChiSquareGate gnss_pos_gate_, gnss_vel_gate_, baro_gate_;
+  Filter filter_;
+  ChiSquareGate gnss_pos_gate_, gnss_vel_gate_, baro_gate_, heading_gate_, range_gate_, flow_gate_, uwb_gate_;
+  AccuracyScale gnss_position_scale_, gnss_velocity_scale_;
   Belief b_{InsState(Vec<3>::Zero(), Vec<3>::Zero(), Eigen::Quaterniond::Identity(), Vec<3>::Zero(),
                      Vec<3>::Zero(), Vec<1>::Zero()),
             Mat<kInsDof, kInsDof>::Identity()};
   Vec<3> omega_b_ = Vec<3>::Zero();
+  std::optional<double> ground_down_m_;
   bool initialised_ = false;
 };
+
+using InsEkf = InsFilter<Ekf<InsMechanisation>>;
+using InsUkf = InsFilter<Ukf<InsMechanisation>>;
 
 }  // namespace uavkf::nav

@@ -4,24 +4,34 @@
 // and every update's innovation and test ratio go into per-sensor statistics — the
 // consistency evidence a real flight gives without truth.
 //
-// Before the first GNSS fix (and in outages longer than `unaided_after_s`) the horizontal
-// velocity is not observed; like PX4 EKF2's fake fusion while unaided, a weak zero-velocity
-// pseudo-measurement (σ = `unaided_velocity_sigma_mps`) keeps it bounded. GNSS fixes with a
-// reported horizontal accuracy worse than `gnss_max_horizontal_accuracy_m` are not used
-// (placeholder values before the first fix).
+// Horizontal velocity is observed by GNSS and optical flow; without either for
+// `unaided_after_s`, like PX4 EKF2's fake fusion while unaided, a weak zero-velocity
+// pseudo-measurement (σ = `unaided_velocity_sigma_mps`) keeps it bounded. At rest on the
+// ground — the IMU's rest detector and a range finder reading below `on_ground_range_m` —
+// the velocity is zero (ZUPT); the IMU alone cannot tell rest from steady straight flight,
+// so a log without a range finder gets no ZUPT. GNSS fixes with a reported horizontal accuracy
+// worse than `gnss_max_horizontal_accuracy_m` are not used (placeholder values before the
+// first fix). GNSS outages can be cut into a log to measure how far the estimate drifts.
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "uavkf/io/flight_log.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/rest_detector.hpp"
 
 namespace uavkf::nav {
+
+/// A time window [start_s, end_s) of the log without GNSS.
+struct TimeWindow {
+  double start_s, end_s;
+};
 
 struct InsReplayOptions {
   /// Real-flight defaults: PX4 EKF2's default noise (EKF2_GYR_NOISE 0.015 rad/s,
   /// EKF2_ACC_NOISE 0.35 m/s² per 250 Hz sample → densities σ·√dt), barometric height (as
-  /// EKF2 by default: real receivers' heights wander), looser baro and heading σ.
+  /// EKF2 by default: real receivers' heights wander), looser baro and heading σ, and the
+  /// receiver's accuracy scale learned from the innovations.
   InsParams ins = [] {
     InsParams p;
     p.gyro_noise_density = 0.015 * std::sqrt(1.0 / 250.0);
@@ -29,11 +39,16 @@ struct InsReplayOptions {
     p.gnss_height = false;
     p.baro_noise_sigma_m = 1.0;
     p.heading_sigma_rad = 0.1;
+    p.gnss_accuracy_adaptive = true;
     return p;
   }();
   double gnss_max_horizontal_accuracy_m = 50.0;
   double unaided_after_s = 5.0;
   double unaided_velocity_sigma_mps = 3.0;
+  bool use_range = true, use_flow = true, use_mag = true, zero_velocity_at_rest = true;
+  RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
+  double on_ground_range_m = 0.3;
+  std::vector<TimeWindow> gnss_outages;
 };
 
 /// Innovation statistics of one sensor.
@@ -58,10 +73,20 @@ struct InsTrackPoint {
   Eigen::Quaterniond q_nb;
 };
 
+/// The first fix after a cut-out GNSS outage: how far the dead-reckoned estimate was.
+struct OutageReturn {
+  TimeWindow outage;
+  double fix_s = NAN;                      ///< NaN: no fix came back
+  double horizontal_innovation_m = NAN;    ///< |ν_NE| of that fix against the estimate
+};
+
 struct InsReplayResult {
-  std::vector<InnovationStats> sensors;  ///< "gnss position", "gnss velocity", "baro", "mag"
-  std::vector<InsTrackPoint> track;      ///< one per IMU sample
-  double first_gnss_fix_s = -1.0;        ///< -1: none used
+  /// "gnss position", "gnss velocity", "baro", "mag", "range", "flow", "uwb", "zero velocity"
+  std::vector<InnovationStats> sensors;
+  std::vector<InsTrackPoint> track;        ///< one per IMU sample
+  double first_gnss_fix_s = -1.0;          ///< -1: none used
+  std::vector<OutageReturn> outage_returns;  ///< one per options.gnss_outages
+  const InnovationStats* find(const std::string& sensor) const;
 };
 
 /// Throws std::invalid_argument when the log has no IMU samples.

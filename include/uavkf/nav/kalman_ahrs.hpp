@@ -19,8 +19,8 @@
 //     clean for `mag_min_clean_s`; a change lasting longer than `mag_new_field_after_s` is
 //     taken as the new local field (the disturbance logic of Laidig & Seel 2023, VQF,
 //     Information Fusion 91, sec. 3.4);
-//   - rest: low-passed gyro and accelerometer steady for `rest_time_s` → the gyro reads its
-//     bias (VQF's rest detection, sec. 3.3).
+//   - rest (nav/rest_detector.hpp): low-passed gyro and accelerometer steady for
+//     `rest_time_s` → the gyro reads its bias.
 // Bad input (NaN, Inf, dt ≤ 0) is refused with InvalidInput and the state left untouched.
 #include <algorithm>
 #include <cmath>
@@ -31,6 +31,7 @@
 #include "uavkf/filters/robust/chi_square_gate.hpp"
 #include "uavkf/filters/ukf.hpp"
 #include "uavkf/nav/attitude_models.hpp"
+#include "uavkf/nav/rest_detector.hpp"
 
 namespace uavkf::nav {
 
@@ -77,7 +78,12 @@ template <class Filter> class KalmanAhrs {
       : p_(p),
         filter_(GyroAttitudeModel{.gyro_noise_density = p.gyro_noise_density,
                                   .bias_random_walk = p.gyro_bias_random_walk}),
-        accel_gate_(GateOptions{.probability = p.accel_gate_probability}) {}
+        accel_gate_(GateOptions{.probability = p.accel_gate_probability}),
+        rest_(RestDetectorParams{.gyro_radps = p.rest_gyro_radps,
+                                 .accel_mps2 = p.rest_accel_mps2,
+                                 .time_s = p.rest_time_s,
+                                 .filter_time_constant_s = p.rest_filter_time_constant_s,
+                                 .gyro_noise_density = p.gyro_noise_density}) {}
 
   /// One sample: gyro (rad/s), accelerometer (m/s²), magnetometer (any unit; nullptr for 6D
   /// or a missing sample), dt since the previous sample (s; > 0 after the first sample).
@@ -94,9 +100,8 @@ template <class Filter> class KalmanAhrs {
     r.status = filter_.predict(b_, dt);
     if (r.status != Status::Accepted) return r;
     since_mag_s_ += dt;
-    detect_rest(gyro, accel, dt);
-    r.at_rest = at_rest_;
-    if (at_rest_)
+    r.at_rest = rest_.update(gyro, accel, dt);
+    if (r.at_rest)
       filter_.update(b_, GyroAtRest{}, gyro,
                      Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt));
     r.accel = update_accel(accel);
@@ -111,7 +116,7 @@ template <class Filter> class KalmanAhrs {
   const Vec3& gyro_bias() const { return b_.mean.template get<1>(); }
   const Belief& belief() const { return b_; }
   bool initialised() const { return initialised_; }
-  bool at_rest() const { return at_rest_; }
+  bool at_rest() const { return rest_.at_rest(); }
   bool magnetic_disturbance() const { return mag_disturbed_; }
 
  private:
@@ -172,27 +177,6 @@ template <class Filter> class KalmanAhrs {
                : Status::NumericalFailure;
   }
 
-  // Rest: the low-passed gyro small and the low-passed accelerometer within rest_accel_mps2
-  // of where it was when the still phase began, for rest_time_s; a raw gyro sample beyond
-  // 5x the threshold plus 5σ of the gyro's white noise at this dt ends it at once (a knock
-  // does not wait for the filter, noise does not end rest).
-  void detect_rest(const Vec3& gyro, const Vec3& accel, double dt) {
-    const double a = std::min(1.0, dt / p_.rest_filter_time_constant_s);
-    if (!rest_filters_started_) {
-      gyro_lp_ = gyro;
-      accel_lp_ = accel_rest_start_ = accel;
-      rest_filters_started_ = true;
-    }
-    gyro_lp_ += a * (gyro - gyro_lp_);
-    accel_lp_ += a * (accel - accel_lp_);
-    const bool steady = gyro_lp_.norm() < p_.rest_gyro_radps &&
-                        gyro.norm() < 5.0 * (p_.rest_gyro_radps + p_.gyro_noise_density / std::sqrt(dt)) &&
-                        (accel_lp_ - accel_rest_start_).norm() < p_.rest_accel_mps2;
-    if (!steady) accel_rest_start_ = accel_lp_;
-    rest_for_s_ = steady ? rest_for_s_ + dt : 0.0;
-    at_rest_ = rest_for_s_ >= p_.rest_time_s;
-  }
-
   KalmanAhrsParams p_;
   Filter filter_;
   ChiSquareGate accel_gate_;
@@ -201,9 +185,7 @@ template <class Filter> class KalmanAhrs {
   bool mag_reference_ = false, mag_disturbed_ = false;
   double mag_norm_ = 0.0, mag_dip_ = 0.0, disturbed_for_s_ = 0.0, clean_for_s_ = 0.0;
   double since_mag_s_ = 0.0;
-  bool rest_filters_started_ = false, at_rest_ = false;
-  double rest_for_s_ = 0.0;
-  Vec3 gyro_lp_ = Vec3::Zero(), accel_lp_ = Vec3::Zero(), accel_rest_start_ = Vec3::Zero();
+  RestDetector rest_;
 };
 
 using AttitudeMekf = KalmanAhrs<Ekf<GyroAttitudeModel>>;

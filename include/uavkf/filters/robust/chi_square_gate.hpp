@@ -19,6 +19,10 @@ struct GateOptions {
   int reclose_after = 3;        ///< consecutive in-gate innovations that close it again
 };
 
+/// The quantile of a gate set in σ, as PX4 EKF2 sets its gates (EKF2_GPS_P_GATE = 5 σ, ...):
+/// for a scalar the threshold is then σ², the test ratio ν² / (σ² S).
+inline double gate_probability_in_sigma(double sigma) { return chi_square_cdf(sigma * sigma, 1.0); }
+
 class ChiSquareGate {
  public:
   ChiSquareGate() : ChiSquareGate(GateOptions{}) {}
