@@ -1,0 +1,101 @@
+#pragma once
+// In-flight alignment from an unknown heading (up to 180° off, no magnetometer): a Gaussian
+// sum (Alspach & Sorenson 1972) of complete INS filters, one per heading hypothesis spread
+// evenly round the circle, each with a heading σ of half the spacing. Each hypothesis runs
+// as a normal INS (for the survey's ref. [29], Wang, Lv & Wu 2017: the adaptive UKF,
+// InsUkf with the receiver's accuracy scale learned from the innovations); the weights
+// follow the likelihood of every GNSS innovation, w ∝ w · Π N(ν; 0, S). A single filter
+// cannot do this: linearised (EKF) or with sigma points (UKF, which wraps round at σ = π),
+// a 180° error is far outside where the error model holds — measured on the simulator,
+// both end 35° or more off after 60 s. One hypothesis starts within half a spacing (30° for
+// six), where the filter converges; the others' innovations grow and their weights vanish.
+// PX4 EKF2 solves the same problem with its EKF-GSF yaw estimator (small 3-state filters).
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include "uavkf/nav/ins_ekf.hpp"
+
+namespace uavkf::nav {
+
+template <class Ins, int kHypotheses = 6> class HeadingAlignment {
+ public:
+  static_assert(kHypotheses >= 2);
+
+  explicit HeadingAlignment(InsParams p = {}) {
+    for (Ins& f : filters_) f = Ins(p);
+  }
+
+  /// Level attitude q_level (any heading: it is replaced), position p_n with σ.
+  Status initialise(const Eigen::Quaterniond& q_level, const Vec<3>& p_n, double position_sigma_m,
+                    double baro_bias_m = 0.0) {
+    constexpr double kSpacing = 2.0 * std::numbers::pi / kHypotheses;
+    for (int i = 0; i < kHypotheses; ++i) {
+      const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(i * kSpacing, Vec<3>::UnitZ())) * q_level;
+      const Status s = filters_[i].initialise(q, 0.5 * kSpacing, p_n, position_sigma_m, baro_bias_m);
+      if (s != Status::Accepted) return s;
+      log_weights_[i] = -std::log(static_cast<double>(kHypotheses));
+    }
+    return Status::Accepted;
+  }
+
+  Status predict(const ImuSample& imu) {
+    for (Ins& f : filters_) {
+      const Status s = f.predict(imu);
+      if (s != Status::Accepted) return s;
+    }
+    return Status::Accepted;
+  }
+
+  /// GNSS into every hypothesis; the weights take the likelihood of its innovations.
+  void fuse_gnss(const GnssSample& g) {
+    for (int i = 0; i < kHypotheses; ++i) {
+      const typename Ins::GnssReport r = filters_[i].fuse_gnss(g);
+      log_weights_[i] += log_likelihood(r.position) + log_likelihood(r.velocity);
+    }
+    normalise();
+  }
+
+  void fuse_baro(const BaroSample& b) {
+    for (Ins& f : filters_) f.fuse_baro(b);
+  }
+
+  /// The hypothesis of highest weight, its weight.
+  const Ins& best() const { return filters_[best_index()]; }
+  double best_weight() const { return std::exp(log_weights_[best_index()]); }
+  double weight(int i) const { return std::exp(log_weights_[i]); }
+
+ private:
+  // Rows fused or gated alike: a gated row is the strongest evidence against a hypothesis.
+  template <int M> static double log_likelihood(const AidingReport<M>& r) {
+    double l = 0.0;
+    for (int i = 0; i < M; ++i) {
+      if (r.row_status[i] != Status::Accepted && r.row_status[i] != Status::GatedOut) continue;
+      const double s = r.innovation_sigma(i), z = r.innovation(i) / s;
+      l += -0.5 * z * z - std::log(s);
+    }
+    return l;
+  }
+
+  void normalise() {
+    double top = log_weights_[0];
+    for (double l : log_weights_) top = std::max(top, l);
+    double sum = 0.0;
+    for (double l : log_weights_) sum += std::exp(l - top);
+    // A floor keeps every hypothesis able to come back (a manoeuvre can reverse the evidence).
+    for (double& l : log_weights_) l = std::max(l - top - std::log(sum), kLogWeightFloor);
+  }
+
+  int best_index() const {
+    int best = 0;
+    for (int i = 1; i < kHypotheses; ++i)
+      if (log_weights_[i] > log_weights_[best]) best = i;
+    return best;
+  }
+
+  static constexpr double kLogWeightFloor = -50.0;
+  std::array<Ins, kHypotheses> filters_;
+  std::array<double, kHypotheses> log_weights_{};
+};
+
+}  // namespace uavkf::nav
