@@ -130,6 +130,7 @@ void replay_command(const ReplayOptions& options) {
     j["imu_samples"] = l.log.imu.size();
     j["missing"] = l.missing;
     j["first_gnss_fix_s"] = r.first_gnss_fix_s < 0 ? NAN : r.first_gnss_fix_s;
+    j["log_start_s"] = l.log.imu.front().t_s;
     for (const nav::InnovationStats& s : r.sensors) {
       j["sensors"][s.sensor] = {{"samples", s.samples},
                                 {"accepted", s.accepted},
@@ -156,7 +157,10 @@ void replay_command(const ReplayOptions& options) {
   }
   fmt::print("replay of {}: {:.1f} s, {} IMU samples\n", options.log.string(), duration, l.log.imu.size());
   fmt::print("  missing: {}\n", l.missing.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(l.missing, ", ")));
-  if (r.first_gnss_fix_s >= 0) fmt::print("  first GNSS fix used at {:.1f} s\n", r.first_gnss_fix_s);
+  // Log time (some logs, e.g. PX4 SITL's, count from the Unix epoch) and time into the log.
+  if (r.first_gnss_fix_s >= 0)
+    fmt::print("  first GNSS fix used at {:.1f} s ({:.1f} s into the log)\n", r.first_gnss_fix_s,
+               r.first_gnss_fix_s - l.log.imu.front().t_s);
   fmt::print("\n  {:<14} {:>8} {:>8} {:>8} {:>14} {:>12} {:>12} {:>10}\n", "sensor", "samples", "accepted",
              "rejected", "innov. RMS", "norm. RMS", "ratio med.", "ratio < 1");
   auto num = [](double v, const char* format) { return std::isfinite(v) ? fmt::format(fmt::runtime(format), v) : std::string("-"); };

@@ -63,8 +63,11 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace uavkf::nav {
 
 // A new sensor for the horizon is one overload beside the estimator (found by ADL, so it is
-// declared in uavkf::nav itself, not in the unnamed namespace below): the downward range
-// finder as a height over the flat ground at z = 0, h = −p_z, from r · cos(tilt).
+// declared in uavkf::nav itself, not in the unnamed namespace below): a height sensor over
+// the flat ground at z = 0, h = −p_z (made here from the range finder's r · cos(tilt)).
+struct HeightSample {
+  double t_s, t_received_s, height_m;
+};
 struct RangeAsHeight {
   static constexpr int kDim = 1;
   Vec<1> operator()(const InsState& x, Mat<1, kInsDof>* H = nullptr) const {
@@ -75,9 +78,8 @@ struct RangeAsHeight {
     return Vec<1>(-x.get<kPos>().z());
   }
 };
-UpdateReport<1> fuse(InsEkf& e, const RangeSample& r) {
-  const double cos_tilt = e.belief().mean.get<kAtt>().toRotationMatrix()(2, 2);
-  return e.fuse(RangeAsHeight{}, Vec<1>(r.range_m * cos_tilt), Mat<1, 1>::Constant(0.05 * 0.05));
+UpdateReport<1> fuse(InsEkf& e, const HeightSample& h) {
+  return e.fuse(RangeAsHeight{}, Vec<1>(h.height_m), Mat<1, 1>::Constant(0.05 * 0.05));
 }
 
 namespace {
@@ -615,30 +617,34 @@ TEST(FusionHorizon, FullBuffersAreCountedNotSilent) {
   EXPECT_EQ(h.delayed_time_s(), h.current_time_s());
 }
 
-// GIVEN a range finder (20 Hz, 0.05 s late) and the one fuse(InsEkf&, const RangeSample&)
-// overload at the top of this file
-// WHEN the horizon is declared with RangeSample in its list
-// THEN the range samples are fused through that overload at the delayed time.
+// GIVEN a height sensor (the range finder's readings times the true tilt's cosine, 20 Hz,
+// 0.05 s late) and the one fuse(InsEkf&, const HeightSample&) overload at the top of this file
+// WHEN the horizon is declared with HeightSample in its list
+// THEN the height samples are fused through that overload at the delayed time.
 TEST(FusionHorizon, ANewSampleTypeIsOneOverload) {
   const FlightLog log = sim::simulate(flight(10.0, true));
   ASSERT_GT(log.range.size(), 100u);
-  FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, RangeSample>> h(initialised_ins(log));
+  FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, HeightSample>> h(initialised_ins(log));
+  auto height = [&](const RangeSample& r) {
+    std::size_t t = 0;
+    while (t + 1 < log.truth.size() && log.truth[t].t_s < r.t_s) ++t;
+    return HeightSample{r.t_s, r.t_received_s, r.range_m * log.truth[t].q_nb.toRotationMatrix()(2, 2)};
+  };
   const std::vector<Arrival> arr = arrivals(log);
   std::size_t next = 0;
-  Rms height;
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     for (; next < arr.size() && arr[next].t_s <= log.imu[k].t_s + 1e-9; ++next) {
       if (arr[next].kind == Kind::Range) {
-        EXPECT_EQ(h.push(log.range[arr[next].index]), PushResult::Buffered);
+        EXPECT_EQ(h.push(height(log.range[arr[next].index])), PushResult::Buffered);
       } else {
         deliver(h, log, arr[next]);
       }
     }
     h.push_imu(log.imu[k]);
   }
-  const SampleCounters& c = h.counters<RangeSample>();
-  std::printf("range samples: %zu received, %zu fused\n", c.received, c.fused);
-  EXPECT_EQ(c.fused + h.buffered<RangeSample>(), c.received);
+  const SampleCounters& c = h.counters<HeightSample>();
+  std::printf("height samples: %zu received, %zu fused\n", c.received, c.fused);
+  EXPECT_EQ(c.fused + h.buffered<HeightSample>(), c.received);
   EXPECT_GT(c.fused, 100u);
 }
 

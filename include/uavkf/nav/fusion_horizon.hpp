@@ -25,12 +25,13 @@
 //
 // Fusion goes through a Fuser: `fuser(estimator, sample)`. The default, AdlFuser, calls
 // `fuse(estimator, sample)` found by argument-dependent lookup; this header supplies it for
-// GNSS, baro and magnetometer samples of any estimator with fuse_gnss / fuse_baro / fuse_mag
-// (InsEkf, a future InsUkf). A new sensor is one more overload in the estimator's namespace:
+// GNSS, baro, magnetometer, range-finder and optical-flow samples of any estimator with
+// fuse_gnss / fuse_baro / fuse_mag / fuse_range / fuse_flow (InsEkf, InsUkf). A new sensor
+// is one more overload in the estimator's namespace (UWB, which needs the anchors):
 //     namespace uavkf::nav {
-//     UpdateReport<1> fuse(InsEkf& e, const RangeSample& r) { ... }
+//     AidingReport<1> fuse(InsEkf& e, const UwbSample& r) { return e.fuse_uwb(r, anchor(r.anchor)); }
 //     }
-//     FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, RangeSample>> h{ins};
+//     FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, UwbSample>> h{ins};
 // Fixed size: every buffer is a std::array inside the object; push and push_imu do no heap
 // allocation (tests/nav/test_fusion_horizon.cpp counts).
 #include <array>
@@ -81,6 +82,16 @@ template <class E>
   requires requires(E& e, const MagSample& s) { e.fuse_mag(s); }
 auto fuse(E& e, const MagSample& s) {
   return e.fuse_mag(s);
+}
+template <class E>
+  requires requires(E& e, const RangeSample& s) { e.fuse_range(s); }
+auto fuse(E& e, const RangeSample& s) {
+  return e.fuse_range(s);
+}
+template <class E>
+  requires requires(E& e, const FlowSample& s) { e.fuse_flow(s); }
+auto fuse(E& e, const FlowSample& s) {
+  return e.fuse_flow(s);
 }
 
 /// The default Fuser: `fuse(estimator, sample)`, overloads found by argument-dependent lookup
