@@ -22,17 +22,7 @@ double rms(const std::vector<double>& squares) {
 }
 
 // Zero horizontal velocity, for the unaided phases (see the header).
-struct ZeroHorizontalVelocity {
-  static constexpr int kDim = 2;
-  Vec<2> operator()(const InsState& x, Mat<2, kInsDof>* H = nullptr) const {
-    if (H) {
-      H->setZero();
-      (*H)(0, kVelIdx) = 1.0;
-      (*H)(1, kVelIdx + 1) = 1.0;
-    }
-    return x.get<kVel>().head<2>();
-  }
-};
+using ZeroHorizontalVelocity = LeadingRows<ZeroVelocity, 2>;
 
 template <int M> void record(InnovationStats& s, const AidingReport<M>& r) {
   ++s.samples;
@@ -97,7 +87,7 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
   const Mat<2, 2> R_unaided = Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
   RestDetector rest(o.rest);
   std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
-  double last_horizontal_aiding_s = -1e300;
+  double last_horizontal_aiding_s = -1e300, last_unaided_s = -1e300;
   std::optional<RangeSample> last_range;
   result.track.reserve(log.imu.size());
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
@@ -106,9 +96,10 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
     fuse_until(log.gnss, g, s.t_s, [&](const GnssSample& fix) {
       if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return;
       if (in_outage(o.gnss_outages, fix.t_s)) return;
-      if (result.first_gnss_fix_s < 0.0) {  // the first fix sets the position
+      if (result.first_gnss_fix_s < 0.0) {  // the first fix sets the position, and only that
         result.first_gnss_fix_s = fix.t_s;
-        ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m);
+        ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m, o.ins.gnss_height);
+        return;
       }
       for (OutageReturn& r : result.outage_returns)
         if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
@@ -144,7 +135,10 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
       record(zupt, ins.fuse_zero_velocity());
       last_horizontal_aiding_s = s.t_s;
     }
-    if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s) ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
+    if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s && s.t_s - last_unaided_s >= o.unaided_interval_s) {
+      ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
+      last_unaided_s = s.t_s;
+    }
     const InsState& x = ins.belief().mean;
     result.track.push_back({s.t_s, x.get<kPos>(), x.get<kVel>(), x.get<kAtt>()});
   }

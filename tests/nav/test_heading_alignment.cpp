@@ -73,13 +73,13 @@ InsParams adaptive() {
 //       is the worst case, 30° from the nearest) and no magnetometer
 // WHEN the six-hypothesis adaptive UKF bank flies the figure-eight with GNSS and baro
 // THEN its best hypothesis is within 2° of the true heading within 5 s (measured 0.6, 1.4,
-//      1.4 and 4.2 s) and stays within 2° for ≥ 80% of the time after 10 s (86-100%) (without a magnetometer the
+//      3.8 and 3.8 s) and stays within 2° for ≥ 80% of the time after 10 s (91-100%) (without a magnetometer the
 //      heading wanders by about 2° with the manoeuvre while the gyro's z bias is learned:
 //      the same filter started at the true heading does the same), ending below 2°.
 TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
   const FlightLog log = figure_eight(2);
   for (double error_deg : {150.0, 173.0, -135.0, 100.0}) {
-    HeadingAlignment<InsUkf> bank(adaptive());
+    HeadingAlignment<InsUkf> bank;  // its defaults learn the accuracy scale
     ASSERT_EQ(bank.initialise(yawed(log.truth[0].q_nb, error_deg * kDeg), log.gnss[0].p_n, 2.0), Status::Accepted);
     const Convergence c =
         fly(log, bank, [](const auto& b) { return b.best().belief().mean.template get<kAtt>(); });
@@ -95,7 +95,7 @@ TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
 // GIVEN the same flight and a 150° heading error
 // WHEN a single filter starts with the largest heading σ each can take (EKF: π; UKF: π/4,
 //      since its sigma points spread 4σ and wrap round beyond π)
-// THEN neither is within 10° at the end of the 30 s (measured 17° and 74°): the reason for
+// THEN neither is within 10° at the end of the 30 s (measured 71° and 17°): the reason for
 //      the bank.
 TEST(HeadingAlignment, SingleFiltersDoNotAlignFrom150Degrees) {
   const FlightLog log = figure_eight(2);

@@ -49,13 +49,15 @@ void print(const InsReplayResult& r) {
 
 // The whole flight with every sensor and the defaults (PX4 EKF2's noise, the receiver's
 // accuracy scale learned from the innovations):
-// - GNSS innovations tighter than ECL's: position RMS below 2.61 m (measured 2.60), velocity
-//   below 0.70 m/s (0.333);
+// - GNSS innovations tighter than ECL's: position RMS below 2.61 m (measured 2.38), velocity
+//   below 0.70 m/s (0.335);
 // - consistent, not four times too cautious: normalised innovation RMS of GNSS position and
-//   velocity within [0.7, 1.3] (0.90, 0.89); without the learned scale (the reported
-//   accuracies as R) they are 0.46 and 0.22, ECL's ≈ 0.25;
+//   velocity within [0.7, 1.3] (0.82, 0.82); without the learned scale (the reported
+//   accuracies as R) they are 0.46 and 0.22, ECL's ≈ 0.25. The learned scale matches the
+//   innovations to S by construction (covariance matching), so near 1 is what it aims at:
+//   the independent evidence is the test ratios and the other sensors' statistics;
 // - test ratios below 1 for ≥ 99% of the GNSS, baro, range and flow rows, ≥ 98% of the mag
-//   headings (98.7%; the rest are the gate's 3σ doing its job on a real magnetometer).
+//   headings (98.4%; the rest are the gate's 3σ doing its job on a real magnetometer).
 TEST_F(RealFlight, InnovationsTighterThanPx4EclAndConsistent) {
   const InsReplayResult r = replay_ins(log());
   print(r);
@@ -84,8 +86,9 @@ TEST_F(RealFlight, InnovationsTighterThanPx4EclAndConsistent) {
 // GIVEN the fixes cut out for 20 s from 267 s (as ECL's figure)
 // WHEN the INS bridges the gap on the IMU, baro, mag, range finder and optical flow
 // THEN the first fix after it is 8.8 m from the estimate (ECL: 10.5 m with flow) — bounded
-//      here below 10.5 m; without flow (IMU, baro, mag) 13.8 m, below ECL's 27.7 m — and the
-//      estimate drifted 2.9 m from the replay with every fix (12.4 m without flow).
+//      here below 10.5 m; without flow (IMU, baro, mag) 14.6 m, below ECL's 27.7 m — and the
+//      estimate drifted 3.8 m from the replay with every fix (13.4 m without flow; printed by
+//      `uavkf replay ... --gnss-outage 267 20 [--no-flow]`, not asserted here).
 TEST_F(RealFlight, TwentySecondOutageBridgedBetterThanPx4Ecl) {
   InsReplayOptions o;
   o.gnss_outages.push_back({267.0, 287.0});
@@ -103,7 +106,7 @@ TEST_F(RealFlight, TwentySecondOutageBridgedBetterThanPx4Ecl) {
 
 // The reader turns the set's line-of-sight rate round into PX4's current convention
 // (io/px4_replay_csv.hpp). Fused as logged, the flow innovations are 5 times larger
-// (measured 0.42 rad/s RMS against 0.079) and fail the gate more often.
+// (measured 0.44 rad/s RMS against 0.084).
 TEST_F(RealFlight, FlowConventionOfTheReaderFitsTheFlight) {
   FlightLog as_logged = log();
   for (FlowSample& f : as_logged.flow) f.flow_rad = 2.0 * f.gyro_rad.head<2>() - f.flow_rad;

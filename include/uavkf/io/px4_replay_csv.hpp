@@ -24,8 +24,8 @@
 //          FlowSample uses; its gyro has the IMU's sign (bodyX/Y against the IMU: slope
 //          0.95/0.96, correlation 0.91/0.96). So the reader turns the line-of-sight part
 //          round: flow_rad − gyro_rad = (body − flow) · dt_s. Measured in the INS replay:
-//          flow innovation RMS 0.077 rad/s this way, 0.42 as logged, 0.24 with only the flow
-//          negated (tests/nav/test_ins_replay.cpp).
+//          flow innovation RMS 0.084 rad/s this way, 0.44 as logged
+//          (tests/nav/test_ins_replay.cpp).
 //   range  range_m = dist
 // Values are as logged but for the flow's convention. Facts of this flight (measured, data README):
 //   - gnss: the first non-zero position is at 202.5 s; rows before it hold zeros and

@@ -16,7 +16,7 @@
 //
 // So every sample with t_s in (t_{k−1}, t_k] is fused right after the estimator's prediction
 // with IMU sample k, samples of the list's first type first, each type in time order — the
-// order of the offline runner that fuses by validity time (tests/nav/test_ins_ekf.cpp), so
+// order of the offline runner that fuses by validity time (tests/nav/test_ins_ekf.cpp; `offline` in test_fusion_horizon.cpp), so
 // the delayed estimate is that runner's, operation for operation, whenever every sample
 // arrives within horizon_s of its validity. The horizon must therefore be at least the
 // largest latency (PX4 sizes its buffers from the largest EKF2_*_DELAY). Unlike PX4, which

@@ -5,10 +5,13 @@
 // as a normal INS (for the survey's ref. [29], Wang, Lv & Wu 2017: the adaptive UKF,
 // InsUkf with the receiver's accuracy scale learned from the innovations); the weights
 // follow the likelihood of every GNSS innovation, w ∝ w · Π N(ν; 0, S). A single filter
-// cannot do this: linearised (EKF) or with sigma points (UKF, which wraps round at σ = π),
-// a 180° error is far outside where the error model holds — measured on the simulator,
-// both end 35° or more off after 60 s. One hypothesis starts within half a spacing (30° for
-// six), where the filter converges; the others' innovations grow and their weights vanish.
+// cannot do this: linearised (EKF) or with sigma points (UKF, whose 16-state sigma points
+// spread 4σ and wrap round beyond π), a large error is far outside where the error model
+// holds — from 150° the EKF ends 71° and the UKF 17° off after 30 s on the simulator
+// (tests/nav/test_heading_alignment.cpp). One hypothesis starts within half a spacing (30°
+// for six), where the filter converges; the others' innovations grow and their weights vanish.
+// The default parameters learn the receiver's accuracy scale (the adaptive part); the
+// survey's adaptive UKF is HeadingAlignment<InsUkf>.
 // PX4 EKF2 solves the same problem with its EKF-GSF yaw estimator (small 3-state filters).
 #include <array>
 #include <cmath>
@@ -22,14 +25,19 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
  public:
   static_assert(kHypotheses >= 2);
 
-  explicit HeadingAlignment(InsParams p = {}) {
+  explicit HeadingAlignment(InsParams p = {.gnss_accuracy_adaptive = true}) {
     for (Ins& f : filters_) f = Ins(p);
   }
 
-  /// Level attitude q_level (any heading: it is replaced), position p_n with σ.
+  /// A levelled attitude q_level (its heading is the first hypothesis, the others turned from
+  /// it by 360°/N), position p_n with σ.
   Status initialise(const Eigen::Quaterniond& q_level, const Vec<3>& p_n, double position_sigma_m,
                     double baro_bias_m = 0.0) {
     constexpr double kSpacing = 2.0 * std::numbers::pi / kHypotheses;
+    // The hypotheses differ only in heading: inputs one refuses, all refuse — checked first.
+    if (!q_level.coeffs().allFinite() || !(q_level.norm() > 0.0) || !p_n.allFinite() ||
+        !(position_sigma_m > 0.0) || !std::isfinite(baro_bias_m))
+      return Status::InvalidInput;
     for (int i = 0; i < kHypotheses; ++i) {
       const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(i * kSpacing, Vec<3>::UnitZ())) * q_level;
       const Status s = filters_[i].initialise(q, 0.5 * kSpacing, p_n, position_sigma_m, baro_bias_m);
@@ -39,21 +47,26 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
     return Status::Accepted;
   }
 
+  /// Every hypothesis predicts (none is left behind): the first failure's status.
   Status predict(const ImuSample& imu) {
+    Status result = Status::Accepted;
     for (Ins& f : filters_) {
       const Status s = f.predict(imu);
-      if (s != Status::Accepted) return s;
+      if (s != Status::Accepted && result == Status::Accepted) result = s;
     }
-    return Status::Accepted;
+    return result;
   }
 
   /// GNSS into every hypothesis; the weights take the likelihood of its innovations.
-  void fuse_gnss(const GnssSample& g) {
+  /// Returns the report of the hypothesis that is best after it.
+  typename Ins::GnssReport fuse_gnss(const GnssSample& g) {
+    std::array<typename Ins::GnssReport, kHypotheses> r;
     for (int i = 0; i < kHypotheses; ++i) {
-      const typename Ins::GnssReport r = filters_[i].fuse_gnss(g);
-      log_weights_[i] += log_likelihood(r.position) + log_likelihood(r.velocity);
+      r[i] = filters_[i].fuse_gnss(g);
+      log_weights_[i] += log_likelihood(r[i].position) + log_likelihood(r[i].velocity);
     }
     normalise();
+    return r[best_index()];
   }
 
   void fuse_baro(const BaroSample& b) {

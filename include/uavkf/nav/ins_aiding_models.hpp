@@ -3,7 +3,8 @@
 // range finder, optical flow, UWB range, zero velocity. Conventions: NED navigation frame,
 // FRD body, q_nb with the body-frame error q = q̂ ⊗ Exp(δθ), so R(q) ≈ R(q̂)(I + [δθ]×).
 // The ground is a horizontal plane at down-position `ground_down_m` (the simulator's flat
-// terrain; over real terrain the plane is relearned, see InsEkf::fuse_range).
+// terrain; no terrain state: InsFilter::fuse_range places the plane once, reset_ground()
+// forgets it).
 #include <cmath>
 
 #include "uavkf/nav/ins_models.hpp"

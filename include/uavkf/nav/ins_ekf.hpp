@@ -7,9 +7,11 @@
 // InsEkf (error-state EKF, analytic Jacobians) and InsUkf (UKF on the same manifold models).
 //
 // Every aiding sample is fused as sequential scalars (PX4 EKF2's per-axis fusion), each row
-// through its sensor's gate in σ (EKF2's *_GATE parameters) with the gate's lock-out
-// recovery, so a receiver that comes back after an outage is accepted again; every row's
-// innovation, predicted σ and test ratio come back in an AidingReport.
+// relinearised at the state the rows before it left and gated on its own (one gate per axis,
+// in σ as EKF2's *_GATE parameters) with the gate's lock-out recovery after a number of
+// rejections of that axis in a row, so a receiver that comes back after an outage is accepted
+// again; a sample is fused whole or not at all, and every row's innovation, predicted σ and
+// test ratio come back in an AidingReport.
 //
 // Samples are fused in the order they are given, at the current state: offline by validity
 // time, or at the delayed horizon of nav/fusion_horizon.hpp in real time.
@@ -18,6 +20,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <span>
 
 #include "uavkf/filters/ekf.hpp"
 #include "uavkf/filters/robust/chi_square_gate.hpp"
@@ -53,10 +56,15 @@ struct InsParams {
   /// Learn the scale from the innovations (AccuracyScale): receivers often report
   /// accuracies several times their real error, which makes the filter overly cautious.
   bool gnss_accuracy_adaptive = false;
-  double gnss_accuracy_adaptive_rows = 100.0;  ///< averaging length, scalar rows
+  /// Averaging length in scalar rows: 200 = 100 fixes of 2 rows, 20 s at 5 Hz — long against
+  /// the tens of seconds over which GNSS position errors are correlated would be better still,
+  /// but the mean must settle within a flight. Chosen on the PX4 replay flight (in-sample):
+  /// its GNSS position innovation RMS is 5.43 / 2.74 / 2.38 / 2.47 / 2.68 m for 50 / 100 /
+  /// 200 / 300 / 500 rows.
+  double gnss_accuracy_adaptive_rows = 200.0;
   double gnss_accuracy_scale_min = 0.1;
   double range_noise_sigma_m = 0.1;
-  double range_noise_per_m = 0.05;         ///< σ grows with the range (EKF2_RNG_SFE)
+  double range_noise_per_m = 0.05;         ///< σ² = noise² + (per_m · r)² (EKF2_RNG_NOISE, _SFE)
   double range_min_m = 0.1, range_max_m = 30.0;
   double range_max_tilt_rad = 0.7;
   double flow_noise_min_radps = 0.15;      ///< at quality 1
@@ -70,6 +78,11 @@ struct InsParams {
   // Gates in σ of each scalar innovation.
   double gnss_position_gate_sigma = 5.0, gnss_velocity_gate_sigma = 5.0, baro_gate_sigma = 5.0,
          heading_gate_sigma = 3.0, range_gate_sigma = 5.0, flow_gate_sigma = 3.0, uwb_gate_sigma = 5.0;
+  // Rejections of one axis in a row that reopen its gate (0: never). GNSS: 10 fixes; the
+  // magnetometer never — a disturbance can last, and the heading variance, growing while
+  // heading is held, widens the gate by itself.
+  int gnss_lockout_after = 10, baro_lockout_after = 100, heading_lockout_after = 0, range_lockout_after = 20,
+      flow_lockout_after = 20, uwb_lockout_after = 20;
   double gravity_mps2 = 9.80665;
 };
 
@@ -98,16 +111,17 @@ template <int M> struct AidingReport {
 /// as an upper bound, so a wrong P can make the filter no more confident than s_min allows.
 class AccuracyScale {
  public:
-  AccuracyScale(double initial, double rows, double min) : s2_(initial * initial), rows_(rows), min_(min) {}
+  AccuracyScale(double initial, double rows, double min) : mean_(initial * initial), rows_(rows), min_(min) {}
+  // The samples are averaged as they come (a clamp on each would bias the mean of these
+  // skewed χ²-like samples); the clamp is on the mean.
   void learn(double nu, double pzz, double sigma_reported) {
     if (!std::isfinite(nu) || !(sigma_reported > 0.0) || !std::isfinite(pzz)) return;
-    const double sample = std::clamp((nu * nu - pzz) / (sigma_reported * sigma_reported), min_ * min_, 1.0);
-    s2_ += (sample - s2_) / rows_;
+    mean_ += ((nu * nu - pzz) / (sigma_reported * sigma_reported) - mean_) / rows_;
   }
-  double value() const { return std::sqrt(s2_); }
+  double value() const { return std::sqrt(std::clamp(mean_, min_ * min_, 1.0)); }
 
  private:
-  double s2_, rows_, min_;
+  double mean_, rows_, min_;
 };
 
 template <class Filter> class InsFilter {
@@ -122,13 +136,13 @@ template <class Filter> class InsFilter {
                                  .gyro_bias_random_walk = p.gyro_bias_random_walk,
                                  .accel_bias_random_walk = p.accel_bias_random_walk,
                                  .baro_bias_random_walk = p.baro_bias_random_walk}),
-        gnss_pos_gate_(gate_in_sigma(p.gnss_position_gate_sigma)),
-        gnss_vel_gate_(gate_in_sigma(p.gnss_velocity_gate_sigma)),
-        baro_gate_(gate_in_sigma(p.baro_gate_sigma)),
-        heading_gate_(gate_in_sigma(p.heading_gate_sigma)),
-        range_gate_(gate_in_sigma(p.range_gate_sigma)),
-        flow_gate_(gate_in_sigma(p.flow_gate_sigma)),
-        uwb_gate_(gate_in_sigma(p.uwb_gate_sigma)),
+        gnss_pos_gates_(gates<3>(p.gnss_position_gate_sigma, p.gnss_lockout_after)),
+        gnss_vel_gates_(gates<3>(p.gnss_velocity_gate_sigma, p.gnss_lockout_after)),
+        baro_gate_(gates<1>(p.baro_gate_sigma, p.baro_lockout_after)),
+        heading_gate_(gates<1>(p.heading_gate_sigma, p.heading_lockout_after)),
+        range_gate_(gates<1>(p.range_gate_sigma, p.range_lockout_after)),
+        flow_gates_(gates<2>(p.flow_gate_sigma, p.flow_lockout_after)),
+        uwb_gate_(gates<1>(p.uwb_gate_sigma, p.uwb_lockout_after)),
         gnss_position_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min),
         gnss_velocity_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min) {}
 
@@ -193,19 +207,11 @@ template <class Filter> class InsFilter {
     const double v = gnss_position_scale_.value() * g.vertical_accuracy_m;
     const double s = gnss_velocity_scale_.value() * g.speed_accuracy_mps;
     const GnssPosition position{p_.gnss_lever_arm_b};
-    if (p_.gnss_height) {
-      r.position = fuse_rows(position, g.p_n, Vec<3>(h, h, v), gnss_pos_gate_);
-    } else {
-      const AidingReport<2> horizontal = fuse_rows(LeadingRows<GnssPosition, 2>{position}, Vec<2>(g.p_n.head<2>()),
-                                                   Vec<2>(h, h), gnss_pos_gate_);
-      r.position.status = horizontal.status;
-      for (int i = 0; i < 2; ++i) r.position.row_status[i] = horizontal.row_status[i];
-      r.position.innovation.template head<2>() = horizontal.innovation;
-      r.position.innovation_sigma.template head<2>() = horizontal.innovation_sigma;
-      r.position.test_ratio.template head<2>() = horizontal.test_ratio;
-      r.position.row_status[2] = Status::OutsideValidity;  // the height is not used
-    }
-    r.velocity = fuse_rows(GnssVelocity{p_.gnss_lever_arm_b, omega_b_}, g.v_n, Vec<3>::Constant(s), gnss_vel_gate_);
+    // Without GNSS height only the first two rows (north, east) are fused; the third is
+    // reported OutsideValidity.
+    r.position = fuse_rows(position, g.p_n, Vec<3>(h, h, v), std::span(gnss_pos_gates_), p_.gnss_height ? 3 : 2);
+    r.velocity = fuse_rows(GnssVelocity{p_.gnss_lever_arm_b, omega_b_}, g.v_n, Vec<3>::Constant(s),
+                           std::span(gnss_vel_gates_));
     if (p_.gnss_accuracy_adaptive) {
       const Vec<3> position_sigma(g.horizontal_accuracy_m, g.horizontal_accuracy_m, g.vertical_accuracy_m);
       learn_scale(gnss_position_scale_, r.position, position_sigma);
@@ -215,7 +221,7 @@ template <class Filter> class InsFilter {
   }
 
   AidingReport<1> fuse_baro(const BaroSample& s) {
-    return fuse_rows(BaroHeight{}, Vec<1>(s.altitude_m), Vec<1>(p_.baro_noise_sigma_m), baro_gate_);
+    return fuse_rows(BaroHeight{}, Vec<1>(s.altitude_m), Vec<1>(p_.baro_noise_sigma_m), std::span(baro_gate_));
   }
 
   /// Heading from the magnetometer (no disturbance logic here: see KalmanAhrs for it),
@@ -234,7 +240,7 @@ template <class Filter> class InsFilter {
     Mat<1, 1> r_eff = R;
     const Vec<1> nu{o.innovation};
     const double S = pzz(0, 0) + var;
-    const Decision d = heading_gate_(Innovation<1>{nu, pzz, R, nu(0) * nu(0) / S, 0}, r_eff);
+    const Decision d = heading_gate_[0](Innovation<1>{nu, pzz, R, nu(0) * nu(0) / S, 0}, r_eff);
     r.innovation(0) = nu(0);
     r.innovation_sigma(0) = std::sqrt(S);
     r.test_ratio(0) = d.test_ratio;
@@ -246,9 +252,10 @@ template <class Filter> class InsFilter {
     return r;
   }
 
-  /// Range finder along z_b to a flat ground. The first usable reading places the ground
-  /// plane under the current estimate (down = p_z + r cos tilt), the later ones observe the
-  /// height above it. OutsideValidity beyond the range limits or the tilt limit.
+  /// Range finder along z_b to a flat ground. The first usable reading after initialise() or
+  /// reset_ground() places the ground plane under the current estimate (down = p_z + r cos
+  /// tilt; Accepted with innovation_sigma 0: nothing fused), the later ones observe the height
+  /// above it. OutsideValidity beyond the range limits or the tilt limit.
   AidingReport<1> fuse_range(const RangeSample& s) {
     AidingReport<1> r;
     if (!initialised_ || !std::isfinite(s.range_m)) return r;
@@ -263,7 +270,8 @@ template <class Filter> class InsFilter {
       return r;
     }
     return fuse_rows(RangeToGround{*ground_down_m_}, Vec<1>(s.range_m),
-                     Vec<1>(p_.range_noise_sigma_m + p_.range_noise_per_m * s.range_m), range_gate_);
+                     Vec<1>(std::hypot(p_.range_noise_sigma_m, p_.range_noise_per_m * s.range_m)),
+                     std::span(range_gate_));
   }
 
   /// Optical flow: the flow less the sensor's own gyro (the IMU's rate when the flow sensor
@@ -284,19 +292,20 @@ template <class Filter> class InsFilter {
     }
     const double q = std::min(1.0, f.quality);
     const double sigma = p_.flow_noise_max_radps - (p_.flow_noise_max_radps - p_.flow_noise_min_radps) * q;
-    return fuse_rows(OpticalFlowRate{*ground_down_m_}, z, Vec<2>::Constant(sigma), flow_gate_);
+    return fuse_rows(OpticalFlowRate{*ground_down_m_}, z, Vec<2>::Constant(sigma), std::span(flow_gates_));
   }
 
   /// A UWB range to the anchor at anchor_n.
   AidingReport<1> fuse_uwb(const UwbSample& s, const Vec<3>& anchor_n) {
     if (!anchor_n.allFinite()) return {};
-    return fuse_rows(UwbRange{anchor_n, p_.uwb_lever_arm_b}, Vec<1>(s.range_m), Vec<1>(p_.uwb_noise_sigma_m), uwb_gate_);
+    return fuse_rows(UwbRange{anchor_n, p_.uwb_lever_arm_b}, Vec<1>(s.range_m), Vec<1>(p_.uwb_noise_sigma_m),
+                     std::span(uwb_gate_));
   }
 
   /// Zero velocity (the vehicle at rest, e.g. nav/rest_detector.hpp), ungated.
   AidingReport<3> fuse_zero_velocity() {
-    Standard none;
-    return fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(p_.zero_velocity_sigma_mps), none);
+    std::array<Standard, 3> ungated;
+    return fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(p_.zero_velocity_sigma_mps), std::span(ungated));
   }
 
   /// The scales on the receiver's position and speed accuracies (1 unless adaptive).
@@ -304,13 +313,23 @@ template <class Filter> class InsFilter {
   double gnss_velocity_accuracy_scale() const { return gnss_velocity_scale_.value(); }
 
   /// Puts the position at p_n with σ sigma_m, uncorrelated with the rest (a first fix after
-  /// an unaided start: the dead-reckoned position carries no information about it).
-  void reset_position(const Vec<3>& p_n, double sigma_m) {
-    b_.mean.get<kPos>() = p_n;
-    b_.cov.block<3, kInsDof>(kPosIdx, 0).setZero();
-    b_.cov.block<kInsDof, 3>(0, kPosIdx).setZero();
-    b_.cov.block<3, 3>(kPosIdx, kPosIdx).diagonal().setConstant(sigma_m * sigma_m);
+  /// an unaided start: the dead-reckoned position carries no information about it); with
+  /// `height` false only north and east (the barometer stays the height reference, and the
+  /// ground plane and baro bias stay consistent with it).
+  Status reset_position(const Vec<3>& p_n, double sigma_m, bool height = true) {
+    if (!initialised_) return Status::InvalidInput;
+    if (!p_n.allFinite() || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) return Status::InvalidInput;
+    const int n = height ? 3 : 2;
+    b_.mean.get<kPos>().head(n) = p_n.head(n);
+    b_.cov.block(kPosIdx, 0, n, kInsDof).setZero();
+    b_.cov.block(0, kPosIdx, kInsDof, n).setZero();
+    b_.cov.block(kPosIdx, kPosIdx, n, n).diagonal().setConstant(sigma_m * sigma_m);
+    return Status::Accepted;
   }
+
+  /// Forgets the ground plane: the next usable range reading places it again (after a
+  /// landing on other ground, or a reading known to have been wrong).
+  void reset_ground() { ground_down_m_.reset(); }
 
   /// Any other measurement model on the INS state, ungated (pseudo-measurements).
   template <class Hm> UpdateReport<Hm::kDim> fuse(const Hm& h, const Vec<Hm::kDim>& z, const Mat<Hm::kDim, Hm::kDim>& R) {
@@ -326,9 +345,7 @@ template <class Filter> class InsFilter {
   const InsParams& params() const { return p_; }
 
  private:
-  static GateOptions gate_in_sigma(double sigma) { return {.probability = gate_probability_in_sigma(sigma)}; }
-
-  // From the rows fused (or gated: an outlier is evidence too, up to the clamp): Pzz = S − R.
+  // From the rows fused (or gated: an outlier is evidence too): Pzz = S − R.
   void learn_scale(AccuracyScale& scale, const AidingReport<3>& r, const Vec<3>& sigma_reported) {
     const double s = scale.value();
     for (int i = 0; i < 3; ++i)
@@ -336,6 +353,12 @@ template <class Filter> class InsFilter {
         const double R = s * s * sigma_reported(i) * sigma_reported(i);
         scale.learn(r.innovation(i), r.innovation_sigma(i) * r.innovation_sigma(i) - R, sigma_reported(i));
       }
+  }
+
+  template <int M> static std::array<ChiSquareGate, M> gates(double sigma, int lockout_after) {
+    std::array<ChiSquareGate, M> g;
+    g.fill(ChiSquareGate(GateOptions{.sigma = sigma, .lockout_after = lockout_after}));
+    return g;
   }
 
   // Row i of a measurement model, fused as a scalar at the state left by rows 0..i−1.
@@ -351,29 +374,41 @@ template <class Filter> class InsFilter {
     }
   };
 
+  // The first `rows` rows of h, each through its own policy (policies[i]), on a copy of the
+  // belief that replaces it only when no row failed: a sample is fused whole or not at all.
   template <class Hm, class Policy>
-  AidingReport<Hm::kDim> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma, Policy& policy) {
+  AidingReport<Hm::kDim> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma,
+                                   std::span<Policy, Hm::kDim> policies, int rows = Hm::kDim) {
     AidingReport<Hm::kDim> r;
-    if (!initialised_ || !z.allFinite() || !sigma.allFinite() || !(sigma.array() > 0.0).all()) return r;
+    if (!initialised_ || !z.head(rows).allFinite() || !sigma.head(rows).allFinite() ||
+        !(sigma.head(rows).array() > 0.0).all())
+      return r;
+    for (int i = rows; i < Hm::kDim; ++i) r.row_status[i] = Status::OutsideValidity;
+    Belief work = b_;
     r.status = Status::GatedOut;
-    for (int i = 0; i < Hm::kDim; ++i) {
-      const UpdateReport<1> u = filter_.update(b_, Row<Hm>{h, i}, Vec<1>(z(i)), Mat<1, 1>(sigma(i) * sigma(i)), policy);
+    for (int i = 0; i < rows; ++i) {
+      const UpdateReport<1> u =
+          filter_.update(work, Row<Hm>{h, i}, Vec<1>(z(i)), Mat<1, 1>(sigma(i) * sigma(i)), policies[i]);
       r.row_status[i] = u.status;
       r.innovation(i) = u.innovation(0);
       r.innovation_sigma(i) = std::sqrt(u.S(0, 0));
       r.test_ratio(i) = u.test_ratio;
-      if (u.status == Status::Accepted) r.status = Status::Accepted;
       if (u.status == Status::NumericalFailure || u.status == Status::InvalidInput) {
-        r.status = u.status;  // rows before it stay fused
+        r.status = u.status;  // the belief stays as it was
         return r;
       }
+      if (u.status == Status::Accepted) r.status = Status::Accepted;
     }
+    if (r.status == Status::Accepted) b_ = work;
     return r;
   }
 
   InsParams p_;
   Filter filter_;
-  ChiSquareGate gnss_pos_gate_, gnss_vel_gate_, baro_gate_, heading_gate_, range_gate_, flow_gate_, uwb_gate_;
+  std::array<ChiSquareGate, 3> gnss_pos_gates_, gnss_vel_gates_;
+  std::array<ChiSquareGate, 1> baro_gate_, heading_gate_, range_gate_;
+  std::array<ChiSquareGate, 2> flow_gates_;
+  std::array<ChiSquareGate, 1> uwb_gate_;
   AccuracyScale gnss_position_scale_, gnss_velocity_scale_;
   Belief b_{InsState(Vec<3>::Zero(), Vec<3>::Zero(), Eigen::Quaterniond::Identity(), Vec<3>::Zero(),
                      Vec<3>::Zero(), Vec<1>::Zero()),

@@ -6,7 +6,8 @@
 //
 // Horizontal velocity is observed by GNSS and optical flow; without either for
 // `unaided_after_s`, like PX4 EKF2's fake fusion while unaided, a weak zero-velocity
-// pseudo-measurement (σ = `unaided_velocity_sigma_mps`) keeps it bounded. At rest on the
+// pseudo-measurement (σ = `unaided_velocity_sigma_mps` every `unaided_interval_s`, whatever
+// the IMU rate) keeps it bounded. At rest on the
 // ground — the IMU's rest detector and a range finder reading below `on_ground_range_m` —
 // the velocity is zero (ZUPT); the IMU alone cannot tell rest from steady straight flight,
 // so a log without a range finder gets no ZUPT. GNSS fixes with a reported horizontal accuracy
@@ -45,6 +46,7 @@ struct InsReplayOptions {
   double gnss_max_horizontal_accuracy_m = 50.0;
   double unaided_after_s = 5.0;
   double unaided_velocity_sigma_mps = 3.0;
+  double unaided_interval_s = 0.2;
   bool use_range = true, use_flow = true, use_mag = true, zero_velocity_at_rest = true;
   RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
   double on_ground_range_m = 0.3;

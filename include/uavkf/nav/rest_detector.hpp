@@ -25,8 +25,10 @@ class RestDetector {
  public:
   explicit RestDetector(RestDetectorParams p = {}) : p_(p) {}
 
-  /// One sample (rad/s, m/s², s); returns whether the sensor is at rest.
+  /// One sample (rad/s, m/s², s); returns whether the sensor is at rest. A sample with
+  /// NaN/Inf or dt <= 0 is ignored (the state stays as it was).
   bool update(const Vec<3>& gyro, const Vec<3>& accel, double dt) {
+    if (!gyro.allFinite() || !accel.allFinite() || !(dt > 0.0) || !std::isfinite(dt)) return at_rest_;
     const double a = std::min(1.0, dt / p_.filter_time_constant_s);
     if (!started_) {
       gyro_lp_ = gyro;

@@ -15,19 +15,21 @@ namespace uavkf {
 
 struct GateOptions {
   double probability = 0.9973;  ///< gate quantile; 0.9973 ≈ 3σ in one dimension
+  /// > 0: the gate in standard deviations instead (PX4 EKF2's *_GATE parameters): threshold
+  /// σ² for a scalar, whose test ratio is then ν² / (σ² S); the same tail probability in m.
+  double sigma = 0.0;
   int lockout_after = 10;       ///< consecutive rejections that open the gate (0: never)
   int reclose_after = 3;        ///< consecutive in-gate innovations that close it again
 };
 
-/// The quantile of a gate set in σ, as PX4 EKF2 sets its gates (EKF2_GPS_P_GATE = 5 σ, ...):
-/// for a scalar the threshold is then σ², the test ratio ν² / (σ² S).
-inline double gate_probability_in_sigma(double sigma) { return chi_square_cdf(sigma * sigma, 1.0); }
 
 class ChiSquareGate {
  public:
   ChiSquareGate() : ChiSquareGate(GateOptions{}) {}
   explicit ChiSquareGate(GateOptions options)
-      : options_(options), threshold_(options.probability) {}
+      : options_(options),
+        threshold_(options.sigma > 0.0 ? ChiSquareThreshold::in_sigma(options.sigma)
+                                       : ChiSquareThreshold(options.probability)) {}
   explicit ChiSquareGate(double probability) : ChiSquareGate(GateOptions{.probability = probability}) {}
 
   template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>&) {
