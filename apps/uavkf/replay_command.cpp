@@ -28,7 +28,17 @@ Loaded load(const fs::path& path) {
     io::Px4ReplayLog r = io::read_px4_replay_csv(path);
     l.log = std::move(r.log);
   } else {
-    io::Px4Log r = io::read_px4_log(path);
+    // A message type the ULog specification does not define is an error by default (in
+    // practice, corruption); a newer PX4 may write new ones, which the spec says to skip:
+    // replay such a log with them skipped, and say so.
+    io::Px4Log r;
+    try {
+      r = io::read_px4_log(path);
+    } catch (const io::FormatError& e) {
+      if (std::string_view(e.what()).find("unknown message type") == std::string_view::npos) throw;
+      r = io::read_px4_log(path, io::UlogOptions{.skip_unknown_types = true});
+      r.missing.push_back(fmt::format("unknown message types skipped ({})", e.what()));
+    }
     l.log = std::move(r.log);
     l.estimate = std::move(r.estimate);
     l.missing = std::move(r.missing);

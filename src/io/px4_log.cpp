@@ -337,8 +337,8 @@ Px4Log px4_flight_log(const UlogFile& ulog, const std::string& source) {
   return out;
 }
 
-Px4Log read_px4_log(const std::filesystem::path& file) {
-  return px4_flight_log(read_ulog(file), file.string());
+Px4Log read_px4_log(const std::filesystem::path& file, const UlogOptions& options) {
+  return px4_flight_log(read_ulog(file, options), file.string());
 }
 
 }  // namespace uavkf::io

@@ -79,6 +79,6 @@ struct Px4Log {
 Px4Log px4_flight_log(const UlogFile& ulog, const std::string& source);
 
 /// read_ulog and px4_flight_log.
-Px4Log read_px4_log(const std::filesystem::path& file);
+Px4Log read_px4_log(const std::filesystem::path& file, const UlogOptions& options = {});
 
 }  // namespace uavkf::io
