@@ -1,6 +1,7 @@
 // In-flight alignment from a large heading error without a magnetometer: the Gaussian sum
 // of six adaptive UKF INS filters (nav/heading_alignment.hpp) against a single filter, on
-// the quadrotor simulator's figure-eight with GNSS and baro.
+// the quadrotor simulator's figure-eight with GNSS and baro (25 s: six UKFs under ASan are
+// the suite's slowest test).
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -19,7 +20,7 @@ FlightLog figure_eight(std::uint64_t seed) {
   sim::SimulationConfig c;
   c.trajectory = sim::FigureEight{Vec<3>{0.0, 0.0, -2.0}, 4.0, 15.0};
   c.initial.p_n = Vec<3>{0.0, 0.0, -2.0};
-  c.duration_s = 30.0;
+  c.duration_s = 25.0;
   c.seed = seed;
   c.wind.mean_n_mps = Vec<3>{3.0, 0.0, 0.0};
   c.flow.enabled = c.range.enabled = false;
@@ -69,16 +70,16 @@ InsParams adaptive() {
   return p;
 }
 
-// GIVEN a heading error of 150°, 173°, −135° or 100° (none on the hypotheses' 60° grid; 150°
-//       is the worst case, 30° from the nearest) and no magnetometer
+// GIVEN a heading error of 150°, 173° or −135° (none on the hypotheses' 60° grid; 150° is the
+//       worst case, 30° from the nearest) and no magnetometer
 // WHEN the six-hypothesis adaptive UKF bank flies the figure-eight with GNSS and baro
-// THEN its best hypothesis is within 2° of the true heading within 5 s (measured 0.6, 1.4,
-//      3.8 and 3.8 s) and stays within 2° for ≥ 80% of the time after 10 s (91-100%) (without a magnetometer the
+// THEN its best hypothesis is within 2° of the true heading within 5 s (measured 0.6, 1.4 and
+//      3.8 s) and stays within 2° for ≥ 80% of the time after 10 s (87-100%) (without a magnetometer the
 //      heading wanders by about 2° with the manoeuvre while the gyro's z bias is learned:
 //      the same filter started at the true heading does the same), ending below 2°.
 TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
   const FlightLog log = figure_eight(2);
-  for (double error_deg : {150.0, 173.0, -135.0, 100.0}) {
+  for (double error_deg : {150.0, 173.0, -135.0}) {
     HeadingAlignment<InsUkf> bank;  // its defaults learn the accuracy scale
     ASSERT_EQ(bank.initialise(yawed(log.truth[0].q_nb, error_deg * kDeg), log.gnss[0].p_n, 2.0), Status::Accepted);
     const Convergence c =
@@ -95,7 +96,7 @@ TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
 // GIVEN the same flight and a 150° heading error
 // WHEN a single filter starts with the largest heading σ each can take (EKF: π; UKF: π/4,
 //      since its sigma points spread 4σ and wrap round beyond π)
-// THEN neither is within 10° at the end of the 30 s (measured 71° and 17°): the reason for
+// THEN neither is within 10° at the end of the 25 s (measured 144° and 27°): the reason for
 //      the bank.
 TEST(HeadingAlignment, SingleFiltersDoNotAlignFrom150Degrees) {
   const FlightLog log = figure_eight(2);

@@ -7,7 +7,7 @@
 // follow the likelihood of every GNSS innovation, w ∝ w · Π N(ν; 0, S). A single filter
 // cannot do this: linearised (EKF) or with sigma points (UKF, whose 16-state sigma points
 // spread 4σ and wrap round beyond π), a large error is far outside where the error model
-// holds — from 150° the EKF ends 71° and the UKF 17° off after 30 s on the simulator
+// holds — from 150° the EKF ends 144° and the UKF 27° off after 25 s on the simulator
 // (tests/nav/test_heading_alignment.cpp). One hypothesis starts within half a spacing (30°
 // for six), where the filter converges; the others' innovations grow and their weights vanish.
 // The default parameters learn the receiver's accuracy scale (the adaptive part); the
