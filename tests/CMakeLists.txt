@@ -44,6 +44,7 @@ uavkf_test(test_battery sim/test_battery.cpp)
 uavkf_test(test_wind sim/test_wind.cpp)
 uavkf_test(test_kalman_ahrs nav/test_kalman_ahrs.cpp)
 uavkf_test(test_ins_ekf nav/test_ins_ekf.cpp)
+uavkf_test(test_ins_mag_wind nav/test_ins_mag_wind.cpp)
 uavkf_test(test_heading_alignment nav/test_heading_alignment.cpp)
 uavkf_test(test_fusion_horizon nav/test_fusion_horizon.cpp)
 uavkf_test(test_altitude_kf nav/test_altitude_kf.cpp)
@@ -89,7 +90,7 @@ if(UAVKF_SANITIZE)
   foreach(t test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
             test_imm test_imu test_simulator test_faults test_flight_controller test_riccati
             test_aiding_sensors test_kalman_ahrs test_wind test_battery test_ins_ekf
-            test_heading_alignment test_fusion_horizon test_altitude_kf)
+            test_ins_mag_wind test_heading_alignment test_fusion_horizon test_altitude_kf)
     target_compile_options(${t} PRIVATE -O1)
   endforeach()
 endif()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -20,6 +21,7 @@ struct Loaded {
   FlightLog log;
   io::Px4Estimate estimate;  ///< empty for the CSV set
   std::vector<std::string> missing;
+  double mag_declination_deg = NAN;  ///< the log's EKF2_MAG_DECL
 };
 
 Loaded load(const fs::path& path) {
@@ -41,6 +43,7 @@ Loaded load(const fs::path& path) {
     }
     l.log = std::move(r.log);
     l.estimate = std::move(r.estimate);
+    l.mag_declination_deg = r.mag_declination_deg;
     l.missing = std::move(r.missing);
   }
   if (l.log.gnss.empty()) l.missing.push_back("no GNSS");
@@ -112,6 +115,27 @@ std::vector<OutageDrift> outage_drift(const nav::InsReplayResult& cut, const nav
   return out;
 }
 
+double learned_declination_deg(const nav::InsReplayResult& r) {
+  return std::atan2(r.earth_field_n.y(), r.earth_field_n.x()) * 180.0 / std::numbers::pi;
+}
+
+// The wind track's last value and its mean over the samples after the first fused drag.
+nlohmann::json wind_summary(const nav::InsReplayResult& r) {
+  Vec<2> sum = Vec<2>::Zero(), last = Vec<2>::Constant(NAN);
+  int n = 0;
+  const nav::InnovationStats* drag = r.find("drag");
+  for (const nav::InsTrackPoint& p : r.track) {
+    if (!p.wind_ne.allFinite()) continue;
+    last = p.wind_ne;
+    if (drag && drag->accepted > 0 && r.first_gnss_fix_s >= 0.0 && p.t_s >= r.first_gnss_fix_s) {
+      sum += p.wind_ne;
+      ++n;
+    }
+  }
+  const Vec<2> mean = n ? Vec<2>(sum / n) : Vec<2>::Constant(NAN);
+  return {{"end", {last(0), last(1)}}, {"mean_airborne", {mean(0), mean(1)}}};
+}
+
 }  // namespace
 
 void replay_command(const ReplayOptions& options) {
@@ -119,6 +143,16 @@ void replay_command(const ReplayOptions& options) {
   nav::InsReplayOptions ro;
   ro.use_flow = options.use_flow;
   ro.use_range = options.use_range;
+  ro.mag_wind_states = options.mag_wind;
+  if (std::isinf(options.declination_deg) || std::abs(options.declination_deg) > 180.0)
+    throw std::invalid_argument(fmt::format("--declination {}: expected degrees in [-180, 180]", options.declination_deg));
+  const double declination_deg = std::isfinite(options.declination_deg) ? options.declination_deg : l.mag_declination_deg;
+  const std::string declination_source = std::isfinite(options.declination_deg) ? "--declination"
+                                         : std::isfinite(l.mag_declination_deg) ? "the log's EKF2_MAG_DECL"
+                                                                                 : "unknown";
+  // Unknown: 0. Leaving the 24-state field's direction loose for GNSS to correct was tried on
+  // the PX4 replay set and did worse (it settled 21° from the best-fitting declination).
+  if (std::isfinite(declination_deg)) ro.ins.declination_rad = declination_deg * std::numbers::pi / 180.0;
   for (const auto& [start, duration] : options.gnss_outages) {
     if (!(duration > 0.0) || !std::isfinite(start))
       throw std::invalid_argument(fmt::format("--gnss-outage {} {}: the duration must be > 0 s", start, duration));
@@ -158,6 +192,11 @@ void replay_command(const ReplayOptions& options) {
                                    {"horizontal_innovation_at_return_m", d.at_return.horizontal_innovation_m},
                                    {"drift_at_return_m", d.drift_at_return_m},
                                    {"max_drift_m", d.max_drift_m}});
+    j["declination"] = {{"deg", std::isfinite(declination_deg) ? declination_deg : 0.0}, {"source", declination_source}};
+    if (options.mag_wind) {
+      j["wind_ne_mps"] = wind_summary(r);
+      j["learned_declination_deg"] = learned_declination_deg(r);
+    }
     j["px4_agreement"] = {{"attitude_rms_deg", a.attitude_deg},
                           {"attitude_samples", a.attitude_samples},
                           {"velocity_rms_mps", a.velocity_mps},
@@ -186,6 +225,14 @@ void replay_command(const ReplayOptions& options) {
                d.at_return.outage.start_s, d.at_return.outage.end_s, num(d.at_return.fix_s, "{:.1f}"),
                num(d.at_return.horizontal_innovation_m, "{:.2f}"), num(d.drift_at_return_m, "{:.2f}"),
                num(d.max_drift_m, "{:.2f}"));
+  if (options.mag_wind) {
+    const nlohmann::json w = wind_summary(r);
+    fmt::print("\n  declination {:.1f} deg ({}); the Earth-field state's at the end {:.1f} deg\n",
+               std::isfinite(declination_deg) ? declination_deg : 0.0, declination_source, learned_declination_deg(r));
+    fmt::print("  wind estimate (north, east) at the end {:.2f}, {:.2f} m/s; mean while airborne {:.2f}, {:.2f} m/s\n",
+               w["end"][0].get<double>(), w["end"][1].get<double>(), w["mean_airborne"][0].get<double>(),
+               w["mean_airborne"][1].get<double>());
+  }
   if (a.attitude_samples || a.velocity_samples)
     fmt::print("\n  against PX4's onboard estimate: attitude {} deg RMS ({} samples), velocity {} m/s RMS ({} samples)\n",
                num(a.attitude_deg, "{:.2f}"), a.attitude_samples, num(a.velocity_mps, "{:.3f}"), a.velocity_samples);

@@ -4,6 +4,7 @@
 // estimate, the agreement with it. GNSS outages can be cut into the log: the drift when the
 // fixes return is measured against the same replay with every fix.
 #include <filesystem>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -13,6 +14,9 @@ struct ReplayOptions {
   std::filesystem::path log;
   bool json = false;
   bool use_flow = true, use_range = true;
+  bool mag_wind = false;          ///< the 24-state INS: three-axis magnetometer, wind from drag
+  /// Magnetic declination, degrees east of true north; NaN: the log's (EKF2_MAG_DECL), else 0.
+  double declination_deg = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<double, double>> gnss_outages;  ///< (start s, duration s)
 };
 

@@ -334,6 +334,8 @@ Px4Log px4_flight_log(const UlogFile& ulog, const std::string& source) {
   range(ulog, source, out);
   flow(ulog, source, out);
   estimate(ulog, source, out);
+  if (const auto p = ulog.parameters.find("EKF2_MAG_DECL"); p != ulog.parameters.end() && std::isfinite(p->second))
+    out.mag_declination_deg = p->second;
   return out;
 }
 

@@ -66,18 +66,22 @@ const InnovationStats* InsReplayResult::find(const std::string& sensor) const {
   return nullptr;
 }
 
-InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
-  if (log.imu.empty()) throw std::invalid_argument("replay: the log has no IMU samples");
+namespace {
+
+template <class Ins> InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
+  constexpr bool kMagWind = kHasMagWind<typename Ins::State>;
   InsReplayResult result;
-  for (const char* name : {"gnss position", "gnss velocity", "baro", "mag", "range", "flow", "uwb", "zero velocity"}) {
+  for (const char* name : {"gnss position", "gnss velocity", "baro", "mag", "mag field", "drag", "range", "flow",
+                           "uwb", "zero velocity"}) {
     result.sensors.emplace_back();
     result.sensors.back().sensor = name;
   }
   InnovationStats &gnss_pos = result.sensors[0], &gnss_vel = result.sensors[1], &baro = result.sensors[2],
-                  &mag = result.sensors[3], &range = result.sensors[4], &flow = result.sensors[5],
-                  &uwb = result.sensors[6], &zupt = result.sensors[7];
+                  &mag = result.sensors[3], &mag_field = result.sensors[4], &drag = result.sensors[5],
+                  &range = result.sensors[6], &flow = result.sensors[7], &uwb = result.sensors[8],
+                  &zupt = result.sensors[9];
   for (const TimeWindow& w : o.gnss_outages) result.outage_returns.push_back({w});
-  InsEkf ins(o.ins);
+  Ins ins(o.ins);
   const Vec<3>* mag0 = log.mag.empty() || !o.use_mag ? nullptr : &log.mag.front().field_b_gauss;
   // Unknown position until a fix: the origin with a wide σ; the barometer's first reading is
   // its bias (its height is relative to wherever it was zeroed).
@@ -89,6 +93,8 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
   std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
   double last_horizontal_aiding_s = -1e300, last_unaided_s = -1e300;
   std::optional<RangeSample> last_range;
+  ImuSample drag_sum{};  // the IMU summed over one drag interval
+  drag_sum.delta_velocity_mps.setZero();
   result.track.reserve(log.imu.size());
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
@@ -104,15 +110,20 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
       for (OutageReturn& r : result.outage_returns)
         if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
           r.fix_s = fix.t_s;
-          r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.get<kPos>()).head<2>().norm();
+          r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.template get<kPos>()).template head<2>().norm();
         }
-      const InsEkf::GnssReport r = ins.fuse_gnss(fix);
+      const typename Ins::GnssReport r = ins.fuse_gnss(fix);
       record(gnss_pos, r.position);
       record(gnss_vel, r.velocity);
       if (r.velocity.status == Status::Accepted) last_horizontal_aiding_s = fix.t_s;
     });
     fuse_until(log.baro, b, s.t_s, [&](const BaroSample& x) { record(baro, ins.fuse_baro(x)); });
-    if (o.use_mag) fuse_until(log.mag, m, s.t_s, [&](const MagSample& x) { record(mag, ins.fuse_mag(x)); });
+    if (o.use_mag) fuse_until(log.mag, m, s.t_s, [&](const MagSample& x) {
+      if constexpr (kMagWind)
+        record(mag_field, ins.fuse_mag_field(x));
+      else
+        record(mag, ins.fuse_mag(x));
+    });
     if (o.use_range) fuse_until(log.range, rg, s.t_s, [&](const RangeSample& x) {
       last_range = x;
       const AidingReport<1> r = ins.fuse_range(x);
@@ -131,6 +142,18 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
     });
     const bool still = rest.update(Vec<3>(s.delta_angle_rad / s.dt_s), Vec<3>(s.delta_velocity_mps / s.dt_s), s.dt_s);
     const bool on_ground = last_range && s.t_s - last_range->t_s < 0.5 && last_range->range_m < o.on_ground_range_m;
+    if constexpr (kMagWind) {
+      drag_sum.dt_s += s.dt_s;
+      drag_sum.delta_velocity_mps += s.delta_velocity_mps;
+      if (drag_sum.dt_s >= o.drag_interval_s) {
+        if (!still && !on_ground) {
+          const AidingReport<2> r = ins.fuse_drag(drag_sum);
+          if (r.status != Status::OutsideValidity) record(drag, r);
+        }
+        drag_sum.dt_s = 0.0;
+        drag_sum.delta_velocity_mps.setZero();
+      }
+    }
     if (o.zero_velocity_at_rest && still && on_ground) {
       record(zupt, ins.fuse_zero_velocity());
       last_horizontal_aiding_s = s.t_s;
@@ -139,10 +162,19 @@ InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
       ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
       last_unaided_s = s.t_s;
     }
-    const InsState& x = ins.belief().mean;
-    result.track.push_back({s.t_s, x.get<kPos>(), x.get<kVel>(), x.get<kAtt>()});
+    const auto& x = ins.belief().mean;
+    result.track.push_back({s.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
+    if constexpr (kMagWind) result.track.back().wind_ne = x.template get<kWind>();
   }
+  if constexpr (kMagWind) result.earth_field_n = ins.belief().mean.template get<kEarthField>();
   return result;
+}
+
+}  // namespace
+
+InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& o) {
+  if (log.imu.empty()) throw std::invalid_argument("replay: the log has no IMU samples");
+  return o.mag_wind_states ? replay_with<InsMagWindEkf>(log, o) : replay_with<InsEkf>(log, o);
 }
 
 }  // namespace uavkf::nav

@@ -151,7 +151,7 @@ sim::Trajectory trajectory(Table t) {
                     t.number("t_step_s", 1.0, 0.0)};
   } else if (kind == "circle") {
     out = sim::Circle{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("radius_m", 2.0),
-                      t.positive("period_s", 10.0)};
+                      t.positive("period_s", 10.0), t.boolean("face_forward", false)};
   } else if (kind == "figure_eight") {
     out = sim::FigureEight{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("size_m", 3.0),
                            t.positive("period_s", 12.0)};

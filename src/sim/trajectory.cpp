@@ -19,7 +19,7 @@ Reference at(const Circle& c, double t) {
   const Vec3 p = c.center_n + Vec3{r * std::cos(th), -r * std::sin(th), 0.0};
   const Vec3 v{-r * w * std::sin(th), -r * w * std::cos(th), 0.0};
   const Vec3 a{-r * w * w * std::cos(th), r * w * w * std::sin(th), 0.0};
-  return {p, v, a, 0.0};
+  return {p, v, a, c.face_forward ? std::atan2(v.y(), v.x()) : 0.0};
 }
 
 Reference at(const FigureEight& f, double t) {

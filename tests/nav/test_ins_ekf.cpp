@@ -11,131 +11,99 @@
 #include "uavkf/core/chi_square.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
 #include "uavkf/sim/simulator.hpp"
+#include "ins_flight.hpp"
 
 namespace uavkf::nav {
 namespace {
 
-using Quat = Eigen::Quaterniond;
+using namespace testing;
 
-InsState some_state() {
-  return InsState(Vec<3>(1, 2, -3), Vec<3>(0.5, -0.3, 0.1), so3::exp<double>(Vec<3>(0.2, -0.3, 1.0)),
-                  Vec<3>(0.01, 0.02, -0.01), Vec<3>(0.1, -0.2, 0.05), Vec<1>(0.3));
+// A state away from every special case; the optional states too for InsMagWindState.
+template <class S = InsState> S some_state() {
+  const Vec<3> p(1, 2, -3), v(0.5, -0.3, 0.1), bg(0.01, 0.02, -0.01), ba(0.1, -0.2, 0.05);
+  const Quat q = so3::exp<double>(Vec<3>(0.2, -0.3, 1.0));
+  if constexpr (kHasMagWind<S>)
+    return S(p, v, q, bg, ba, Vec<1>(0.3), Vec<3>(0.2, 0.01, 0.4), Vec<3>(0.03, -0.02, 0.05), Vec<2>(3.0, -1.5));
+  else
+    return S(p, v, q, bg, ba, Vec<1>(0.3));
 }
 
 // Central differences of x ⊞ δ with 1e-6 steps: the truncation error is O(h²) ≈ 1e-12 times
 // the third derivative, the rounding error ≈ 1e-16/1e-6 = 1e-10; 1e-8 separates a correct
 // Jacobian from a wrong term by orders of magnitude (a missing term was 1e-3).
-template <class Fn, int M> void expect_jacobian(Fn fn, const InsState& x, const Mat<M, kInsDof>& J, const char* what) {
-  for (int i = 0; i < kInsDof; ++i) {
-    const Vec<kInsDof> d = Vec<kInsDof>::Unit(i) * 1e-6;
-    const Vec<M> numeric = (fn(boxplus(x, d)) - fn(boxplus(x, Vec<kInsDof>(-d)))) / 2e-6;
-    EXPECT_LT((numeric - J.col(i)).norm(), 1e-8) << what << " column " << i;
+template <class S, class Hm> void expect_jacobian(const Hm& h, const S& x, const char* what) {
+  constexpr int N = kDof<S>;
+  Mat<Hm::kDim, N> J;
+  h(x, &J);
+  for (int i = 0; i < N; ++i) {
+    const Vec<N> d = Vec<N>::Unit(i) * 1e-6;
+    const Vec<Hm::kDim> numeric = (h(boxplus(x, d)) - h(boxplus(x, Vec<N>(-d)))) / 2e-6;
+    EXPECT_LT((numeric - J.col(i)).norm(), 1e-8) << what << " column " << i << " of " << N;
   }
 }
 
-TEST(InsModels, AnalyticJacobiansMatchNumericOnes) {
-  const InsState x = some_state();
+// The mechanisation's F as a measurement model of its own: f(x) ⊟ f(x̂).
+template <class S> struct Transition {
+  static constexpr int kDim = kDof<S>;
+  BasicInsMechanisation<S> f;
+  S fx;
+  Vec<kDim> operator()(const S& x, Mat<kDim, kDim>* F = nullptr) const { return boxminus(f(x, 0.01, F), fx); }
+};
+
+// Every model written for both layouts, on both.
+template <class S> void expect_layout_jacobians() {
+  const S x = some_state<S>();
+  BasicInsMechanisation<S> f;
+  f.delta_angle = Vec<3>(0.01, -0.02, 0.005);
+  f.delta_velocity = Vec<3>(0.3, -0.1, -0.08);
+  constexpr int N = kDof<S>;
+  Mat<N, N> F;
+  const Transition<S> transition{f, f(x, 0.01)};
+  expect_jacobian(transition, x, "F");
+  // The biases and the optional states random-walk: F's rows from kDynamicDof on are the
+  // identity's, which the structured covariance step relies on.
+  f(x, 0.01, &F);
+  constexpr int D = BasicInsMechanisation<S>::kDynamicDof;
+  EXPECT_TRUE((F.template bottomRows<N - D>() == Mat<N, N>::Identity().template bottomRows<N - D>()));
+  expect_jacobian(GnssPosition{Vec<3>(0.1, -0.05, 0.2)}, x, "GNSS position");
+  expect_jacobian(GnssVelocity{Vec<3>(0.1, -0.05, 0.2), Vec<3>(0.3, 0.2, -0.5)}, x, "GNSS velocity");
+  expect_jacobian(BaroHeight{}, x, "baro");
+  expect_jacobian(RangeToGround{0.5}, x, "range finder");  // ground 3.5 m below the state's p_z = −3
+  expect_jacobian(OpticalFlowRate{0.5}, x, "optical flow");
+  expect_jacobian(UwbRange{Vec<3>(4.0, -3.0, -0.5), Vec<3>(0.05, 0.02, -0.1)}, x, "UWB range");
+  expect_jacobian(ZeroVelocity{}, x, "zero velocity");
+}
+
+TEST(InsModels, AnalyticJacobiansMatchNumericOnes) { expect_layout_jacobians<InsState>(); }
+
+TEST(InsModels, AnalyticJacobiansMatchNumericOnesWithMagneticFieldAndWindStates) {
+  expect_layout_jacobians<InsMagWindState>();
+  const InsMagWindState x = some_state<InsMagWindState>();
+  expect_jacobian(MagneticField{}, x, "three-axis magnetometer");
+  expect_jacobian(MultirotorDrag{0.17}, x, "multirotor drag");
+}
+
+// The structured covariance step (F's identity rows skipped) against the dense F P Fᵀ + Q on
+// random symmetric positive definite P: the same sums without the zero terms, so equal to
+// rounding (1e-14 relative; measured 5e-16), P Fᵀ for the smoother too.
+TEST(InsModels, StructuredCovarianceStepEqualsTheDenseOne) {
   InsMechanisation f;
   f.delta_angle = Vec<3>(0.01, -0.02, 0.005);
   f.delta_velocity = Vec<3>(0.3, -0.1, -0.08);
+  const InsState x = some_state();
   Mat<kInsDof, kInsDof> F;
-  const InsState fx = f(x, 0.01, &F);
-  expect_jacobian([&](const InsState& y) { return Vec<kInsDof>(boxminus(f(y, 0.01), fx)); }, x, F, "F");
-  const GnssPosition pos{Vec<3>(0.1, -0.05, 0.2)};
-  Mat<3, kInsDof> H;
-  pos(x, &H);
-  expect_jacobian([&](const InsState& y) { return pos(y); }, x, H, "GNSS position");
-  const GnssVelocity vel{Vec<3>(0.1, -0.05, 0.2), Vec<3>(0.3, 0.2, -0.5)};
-  vel(x, &H);
-  expect_jacobian([&](const InsState& y) { return vel(y); }, x, H, "GNSS velocity");
-  Mat<1, kInsDof> B;
-  BaroHeight{}(x, &B);
-  expect_jacobian([&](const InsState& y) { return BaroHeight{}(y); }, x, B, "baro");
-  const RangeToGround range{0.5};  // ground 3.5 m below the state's p_z = −3
-  range(x, &B);
-  expect_jacobian([&](const InsState& y) { return range(y); }, x, B, "range finder");
-  const OpticalFlowRate flow{0.5};
-  Mat<2, kInsDof> Hf;
-  flow(x, &Hf);
-  expect_jacobian([&](const InsState& y) { return flow(y); }, x, Hf, "optical flow");
-  const UwbRange uwb{Vec<3>(4.0, -3.0, -0.5), Vec<3>(0.05, 0.02, -0.1)};
-  uwb(x, &B);
-  expect_jacobian([&](const InsState& y) { return uwb(y); }, x, B, "UWB range");
-  Mat<3, kInsDof> Z;
-  ZeroVelocity{}(x, &Z);
-  expect_jacobian([&](const InsState& y) { return ZeroVelocity{}(y); }, x, Z, "zero velocity");
-}
-
-struct Flight {
-  std::vector<double> t;
-  std::vector<Vec<9>> error;  ///< p, v, δθ (estimate ⊟ truth)
-  std::vector<double> nees;   ///< of the 9 states
-};
-
-// Fuses a simulated log: each aiding sample at the IMU sample that follows its validity time.
-template <class Ins = InsEkf> Flight fly(const sim::SimulationConfig& c, InsParams p = {}) {
-  const FlightLog log = sim::simulate(c);
-  p.declination_rad = c.mag.declination_rad;
-  Ins ins(p);
-  const Vec<3> p0 = log.gnss.empty() ? log.truth[0].p_n : log.gnss[0].p_n;
-  EXPECT_EQ(ins.initialise(log.imu[0], &log.mag[0].field_b_gauss, p0, 2.0), Status::Accepted);
-  Flight out;
-  std::size_t g = 0, b = 0, m = 0, r = 0, f = 0, u = 0, t = 0;
-  auto until = [](const auto& stream, std::size_t& i, double t_s, auto&& fuse) {
-    for (; i < stream.size() && stream[i].t_s <= t_s + 1e-9; ++i) fuse(stream[i]);
-  };
-  for (std::size_t k = 1; k < log.imu.size(); ++k) {
-    const ImuSample& s = log.imu[k];
-    EXPECT_EQ(ins.predict(s), Status::Accepted);
-    until(log.gnss, g, s.t_s, [&](const GnssSample& x) { ins.fuse_gnss(x); });
-    until(log.baro, b, s.t_s, [&](const BaroSample& x) { ins.fuse_baro(x); });
-    until(log.mag, m, s.t_s, [&](const MagSample& x) { ins.fuse_mag(x); });
-    until(log.range, r, s.t_s, [&](const RangeSample& x) { ins.fuse_range(x); });
-    until(log.flow, f, s.t_s, [&](const FlowSample& x) { ins.fuse_flow(x); });
-    until(log.uwb, u, s.t_s, [&](const UwbSample& x) {
-      for (const UwbAnchor& a : log.uwb_anchors)
-        if (a.id == x.anchor) ins.fuse_uwb(x, a.p_n);
-    });
-    while (t + 1 < log.truth.size() && log.truth[t].t_s < s.t_s - 1e-9) ++t;
-    if (std::abs(log.truth[t].t_s - s.t_s) > 1e-9) continue;
-    const InsState& x = ins.belief().mean;
-    const TruthSample& truth = log.truth[t];
-    Vec<9> e;
-    e << x.get<kPos>() - truth.p_n, x.get<kVel>() - truth.v_n,
-        so3::log<double>(Quat(truth.q_nb.conjugate() * x.get<kAtt>()));
-    out.t.push_back(s.t_s);
-    out.error.push_back(e);
-    out.nees.push_back(e.dot(ins.belief().cov.template topLeftCorner<9, 9>().ldlt().solve(e)));
+  f(x, 0.01, &F);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Mat<kInsDof, kInsDof> A = Mat<kInsDof, kInsDof>::Random();
+    const Mat<kInsDof, kInsDof> P = A * A.transpose() + Mat<kInsDof, kInsDof>::Identity();
+    Gaussian<InsState> dense{x, P}, structured{x, P};
+    Mat<kInsDof, kInsDof> C_dense, C_structured;
+    ASSERT_EQ(commit_jacobian_prediction(dense, x, F, f.Q(0.01), &C_dense), Status::Accepted);
+    ASSERT_EQ(commit_jacobian_prediction<InsMechanisation::kDynamicDof>(structured, x, F, f.Q(0.01), &C_structured),
+              Status::Accepted);
+    EXPECT_LT((dense.cov - structured.cov).cwiseAbs().maxCoeff(), 1e-14 * dense.cov.cwiseAbs().maxCoeff());
+    EXPECT_LT((C_dense - C_structured).cwiseAbs().maxCoeff(), 1e-14 * C_dense.cwiseAbs().maxCoeff());
   }
-  return out;
-}
-
-struct Rmse {
-  double position_m, velocity_mps, attitude_deg;
-};
-
-Rmse rmse(const Flight& f, double from_s, double to_s = 1e9) {
-  double sp = 0.0, sv = 0.0, sa = 0.0;
-  int n = 0;
-  for (std::size_t k = 0; k < f.t.size(); ++k) {
-    if (f.t[k] < from_s || f.t[k] >= to_s) continue;
-    sp += f.error[k].head<3>().squaredNorm();
-    sv += f.error[k].segment<3>(3).squaredNorm();
-    sa += f.error[k].tail<3>().squaredNorm();
-    ++n;
-  }
-  return {std::sqrt(sp / n), std::sqrt(sv / n), std::sqrt(sa / n) * 180.0 / M_PI};
-}
-
-sim::SimulationConfig figure_eight(std::uint64_t seed, double duration_s) {
-  sim::SimulationConfig c;
-  c.trajectory = sim::FigureEight{Vec<3>{0.0, 0.0, -2.0}, 4.0, 15.0};
-  c.initial.p_n = Vec<3>{0.0, 0.0, -2.0};
-  c.duration_s = duration_s;
-  c.seed = seed;
-  c.wind.mean_n_mps = Vec<3>{3.0, 0.0, 0.0};
-  c.flow.enabled = c.range.enabled = false;
-  return c;
 }
 
 // 50 flights × 20 s (figure-eight in a 3 m/s wind, the simulator's MEMS IMU with turn-on

@@ -83,6 +83,38 @@ TEST_F(RealFlight, InnovationsTighterThanPx4EclAndConsistent) {
   EXPECT_LT(reported.find("gnss velocity")->normalised_innovation_rms(), 0.5);
 }
 
+// The 24-state INS (three-axis magnetometer with field states, wind from drag) over the same
+// flight, with the magnetic declination at the set's reference point (−38°, 145°): about
+// 11.5° east — the declinations that fit this flight's GNSS best (2.28 / 2.28 / 2.29 m
+// position innovation RMS at 11.5 / 15 / 20°, 2.40 m at 0°, 2.61 m at −9.4°, printed by
+// `uavkf replay ... --mag-wind --declination D`):
+// - GNSS innovations below ECL's (measured 2.28 m, 0.334 m/s) and below the 16-state INS's
+//   with the same declination (2.32 m);
+// - test ratios below 1 for ≥ 99% of the three-axis magnetometer rows (99.9%) and of the
+//   drag rows (100%).
+TEST_F(RealFlight, MagneticFieldAndWindStates) {
+  InsReplayOptions o;
+  o.mag_wind_states = true;
+  o.ins.declination_rad = 11.5 * M_PI / 180.0;
+  const InsReplayResult r = replay_ins(log(), o);
+  print(r);
+  o.mag_wind_states = false;
+  const InsReplayResult heading = replay_ins(log(), o);
+  const Vec<2> wind = r.track.back().wind_ne;
+  std::printf("24-state: wind at the end %.2f, %.2f m/s; Earth-field declination %.1f deg\n", wind(0), wind(1),
+              std::atan2(r.earth_field_n.y(), r.earth_field_n.x()) * 180.0 / M_PI);
+  EXPECT_LT(r.find("gnss position")->innovation_rms(), 2.61);
+  EXPECT_LT(r.find("gnss velocity")->innovation_rms(), 0.70);
+  EXPECT_LT(r.find("gnss position")->innovation_rms(), heading.find("gnss position")->innovation_rms());
+  EXPECT_EQ(r.find("mag")->samples, 0);  // the heading is not fused beside the field
+  for (const char* name : {"mag field", "drag"}) {
+    EXPECT_GT(r.find(name)->accepted, 0) << name;
+    EXPECT_GE(r.find(name)->fraction_test_ratio_below_1(), 0.99) << name;
+  }
+  EXPECT_TRUE(wind.allFinite());
+  EXPECT_TRUE(heading.track.back().wind_ne.hasNaN());
+}
+
 // GIVEN the fixes cut out for 20 s from 267 s (as ECL's figure)
 // WHEN the INS bridges the gap on the IMU, baro, mag, range finder and optical flow
 // THEN the first fix after it is 8.8 m from the estimate (ECL: 10.5 m with flow) — bounded

@@ -33,6 +33,7 @@ template <int M> struct SequentialReport {
   Status status = Status::InvalidInput;
   PerRow<Status, M> row_status{};
   Vec<M> innovation;  ///< whitened innovation of each row at the moment it was processed
+  Vec<M> innovation_variance;  ///< its whitened variance then, P̃zz + 1 (diagonal R: S / σ²)
   Vec<M> nis;         ///< per-row normalised innovation squared
   Vec<M> weight;      ///< per-row policy weight
   Vec<M> test_ratio;  ///< per-row test ratio (NaN when the policy has no gate)

@@ -32,7 +32,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     const int n = dof(b.mean);
     CovOf<State> F(n, n);
     const State x = propagate_with_jacobian(model, b.mean, dt, F);
-    return commit_jacobian_prediction(b, x, F, model.Q(dt), C_prev_next);
+    return commit_jacobian_prediction<dynamic_dof<Fm>()>(b, x, F, model.Q(dt), C_prev_next);
   }
 
   template <class Hm>

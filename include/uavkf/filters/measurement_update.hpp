@@ -11,6 +11,7 @@
 // position+velocity fix next, or a Dynamic-size model whose size changes per call.
 #include <algorithm>
 #include <limits>
+#include <span>
 #include <type_traits>
 
 #include "uavkf/core/model.hpp"
@@ -26,6 +27,18 @@ template <class Belief> bool belief_is_valid(const Belief& b) {
   const auto& P = covariance_storage(b);
   const int n = dof(b.mean);
   return P.rows() == n && P.cols() == n && all_finite(P) && state_is_finite(b.mean);
+}
+
+// The policy of row i: a std::span holds one per row (per-axis gates), any other policy is
+// every row's.
+template <class T> inline constexpr bool kIsSpan = false;
+template <class T, std::size_t E> inline constexpr bool kIsSpan<std::span<T, E>> = true;
+template <class Policy> decltype(auto) row_policy(Policy& p, int i) {
+  if constexpr (kIsSpan<std::remove_cv_t<Policy>>) {
+    return (p[static_cast<std::size_t>(i)]);
+  } else {
+    return (p);
+  }
 }
 
 template <int M> bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
@@ -63,17 +76,20 @@ template <class Derived, class Belief> class MeasurementUpdates {
   }
 
   /// Sequential update (one linearisation, also for the IEKF): R is decorrelated by its Cholesky factor (R = L Lᵀ, z̃ = L⁻¹ z) and the
-  /// whitened rows are fused one at a time, each through the policy as a scalar measurement.
+  /// whitened rows are fused one at a time, each through the policy as a scalar measurement
+  /// — one policy for all rows, or a std::span of one per row (per-axis gates).
   /// The remaining rows' moments are conditioned on each fused row, so with Standard the
   /// result equals the batch update exactly for linear models (the joint Gaussian of x and z
-  /// is conditioned row by row), for every filter alike.
+  /// is conditioned row by row), for every filter alike. A scalar row's gain is K = c/s, so
+  /// Joseph's P − KCᵀ − CKᵀ + KSKᵀ is the rank-one P − c cᵀ/s, applied in place (PX4 EKF2's
+  /// sequential fusion does the same), the diagonal checked after every row.
   template <class Hm, class Policy = Standard>
     requires MeasurementModel<Hm, X>
   SequentialReport<Hm::kDim> update_sequential(Belief& belief, const Hm& h,
                                                const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
                                                Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
-    using P = std::remove_cvref_t<Policy>;
+    using P = std::remove_cvref_t<decltype(row_policy(policy, 0))>;
     static_assert(!NoiseEstimatingPolicy<P, 1> && !LearningPolicy<P, 1>,
                   "adaptive policies estimate the full R of a measurement: use update()");
     const int m = measurement_dim<Hm, X>(h);
@@ -83,9 +99,12 @@ template <class Derived, class Belief> class MeasurementUpdates {
     } else {
       report.row_status.fill(Status::InvalidInput);
     }
-    report.innovation = report.nis = report.weight = Vec<M>::Zero(std::max(m, 0));
+    report.innovation = report.innovation_variance = report.nis = report.weight = Vec<M>::Zero(std::max(m, 0));
     report.test_ratio = Vec<M>::Constant(std::max(m, 0), std::numeric_limits<double>::quiet_NaN());
     if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) return report;
+    if constexpr (kIsSpan<std::remove_cvref_t<Policy>>) {
+      if (static_cast<int>(policy.size()) != m) return report;
+    }
 
     Eigen::LLT<Mat<M, M>> R_llt(m);
     auto mo = MeasurementMoments<N, M>::zero(dof(belief.mean), m);
@@ -100,7 +119,9 @@ template <class Derived, class Belief> class MeasurementUpdates {
     Mat<M, M> Pzz = L.solve(L.solve(mo.Pzz).transpose());
     Mat<N, M> C = L.solve(mo.C.transpose()).transpose();
 
+    constexpr bool kSqrt = requires { belief.sqrt_cov; };
     Belief work = belief;
+    auto& P_work = covariance_storage(work);
     TangentOf<X> dx = TangentOf<X>::Zero(dof(belief.mean));
     report.status = Status::GatedOut;
     for (int i = 0; i < m; ++i) {
@@ -109,19 +130,26 @@ template <class Derived, class Belief> class MeasurementUpdates {
       Mat<1, 1> s{Pzz(i, i) + 1.0};
       const double nis = nu_i(0) * nu_i(0) / s(0, 0);
       report.innovation(i) = nu_i(0);
+      report.innovation_variance(i) = s(0, 0);
       report.nis(i) = nis;
-      const Decision d = decide<1>(policy, Innovation<1>{nu_i, pzz_i, r, nis, 0}, r_eff);
+      const Decision d = decide<1>(row_policy(policy, i), Innovation<1>{nu_i, pzz_i, r, nis, 0}, r_eff);
       report.test_ratio(i) = d.test_ratio;
       if (!d.accept) {
         report.row_status[i] = Status::GatedOut;
         continue;
       }
       Mat<1, 1> s_eff{Pzz(i, i) + r_eff(0, 0)};
-      Eigen::LLT<Mat<1, 1>> s_llt;
       const Mat<N, 1> c_i = C.col(i);
-      if (!factor_llt(s_eff, s_llt) ||
-          !correct_covariance<X, 1>(covariance_storage(work), work, Mat<N, 1>(c_i / s_eff(0, 0)),
-                                    s_eff, s_llt, c_i)) {
+      bool ok = s_eff(0, 0) > 0.0 && std::isfinite(s_eff(0, 0));
+      if constexpr (kSqrt) {
+        Eigen::LLT<Mat<1, 1>> s_llt;
+        ok = ok && factor_llt(s_eff, s_llt) &&
+             correct_covariance<X, 1>(P_work, work, Mat<N, 1>(c_i / s_eff(0, 0)), s_eff, s_llt, c_i);
+      } else if (ok) {
+        P_work.noalias() -= c_i * (c_i.transpose() / s_eff(0, 0));
+        ok = !(P_work.diagonal().array() < 0.0).any();
+      }
+      if (!ok) {
         report.status = Status::NumericalFailure;
         report.row_status[i] = Status::NumericalFailure;
         return report;  // belief untouched: only `work` was modified
@@ -138,11 +166,12 @@ template <class Derived, class Belief> class MeasurementUpdates {
       ++report.fused;
     }
     if (report.fused == 0) return report;
-    if (!all_finite(dx)) {
+    if constexpr (!kSqrt) symmetrize(P_work);
+    if (!all_finite(dx) || !all_finite(P_work)) {
       report.status = Status::NumericalFailure;
       return report;
     }
-    covariance_storage(belief) = covariance_storage(work);
+    covariance_storage(belief) = P_work;
     belief.mean = boxplus(belief.mean, dx);
     report.status = Status::Accepted;
     return report;

@@ -2,6 +2,7 @@
 // Shared checks for every filter's predict(): the time step must be finite and non-negative,
 // the belief well formed, and the result finite, or the belief stays as it was.
 #include <cmath>
+#include <concepts>
 
 #include "uavkf/filters/measurement_update.hpp"
 
@@ -11,19 +12,68 @@ template <class Belief> bool prediction_input_is_valid(const Belief& b, double d
   return std::isfinite(dt) && dt >= 0.0 && belief_is_valid(b);
 }
 
+/// The number of leading rows of a process model's transition Jacobian that differ from the
+/// identity's. A model whose trailing states only random-walk (IMU biases: F = [F_d; 0 I])
+/// declares `static constexpr int kDynamicDof = D;` and the covariance step multiplies by
+/// the D×N block F_d alone; every other model has all N rows dense.
+template <class Fm> constexpr int dynamic_dof() {
+  if constexpr (requires { { Fm::kDynamicDof } -> std::convertible_to<int>; }) {
+    static_assert(kDof<typename Fm::State> != Dynamic && Fm::kDynamicDof > 0 &&
+                      Fm::kDynamicDof <= kDof<typename Fm::State>,
+                  "kDynamicDof needs a fixed-size state and 0 < kDynamicDof <= N");
+    return Fm::kDynamicDof;
+  } else {
+    return kDof<typename Fm::State>;
+  }
+}
+
+// P⁺ = F P Fᵀ and P Fᵀ for F = [F_d; 0 I] (rows D.. of F are the identity's), P symmetric.
+// With B = P F_dᵀ (N×D, B_b its last N−D rows = P_b: F_dᵀ):
+//   P Fᵀ = [B | P_:b],   F P Fᵀ = [[F_d B, B_bᵀ], [B_b, P_bb]],
+// the same sums as the dense product without the terms of F's zero entries, in ~(D/N)·(1 + D/N)/2
+// of its flops (INS: 9 of 16 rows, ~45%).
+template <int D, class Cov, class FMat>
+void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
+  constexpr int N = Cov::RowsAtCompileTime, Nb = N - D;
+  // A model that declares kDynamicDof wrongly would be silently wrong: checked with Eigen's
+  // assertions on (the test build).
+  eigen_assert((F.template bottomRows<Nb>() == Mat<N, N>::Identity().template bottomRows<Nb>()) &&
+               "kDynamicDof: F's rows from D on must be the identity's");
+  // F_dᵀ stored column-major: both products then run down contiguous columns (packets).
+  const Mat<N, D> F_dt = F.template topRows<D>().transpose();
+  PFt.template leftCols<D>().noalias() = P.lazyProduct(F_dt);
+  PFt.template rightCols<Nb>() = P.template rightCols<Nb>();
+  const auto B = PFt.template leftCols<D>();
+  P_next.template topLeftCorner<D, D>().noalias() = F_dt.transpose().lazyProduct(B);
+  P_next.template bottomLeftCorner<Nb, D>() = B.template bottomRows<Nb>();
+  P_next.template topRightCorner<D, Nb>() = B.template bottomRows<Nb>().transpose();
+  P_next.template bottomRightCorner<Nb, Nb>() = P.template bottomRightCorner<Nb, Nb>();
+}
+
 // The KF/EKF covariance step, given the propagated mean x and the transition Jacobian F:
 // P⁺ = F P Fᵀ + Q, and cov(x_k, x_k+1) = P Fᵀ into `C_prev_next` for the RTS smoother.
-template <ManifoldState X, class FMat, class QMat>
+// kDynamicRows < N: F's rows from there on are the identity's (see dynamic_dof()).
+template <int kDynamicRows = Dynamic, ManifoldState X, class FMat, class QMat>
 Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F, const QMat& Q,
                                   CovOf<X>* C_prev_next) {
-  const CovOf<X> PFt = b.cov * F.transpose();
-  CovOf<X> P = F * PFt + Q;
-  symmetrize(P);
-  if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;
-  if (C_prev_next) *C_prev_next = PFt;
-  b.mean = x;
-  b.cov = P;
-  return Status::Accepted;
+  auto commit = [&](CovOf<X>& P, const CovOf<X>& PFt) {
+    symmetrize(P);
+    if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;
+    if (C_prev_next) *C_prev_next = PFt;
+    b.mean = x;
+    b.cov = P;
+    return Status::Accepted;
+  };
+  if constexpr (kDynamicRows != Dynamic && kDynamicRows < kDof<X>) {
+    CovOf<X> P, PFt;
+    propagate_covariance<kDynamicRows>(b.cov, F, P, PFt);
+    P += Q;
+    return commit(P, PFt);
+  } else {
+    const CovOf<X> PFt = b.cov * F.transpose();
+    CovOf<X> P = F * PFt + Q;
+    return commit(P, PFt);
+  }
 }
 
 }  // namespace uavkf

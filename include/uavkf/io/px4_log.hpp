@@ -72,6 +72,9 @@ struct Px4Log {
   double gnss_origin_lat_deg = std::numeric_limits<double>::quiet_NaN();
   double gnss_origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
   double gnss_origin_alt_m = std::numeric_limits<double>::quiet_NaN();  ///< AMSL
+  /// The magnetic declination PX4 used (parameter EKF2_MAG_DECL, degrees east; PX4 stores
+  /// its World Magnetic Model lookup there); NaN when the log has no such parameter.
+  double mag_declination_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Converts a read ULog; `source` names it in errors and in FlightLog::source. Throws

@@ -57,7 +57,7 @@ namespace uavkf::nav {
 template <class E>
 concept DelayedInsEstimator = requires(E& e, const E& ce, const ImuSample& imu) {
   { e.predict(imu) } -> std::same_as<Status>;
-  { ce.belief().mean } -> std::convertible_to<const InsState&>;
+  requires InsStateLayout<std::remove_cvref_t<decltype(ce.belief().mean)>>;
 };
 
 /// An aiding sample: a time of validity and an arrival time, seconds.

@@ -5,9 +5,12 @@
 // heading (the Schmidt heading-only update of the AHRS), range finder, optical flow, UWB
 // ranges and zero velocity at rest (nav/ins_aiding_models.hpp). The filter is a strategy:
 // InsEkf (error-state EKF, analytic Jacobians) and InsUkf (UKF on the same manifold models).
+// The state layout is the mechanisation's: InsMagWindEkf / InsMagWindUkf add the Earth and
+// body magnetic fields and the wind (PX4 EKF2's 24 states), with three-axis magnetometer
+// fusion (fuse_mag_field) and multirotor drag fusion for the wind (fuse_drag).
 //
-// Every aiding sample is fused as sequential scalars (PX4 EKF2's per-axis fusion), each row
-// relinearised at the state the rows before it left and gated on its own (one gate per axis,
+// Every aiding sample is fused as sequential scalars (PX4 EKF2's per-axis fusion), linearised
+// once, each row conditioned on those before it and gated on its own (one gate per axis,
 // in σ as EKF2's *_GATE parameters) with the gate's lock-out recovery after a number of
 // rejections of that axis in a row, so a receiver that comes back after an outage is accepted
 // again; a sample is fused whole or not at all, and every row's innovation, predicted σ and
@@ -50,6 +53,27 @@ struct InsParams {
   double initial_baro_bias_sigma_m = 2.0;
   double heading_sigma_rad = 0.05;
   double declination_rad = 0.0;
+  // InsMagWindState only. Field noise, gate and random walks are PX4 EKF2's (EKF2_MAG_NOISE,
+  // EKF2_MAG_GATE, EKF2_MAG_E_NOISE / _B_NOISE as densities at its 100 Hz filter rate).
+  double mag_field_noise_gauss = 0.05;
+  double mag_field_gate_sigma = 3.0;
+  double earth_field_random_walk = 1e-4;   ///< gauss/√s
+  double body_field_random_walk = 1e-5;    ///< gauss/√s
+  double initial_earth_field_sigma_gauss = 0.02;  ///< strength and dip, placed from one reading
+  /// The placed field's direction: the declination's uncertainty (the World Magnetic Model's
+  /// is about 0.5°); the field states then hold the heading reference as PX4's declination
+  /// fusion does — a field direction as loose as its strength (0.02 gauss of the 0.2-gauss
+  /// horizontal field: 6°) gave the simulator's circle 1° of heading error.
+  double declination_sigma_rad = 0.01;
+  double initial_body_field_sigma_gauss = 0.1;    ///< hard iron left after calibration
+  /// Momentum-drag coefficient μ of the vehicle, 1/s (EKF2_MCOEF's default 0.15; the
+  /// simulator's F450-class quadrotor has 0.17 at hover). Drag σ: the rotor-plane
+  /// specific force's noise and model error (vibration, μ varying with thrust).
+  double drag_per_s = 0.15;
+  double drag_noise_sigma_mps2 = 0.3;
+  double drag_gate_sigma = 5.0;
+  double wind_random_walk = 0.1;           ///< m/s/√s (EKF2_WIND_NSD is 0.05; light turbulence at low height needs more)
+  double initial_wind_sigma_mps = 5.0;
   Vec<3> gnss_lever_arm_b = Vec<3>::Zero();
   bool gnss_height = true;                 ///< false: the barometer alone is the height reference (PX4's default)
   double gnss_accuracy_scale = 1.0;        ///< R = (scale · reported accuracy)², the starting scale if adaptive
@@ -82,7 +106,7 @@ struct InsParams {
   // magnetometer never — a disturbance can last, and the heading variance, growing while
   // heading is held, widens the gate by itself.
   int gnss_lockout_after = 10, baro_lockout_after = 100, heading_lockout_after = 0, range_lockout_after = 20,
-      flow_lockout_after = 20, uwb_lockout_after = 20;
+      flow_lockout_after = 20, uwb_lockout_after = 20, drag_lockout_after = 20;
   double gravity_mps2 = 9.80665;
 };
 
@@ -126,16 +150,22 @@ class AccuracyScale {
 
 template <class Filter> class InsFilter {
  public:
-  using Belief = Gaussian<InsState>;
+  using State = typename Filter::State;
+  static_assert(InsStateLayout<State>, "an INS filter runs on BasicInsMechanisation");
+  static constexpr int N = kDof<State>;
+  using Belief = Gaussian<State>;
 
   explicit InsFilter(InsParams p = {})
       : p_(p),
-        filter_(InsMechanisation{.gravity_mps2 = p.gravity_mps2,
-                                 .gyro_noise_density = p.gyro_noise_density,
-                                 .accel_noise_density = p.accel_noise_density,
-                                 .gyro_bias_random_walk = p.gyro_bias_random_walk,
-                                 .accel_bias_random_walk = p.accel_bias_random_walk,
-                                 .baro_bias_random_walk = p.baro_bias_random_walk}),
+        filter_(BasicInsMechanisation<State>{.gravity_mps2 = p.gravity_mps2,
+                                             .gyro_noise_density = p.gyro_noise_density,
+                                             .accel_noise_density = p.accel_noise_density,
+                                             .gyro_bias_random_walk = p.gyro_bias_random_walk,
+                                             .accel_bias_random_walk = p.accel_bias_random_walk,
+                                             .baro_bias_random_walk = p.baro_bias_random_walk,
+                                             .earth_field_random_walk = p.earth_field_random_walk,
+                                             .body_field_random_walk = p.body_field_random_walk,
+                                             .wind_random_walk = p.wind_random_walk}),
         gnss_pos_gates_(gates<3>(p.gnss_position_gate_sigma, p.gnss_lockout_after)),
         gnss_vel_gates_(gates<3>(p.gnss_velocity_gate_sigma, p.gnss_lockout_after)),
         baro_gate_(gates<1>(p.baro_gate_sigma, p.baro_lockout_after)),
@@ -143,12 +173,15 @@ template <class Filter> class InsFilter {
         range_gate_(gates<1>(p.range_gate_sigma, p.range_lockout_after)),
         flow_gates_(gates<2>(p.flow_gate_sigma, p.flow_lockout_after)),
         uwb_gate_(gates<1>(p.uwb_gate_sigma, p.uwb_lockout_after)),
+        mag_field_gates_(gates<3>(p.mag_field_gate_sigma, 0)),
+        drag_gates_(gates<2>(p.drag_gate_sigma, p.drag_lockout_after)),
         gnss_position_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min),
         gnss_velocity_scale_(p.gnss_accuracy_scale, p.gnss_accuracy_adaptive_rows, p.gnss_accuracy_scale_min) {}
 
   /// Levelling on one (still) IMU sample and heading on a magnetometer sample (TRIAD),
   /// position p_n with σ position_sigma_m (a first fix, or the origin with a large σ), and
   /// the barometer's bias b = reading + p_z (non-zero for a barometer zeroed elsewhere).
+  /// With the magnetic-field states the reading also places the Earth's field.
   Status initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n, double position_sigma_m,
                     double baro_bias_m = 0.0) {
     if (!(imu.dt_s > 0.0)) return Status::InvalidInput;
@@ -156,7 +189,10 @@ template <class Filter> class InsFilter {
         attitude_from_accel_mag(Vec<3>(imu.delta_velocity_mps / imu.dt_s), mag_b, p_.declination_rad);
     if (!q) return Status::InvalidInput;
     const double heading = mag_b ? p_.initial_heading_sigma_rad : std::numbers::pi;
-    return initialise(*q, heading, p_n, position_sigma_m, baro_bias_m, imu.delta_angle_rad / imu.dt_s);
+    const Status s = initialise(*q, heading, p_n, position_sigma_m, baro_bias_m, imu.delta_angle_rad / imu.dt_s);
+    if constexpr (kHasMagWind<State>)
+      if (s == Status::Accepted && mag_b) place_earth_field(*mag_b);
+    return s;
   }
 
   /// Initialisation at a given attitude with its heading σ (in-flight alignment: a heading
@@ -166,17 +202,29 @@ template <class Filter> class InsFilter {
     if (!q_nb.coeffs().allFinite() || !p_n.allFinite() || !(position_sigma_m > 0.0) ||
         !(heading_sigma_rad > 0.0) || !std::isfinite(baro_bias_m) || !omega_b.allFinite())
       return Status::InvalidInput;
-    b_.mean = InsState(p_n, Vec<3>::Zero(), q_nb.normalized(), Vec<3>::Zero(), Vec<3>::Zero(), Vec<1>(baro_bias_m));
+    b_.mean = zero_state();
+    b_.mean.template get<kPos>() = p_n;
+    b_.mean.template get<kAtt>() = q_nb.normalized();
+    b_.mean.template get<kBaroBias>() = Vec<1>(baro_bias_m);
     b_.cov.setZero();
-    b_.cov.block<3, 3>(kPosIdx, kPosIdx).diagonal().setConstant(position_sigma_m * position_sigma_m);
-    b_.cov.block<3, 3>(kVelIdx, kVelIdx).diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
+    b_.cov.template block<3, 3>(kPosIdx, kPosIdx).diagonal().setConstant(position_sigma_m * position_sigma_m);
+    b_.cov.template block<3, 3>(kVelIdx, kVelIdx).diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
     const double tilt = p_.initial_tilt_sigma_rad * p_.initial_tilt_sigma_rad;
     const Vec<3> down_b = q_nb.conjugate() * Vec<3>::UnitZ();
-    b_.cov.block<3, 3>(kAttIdx, kAttIdx) =
+    b_.cov.template block<3, 3>(kAttIdx, kAttIdx) =
         tilt * Mat<3, 3>::Identity() + (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
-    b_.cov.block<3, 3>(kBgIdx, kBgIdx).diagonal().setConstant(p_.initial_gyro_bias_sigma_radps * p_.initial_gyro_bias_sigma_radps);
-    b_.cov.block<3, 3>(kBaIdx, kBaIdx).diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 * p_.initial_accel_bias_sigma_mps2);
+    b_.cov.template block<3, 3>(kBgIdx, kBgIdx).diagonal().setConstant(p_.initial_gyro_bias_sigma_radps * p_.initial_gyro_bias_sigma_radps);
+    b_.cov.template block<3, 3>(kBaIdx, kBaIdx).diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 * p_.initial_accel_bias_sigma_mps2);
     b_.cov(kBbIdx, kBbIdx) = p_.initial_baro_bias_sigma_m * p_.initial_baro_bias_sigma_m;
+    if constexpr (kHasMagWind<State>) {
+      // The Earth's field is unknown until a reading places it (place_earth_field).
+      b_.cov.template block<3, 3>(kEarthFieldIdx, kEarthFieldIdx).diagonal().setConstant(1.0);
+      b_.cov.template block<3, 3>(kBodyFieldIdx, kBodyFieldIdx).diagonal().setConstant(
+          p_.initial_body_field_sigma_gauss * p_.initial_body_field_sigma_gauss);
+      b_.cov.template block<2, 2>(kWindIdx, kWindIdx).diagonal().setConstant(p_.initial_wind_sigma_mps *
+                                                                             p_.initial_wind_sigma_mps);
+      earth_field_placed_ = false;
+    }
     omega_b_ = omega_b;
     ground_down_m_.reset();
     initialised_ = true;
@@ -191,7 +239,7 @@ template <class Filter> class InsFilter {
     filter_.model.delta_angle = imu.delta_angle_rad;
     filter_.model.delta_velocity = imu.delta_velocity_mps;
     const Status s = filter_.predict(b_, imu.dt_s);
-    if (s == Status::Accepted) omega_b_ = imu.delta_angle_rad / imu.dt_s - b_.mean.get<kGyroBias>();
+    if (s == Status::Accepted) omega_b_ = imu.delta_angle_rad / imu.dt_s - b_.mean.template get<kGyroBias>();
     return s;
   }
 
@@ -209,7 +257,11 @@ template <class Filter> class InsFilter {
     const GnssPosition position{p_.gnss_lever_arm_b};
     // Without GNSS height only the first two rows (north, east) are fused; the third is
     // reported OutsideValidity.
-    r.position = fuse_rows(position, g.p_n, Vec<3>(h, h, v), std::span(gnss_pos_gates_), p_.gnss_height ? 3 : 2);
+    if (p_.gnss_height)
+      r.position = fuse_rows(position, g.p_n, Vec<3>(h, h, v), std::span(gnss_pos_gates_));
+    else
+      r.position = fuse_rows<3>(LeadingRows<GnssPosition, 2>{position}, Vec<2>(g.p_n.head<2>()), Vec<2>(h, h),
+                                std::span(gnss_pos_gates_).template first<2>());
     r.velocity = fuse_rows(GnssVelocity{p_.gnss_lever_arm_b, omega_b_}, g.v_n, Vec<3>::Constant(s),
                            std::span(gnss_vel_gates_));
     if (p_.gnss_accuracy_adaptive) {
@@ -225,17 +277,20 @@ template <class Filter> class InsFilter {
   }
 
   /// Heading from the magnetometer (no disturbance logic here: see KalmanAhrs for it),
-  /// gated like the other sensors. OutsideValidity for a vertical field (no heading).
+  /// gated like the other sensors, the body-field estimate taken off the reading when the
+  /// state has one. OutsideValidity for a vertical field (no heading).
   AidingReport<1> fuse_mag(const MagSample& m) {
     AidingReport<1> r;
     if (!initialised_ || !m.field_b_gauss.allFinite()) return r;
-    const HeadingObservation o = observe_heading(b_.mean.get<kAtt>(), m.field_b_gauss, p_.declination_rad);
+    Vec<3> field_b = m.field_b_gauss;
+    if constexpr (kHasMagWind<State>) field_b -= b_.mean.template get<kBodyField>();
+    const HeadingObservation o = observe_heading(b_.mean.template get<kAtt>(), field_b, p_.declination_rad);
     if (!std::isfinite(o.innovation)) {
       r.status = r.row_status[0] = Status::OutsideValidity;
       return r;
     }
     const double var = p_.heading_sigma_rad * p_.heading_sigma_rad;
-    const Mat<1, 1> pzz{(o.J * b_.cov.block<3, 3>(kAttIdx, kAttIdx) * o.J.transpose())(0, 0)};
+    const Mat<1, 1> pzz{(o.J * b_.cov.template block<3, 3>(kAttIdx, kAttIdx) * o.J.transpose())(0, 0)};
     const Mat<1, 1> R{var};
     Mat<1, 1> r_eff = R;
     const Vec<1> nu{o.innovation};
@@ -259,13 +314,13 @@ template <class Filter> class InsFilter {
   AidingReport<1> fuse_range(const RangeSample& s) {
     AidingReport<1> r;
     if (!initialised_ || !std::isfinite(s.range_m)) return r;
-    const double c = TiltCosine(b_.mean.get<kAtt>().toRotationMatrix()).value;
+    const double c = TiltCosine(b_.mean.template get<kAtt>().toRotationMatrix()).value;
     if (!(s.range_m >= p_.range_min_m && s.range_m <= p_.range_max_m) || c < std::cos(p_.range_max_tilt_rad)) {
       r.status = r.row_status[0] = Status::OutsideValidity;
       return r;
     }
     if (!ground_down_m_) {
-      ground_down_m_ = b_.mean.get<kPos>().z() + s.range_m * c;
+      ground_down_m_ = b_.mean.template get<kPos>().z() + s.range_m * c;
       r.status = r.row_status[0] = Status::Accepted;
       return r;
     }
@@ -284,7 +339,7 @@ template <class Filter> class InsFilter {
     const Vec<2> gyro = f.gyro_rad.head<2>().allFinite() ? Vec<2>(f.gyro_rad.head<2>() / f.dt_s)
                                                          : Vec<2>(omega_b_.head<2>());
     const Vec<2> z = f.flow_rad / f.dt_s - gyro;
-    const double height = ground_down_m_ ? *ground_down_m_ - b_.mean.get<kPos>().z() : 0.0;
+    const double height = ground_down_m_ ? *ground_down_m_ - b_.mean.template get<kPos>().z() : 0.0;
     if (!ground_down_m_ || height < p_.flow_min_height_m || f.quality < p_.flow_min_quality ||
         z.norm() > p_.flow_max_rate_radps) {
       r.status = r.row_status[0] = r.row_status[1] = Status::OutsideValidity;
@@ -308,6 +363,38 @@ template <class Filter> class InsFilter {
     return fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(p_.zero_velocity_sigma_mps), std::span(ungated));
   }
 
+  /// Three-axis magnetometer (with the magnetic-field states): the field in body axes, three
+  /// gated rows (EKF2_MAG_GATE), never locked out (as the heading). The first usable reading
+  /// after initialise() without one places the Earth's field (Accepted, innovation_sigma 0:
+  /// nothing fused). No disturbance logic: a local disturbance is gated or, if it lasts,
+  /// learned by the field states.
+  AidingReport<3> fuse_mag_field(const MagSample& m)
+    requires kHasMagWind<State>
+  {
+    AidingReport<3> r;
+    if (!initialised_ || !m.field_b_gauss.allFinite()) return r;
+    if (!earth_field_placed_) {
+      place_earth_field(m.field_b_gauss);
+      r.status = Status::Accepted;
+      r.row_status.fill(Status::Accepted);
+      return r;
+    }
+    return fuse_rows(MagneticField{}, m.field_b_gauss, Vec<3>::Constant(p_.mag_field_noise_gauss),
+                     std::span(mag_field_gates_));
+  }
+
+  /// Multirotor drag (with the wind states): the IMU sample's rotor-plane specific force
+  /// (dv/dt, x and y) against the drag of the air-relative velocity — what makes the wind
+  /// observable without an airspeed sensor. For multirotors in flight only (on the ground
+  /// the rotor-plane force is not drag); PX4 fuses it at about 10 Hz from averaged samples.
+  AidingReport<2> fuse_drag(const ImuSample& imu)
+    requires kHasMagWind<State>
+  {
+    if (!(imu.dt_s > 0.0) || !imu.delta_velocity_mps.allFinite()) return {};
+    return fuse_rows(MultirotorDrag{p_.drag_per_s}, Vec<2>(imu.delta_velocity_mps.head<2>() / imu.dt_s),
+                     Vec<2>::Constant(p_.drag_noise_sigma_mps2), std::span(drag_gates_));
+  }
+
   /// The scales on the receiver's position and speed accuracies (1 unless adaptive).
   double gnss_position_accuracy_scale() const { return gnss_position_scale_.value(); }
   double gnss_velocity_accuracy_scale() const { return gnss_velocity_scale_.value(); }
@@ -320,9 +407,9 @@ template <class Filter> class InsFilter {
     if (!initialised_) return Status::InvalidInput;
     if (!p_n.allFinite() || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) return Status::InvalidInput;
     const int n = height ? 3 : 2;
-    b_.mean.get<kPos>().head(n) = p_n.head(n);
-    b_.cov.block(kPosIdx, 0, n, kInsDof).setZero();
-    b_.cov.block(0, kPosIdx, kInsDof, n).setZero();
+    b_.mean.template get<kPos>().head(n) = p_n.head(n);
+    b_.cov.block(kPosIdx, 0, n, N).setZero();
+    b_.cov.block(0, kPosIdx, N, n).setZero();
     b_.cov.block(kPosIdx, kPosIdx, n, n).diagonal().setConstant(sigma_m * sigma_m);
     return Status::Accepted;
   }
@@ -345,6 +432,37 @@ template <class Filter> class InsFilter {
   const InsParams& params() const { return p_; }
 
  private:
+  static State zero_state() {
+    const Vec<3> z = Vec<3>::Zero();
+    const Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    if constexpr (kHasMagWind<State>)
+      return State(z, z, q, z, z, Vec<1>::Zero(), z, z, Vec<2>::Zero());
+    else
+      return State(z, z, q, z, z, Vec<1>::Zero());
+  }
+
+  // The Earth's field from one reading: its dip and strength as read (less the body-field
+  // estimate), rotated by the attitude estimate, its horizontal direction from the
+  // declination — so the field states carry the heading reference, not the current heading
+  // estimate. Its covariance, reset uncorrelated: σ_strength along the horizontal field u and
+  // down, σ_declination · |m_h| across (w = e_z × u).
+  void place_earth_field(const Vec<3>& field_b)
+    requires kHasMagWind<State>
+  {
+    const Vec<3> m_n = b_.mean.template get<kAtt>() * (field_b - b_.mean.template get<kBodyField>());
+    const double h = m_n.head<2>().norm();
+    const Vec<3> u(std::cos(p_.declination_rad), std::sin(p_.declination_rad), 0.0);
+    const Vec<3> w = Vec<3>::UnitZ().cross(u);
+    b_.mean.template get<kEarthField>() = Vec<3>(h * u.x(), h * u.y(), m_n.z());
+    const double s2 = p_.initial_earth_field_sigma_gauss * p_.initial_earth_field_sigma_gauss;
+    const double across = p_.declination_sigma_rad * h;
+    b_.cov.template middleRows<3>(kEarthFieldIdx).setZero();
+    b_.cov.template middleCols<3>(kEarthFieldIdx).setZero();
+    b_.cov.template block<3, 3>(kEarthFieldIdx, kEarthFieldIdx) =
+        s2 * (u * u.transpose() + Vec<3>::UnitZ() * Vec<3>::UnitZ().transpose()) + across * across * w * w.transpose();
+    earth_field_placed_ = true;
+  }
+
   // From the rows fused (or gated: an outlier is evidence too): Pzz = S − R.
   void learn_scale(AccuracyScale& scale, const AidingReport<3>& r, const Vec<3>& sigma_reported) {
     const double s = scale.value();
@@ -361,45 +479,29 @@ template <class Filter> class InsFilter {
     return g;
   }
 
-  // Row i of a measurement model, fused as a scalar at the state left by rows 0..i−1.
-  template <class Hm> struct Row {
-    static constexpr int kDim = 1;
-    const Hm& model;
-    int row;
-    Vec<1> operator()(const InsState& x, Mat<1, kInsDof>* H = nullptr) const {
-      Mat<Hm::kDim, kInsDof> full;
-      const Vec<Hm::kDim> z = model(x, H ? &full : nullptr);
-      if (H) *H = full.row(row);
-      return Vec<1>(z(row));
+  // The rows of h as sequential scalars through their own policies (policies[i]), linearised
+  // once, each later row conditioned on those fused before it (filters/measurement_update.hpp:
+  // exact for linear models; GNSS, baro and ZUPT are, the others nearly so at the sample's
+  // scale); the belief changes only when a row is fused and none failed. Out ≥ Hm::kDim rows
+  // are reported, those beyond the model's OutsideValidity (GNSS without its height).
+  template <int Out = 0, class Hm, class Policy>
+  AidingReport<(Out ? Out : Hm::kDim)> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma,
+                                               std::span<Policy, Hm::kDim> policies) {
+    constexpr int M = Hm::kDim;
+    AidingReport<(Out ? Out : M)> r;
+    if (!initialised_ || !z.allFinite() || !sigma.allFinite() || !(sigma.array() > 0.0).all()) return r;
+    for (int i = M; i < (Out ? Out : M); ++i) r.row_status[i] = Status::OutsideValidity;
+    const Mat<M, M> R = sigma.array().square().matrix().asDiagonal();
+    const SequentialReport<M> u = filter_.update_sequential(b_, h, z, R, policies);
+    r.status = u.status;
+    for (int i = 0; i < M; ++i) {
+      // Whitened by the diagonal R: ν = σ ν̃, S = σ² s̃.
+      r.row_status[i] = u.status == Status::NumericalFailure || u.status == Status::InvalidInput ? u.status
+                                                                                                 : u.row_status[i];
+      r.innovation(i) = sigma(i) * u.innovation(i);
+      r.innovation_sigma(i) = sigma(i) * std::sqrt(u.innovation_variance(i));
+      r.test_ratio(i) = u.test_ratio(i);
     }
-  };
-
-  // The first `rows` rows of h, each through its own policy (policies[i]), on a copy of the
-  // belief that replaces it only when no row failed: a sample is fused whole or not at all.
-  template <class Hm, class Policy>
-  AidingReport<Hm::kDim> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma,
-                                   std::span<Policy, Hm::kDim> policies, int rows = Hm::kDim) {
-    AidingReport<Hm::kDim> r;
-    if (!initialised_ || !z.head(rows).allFinite() || !sigma.head(rows).allFinite() ||
-        !(sigma.head(rows).array() > 0.0).all())
-      return r;
-    for (int i = rows; i < Hm::kDim; ++i) r.row_status[i] = Status::OutsideValidity;
-    Belief work = b_;
-    r.status = Status::GatedOut;
-    for (int i = 0; i < rows; ++i) {
-      const UpdateReport<1> u =
-          filter_.update(work, Row<Hm>{h, i}, Vec<1>(z(i)), Mat<1, 1>(sigma(i) * sigma(i)), policies[i]);
-      r.row_status[i] = u.status;
-      r.innovation(i) = u.innovation(0);
-      r.innovation_sigma(i) = std::sqrt(u.S(0, 0));
-      r.test_ratio(i) = u.test_ratio;
-      if (u.status == Status::NumericalFailure || u.status == Status::InvalidInput) {
-        r.status = u.status;  // the belief stays as it was
-        return r;
-      }
-      if (u.status == Status::Accepted) r.status = Status::Accepted;
-    }
-    if (r.status == Status::Accepted) b_ = work;
     return r;
   }
 
@@ -409,16 +511,19 @@ template <class Filter> class InsFilter {
   std::array<ChiSquareGate, 1> baro_gate_, heading_gate_, range_gate_;
   std::array<ChiSquareGate, 2> flow_gates_;
   std::array<ChiSquareGate, 1> uwb_gate_;
+  std::array<ChiSquareGate, 3> mag_field_gates_;
+  std::array<ChiSquareGate, 2> drag_gates_;
   AccuracyScale gnss_position_scale_, gnss_velocity_scale_;
-  Belief b_{InsState(Vec<3>::Zero(), Vec<3>::Zero(), Eigen::Quaterniond::Identity(), Vec<3>::Zero(),
-                     Vec<3>::Zero(), Vec<1>::Zero()),
-            Mat<kInsDof, kInsDof>::Identity()};
+  Belief b_{zero_state(), Mat<N, N>::Identity()};
   Vec<3> omega_b_ = Vec<3>::Zero();
   std::optional<double> ground_down_m_;
+  bool earth_field_placed_ = false;
   bool initialised_ = false;
 };
 
 using InsEkf = InsFilter<Ekf<InsMechanisation>>;
 using InsUkf = InsFilter<Ukf<InsMechanisation>>;
+using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>>;
+using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>>;
 
 }  // namespace uavkf::nav

@@ -48,6 +48,11 @@ struct InsReplayOptions {
   double unaided_velocity_sigma_mps = 3.0;
   double unaided_interval_s = 0.2;
   bool use_range = true, use_flow = true, use_mag = true, zero_velocity_at_rest = true;
+  /// The 24-state INS (InsMagWindEkf): the three-axis magnetometer instead of the heading,
+  /// and the wind from the multirotor's drag, fused from the IMU averaged over
+  /// drag_interval_s while airborne (not at rest, not on the ground by the range finder).
+  bool mag_wind_states = false;
+  double drag_interval_s = 0.1;
   RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
   double on_ground_range_m = 0.3;
   std::vector<TimeWindow> gnss_outages;
@@ -73,6 +78,7 @@ struct InsTrackPoint {
   double t_s;
   Vec<3> p_n, v_n;
   Eigen::Quaterniond q_nb;
+  Vec<2> wind_ne = Vec<2>::Constant(NAN);  ///< m/s, with the 24-state INS only
 };
 
 /// The first fix after a cut-out GNSS outage: how far the dead-reckoned estimate was.
@@ -83,11 +89,13 @@ struct OutageReturn {
 };
 
 struct InsReplayResult {
-  /// "gnss position", "gnss velocity", "baro", "mag", "range", "flow", "uwb", "zero velocity"
+  /// "gnss position", "gnss velocity", "baro", "mag" (heading), "mag field" (three-axis),
+  /// "drag", "range", "flow", "uwb", "zero velocity"
   std::vector<InnovationStats> sensors;
   std::vector<InsTrackPoint> track;        ///< one per IMU sample
   double first_gnss_fix_s = -1.0;          ///< -1: none used
   std::vector<OutageReturn> outage_returns;  ///< one per options.gnss_outages
+  Vec<3> earth_field_n = Vec<3>::Constant(NAN);  ///< gauss, at the end; with the 24-state INS only
   const InnovationStats* find(const std::string& sensor) const;
 };
 

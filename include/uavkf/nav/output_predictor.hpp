@@ -73,10 +73,10 @@ template <std::size_t kHistory> class OutputPredictor {
   /// Puts the output at the estimator's state x (its biases too) valid at t_s, and forgets
   /// the history, the integrators and the held attitude correction (PX4 alignOutputFilter
   /// at start-up). Call it after the estimator is (re)initialised.
-  void align(double t_s, const InsState& x) {
-    out_ = NavOutput{t_s, x.get<kPos>(), x.get<kVel>(), x.get<kAtt>()};
-    b_g_ = x.get<kGyroBias>();
-    b_a_ = x.get<kAccelBias>();
+  template <InsStateLayout S> void align(double t_s, const S& x) {
+    out_ = NavOutput{t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()};
+    b_g_ = x.template get<kGyroBias>();
+    b_a_ = x.template get<kAccelBias>();
     history_.clear();
     delta_angle_corr_.setZero();
     vel_integ_.setZero();
@@ -102,25 +102,25 @@ template <std::size_t kHistory> class OutputPredictor {
   /// Pulls the output towards the estimator's state x_d valid at t_delayed_s (an IMU sample
   /// time still in the history), dt_s after the estimator's previous step. Returns false,
   /// correcting nothing, when the history has no entry at t_delayed_s.
-  bool correct(double t_delayed_s, double dt_s, const InsState& x_d) {
+  template <InsStateLayout S> bool correct(double t_delayed_s, double dt_s, const S& x_d) {
     constexpr double kTimeEpsilon = 1e-9;
     while (!history_.empty() && history_.oldest().t_s < t_delayed_s - kTimeEpsilon) history_.pop_oldest();
     tracking_.corrected = false;
     if (history_.empty() || std::abs(history_.oldest().t_s - t_delayed_s) > kTimeEpsilon || !(dt_s > 0.0))
       return false;
     const NavOutput& delayed = history_.oldest();
-    b_g_ = x_d.get<kGyroBias>();
-    b_a_ = x_d.get<kAccelBias>();
+    b_g_ = x_d.template get<kGyroBias>();
+    b_a_ = x_d.template get<kAccelBias>();
 
-    const Vec<3> dtheta = so3::log<double>(Eigen::Quaterniond(x_d.get<kAtt>().conjugate() * delayed.q_nb));
+    const Vec<3> dtheta = so3::log<double>(Eigen::Quaterniond(x_d.template get<kAtt>().conjugate() * delayed.q_nb));
     const double time_delay = std::max(out_.t_s - t_delayed_s, dt_imu_avg_);
     delta_angle_corr_ = -dtheta * (0.5 * dt_imu_avg_ / time_delay);
 
     dt_filter_avg_ = dt_filter_avg_ > 0.0 ? 0.8 * dt_filter_avg_ + 0.2 * dt_s : dt_s;
     const double k_v = dt_filter_avg_ / std::clamp(p_.tau_vel_s, dt_filter_avg_, 10.0);
     const double k_p = dt_filter_avg_ / std::clamp(p_.tau_pos_s, dt_filter_avg_, 10.0);
-    const Vec<3> e_v = x_d.get<kVel>() - delayed.v_n;
-    const Vec<3> e_p = x_d.get<kPos>() - delayed.p_n;
+    const Vec<3> e_v = x_d.template get<kVel>() - delayed.v_n;
+    const Vec<3> e_p = x_d.template get<kPos>() - delayed.p_n;
     tracking_ = {dtheta.norm(), e_v.norm(), e_p.norm(), true};
     vel_integ_ += e_v;
     pos_integ_ += e_p;

@@ -29,11 +29,14 @@ struct Step {
   double t_step_s = 1.0;
 };
 
-/// Horizontal circle at constant speed around `center_n`, counter-clockwise seen from above.
+/// Horizontal circle at constant speed around `center_n`, counter-clockwise seen from above;
+/// yaw north, or along the direction of travel (PX4's MPC_YAW_MODE "towards waypoint": the
+/// body axes then turn once per lap, which makes body-fixed sensor biases observable).
 struct Circle {
   Vec<3> center_n = Vec<3>::Zero();
   double radius_m = 2.0;
   double period_s = 10.0;
+  bool face_forward = false;
 };
 
 /// Lemniscate of Gerono in the horizontal plane: x = a sin(ωt), y = (a/2) sin(2ωt).
