@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "uavkf/core/types.hpp"
 
@@ -51,15 +52,18 @@ template <class M> bool psd_sqrt(const M& A, M& F) {
   return all_finite(F);
 }
 
-// Symmetric positive semi-definite within tolerance (relative to the largest entry).
+// Symmetric positive semi-definite within tolerance (relative to the largest entry), by the
+// smallest eigenvalue: a pivoted LDLT reports failure on a singular PSD matrix whose zero
+// pivot comes out exactly zero next to rounding-sized entries (a rank-deficient K S Kᵀ).
 template <class Derived>
 bool is_symmetric_psd(const Eigen::MatrixBase<Derived>& P, double tol = 1e-9) {
   using M = typename Derived::PlainObject;
   if (P.rows() != P.cols() || !all_finite(P)) return false;
+  if (P.size() == 0) return true;
   const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
   if ((P - P.transpose()).cwiseAbs().maxCoeff() > tol * scale) return false;
-  Eigen::LDLT<M> ldlt;
-  return factor_ldlt(M(P), ldlt, tol);
+  const Eigen::SelfAdjointEigenSolver<M> eig(M(P), Eigen::EigenvaluesOnly);
+  return eig.info() == Eigen::Success && eig.eigenvalues().minCoeff() >= -tol * scale;
 }
 
 // Rank-one update of a lower Cholesky factor: L Lᵀ + sign·v vᵀ = L' L'ᵀ, in place.

@@ -41,8 +41,15 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     MeasJac<Hm, State> H(out.z_hat.size(), dof(point));
     out.z_hat = measure_with_jacobian(h, point, H);
     out.z_hat += H * boxminus(prior.mean, point);  // zero unless iterating
-    out.C = prior.cov * H.transpose();
-    out.Pzz = H * out.C;
+    // Small fixed sizes: coefficient-wise products (Eigen's GEMM path costs more to set up
+    // than a 16×16 by 16×3 product takes).
+    if constexpr (N != Dynamic && Hm::kDim != Dynamic) {
+      out.C.noalias() = prior.cov.lazyProduct(H.transpose());
+      out.Pzz.noalias() = H.lazyProduct(out.C);
+    } else {
+      out.C = prior.cov * H.transpose();
+      out.Pzz = H * out.C;
+    }
     return all_finite(H);
   }
   int iterations() const { return options.iterations < 1 ? 1 : options.iterations; }

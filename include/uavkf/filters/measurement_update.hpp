@@ -106,22 +106,36 @@ template <class Derived, class Belief> class MeasurementUpdates {
       if (static_cast<int>(policy.size()) != m) return report;
     }
 
+    // R must be positive definite to decorrelate; a diagonal R (independent axes, the common
+    // case) whitens by its σ alone, any other by its Cholesky factor.
+    const bool diagonal_R = R.isDiagonal(0.0);
     Eigen::LLT<Mat<M, M>> R_llt(m);
+    if (diagonal_R ? !(R.diagonal().array() > 0.0).all() : !factor_llt(R, R_llt)) return report;
     auto mo = MeasurementMoments<N, M>::zero(dof(belief.mean), m);
-    if (!factor_llt(R, R_llt)) return report;  // R must be positive definite to decorrelate
     if (!self().measurement_moments(belief, h, belief.mean, mo) || !mo.is_finite()) {
       report.status = Status::NumericalFailure;
       return report;
     }
     // Whitened joint moments: ν̃ = L⁻¹ν, P̃zz = L⁻¹ Pzz L⁻ᵀ, C̃ = C L⁻ᵀ, R̃ = I.
-    const auto L = R_llt.matrixL();
-    Vec<M> nu = L.solve(measurement_residual<Hm, M>(z, mo.z_hat));
-    Mat<M, M> Pzz = L.solve(L.solve(mo.Pzz).transpose());
-    Mat<N, M> C = L.solve(mo.C.transpose()).transpose();
+    Vec<M> nu = measurement_residual<Hm, M>(z, mo.z_hat);
+    Mat<M, M> Pzz(m, m);
+    Mat<N, M> C(dof(belief.mean), m);
+    if (diagonal_R) {
+      const Vec<M> inv_sigma = R.diagonal().cwiseSqrt().cwiseInverse();
+      nu = nu.cwiseProduct(inv_sigma);
+      Pzz = inv_sigma.asDiagonal() * mo.Pzz * inv_sigma.asDiagonal();
+      C = mo.C * inv_sigma.asDiagonal();
+    } else {
+      const auto L = R_llt.matrixL();
+      nu = L.solve(nu);
+      Pzz = L.solve(L.solve(mo.Pzz).transpose());
+      C = L.solve(mo.C.transpose()).transpose();
+    }
 
+    // The rows correct the belief's covariance in place; a failing row restores it.
     constexpr bool kSqrt = requires { belief.sqrt_cov; };
-    Belief work = belief;
-    auto& P_work = covariance_storage(work);
+    auto& P_work = covariance_storage(belief);
+    const CovOf<X> P_prior = P_work;
     TangentOf<X> dx = TangentOf<X>::Zero(dof(belief.mean));
     report.status = Status::GatedOut;
     for (int i = 0; i < m; ++i) {
@@ -144,15 +158,18 @@ template <class Derived, class Belief> class MeasurementUpdates {
       if constexpr (kSqrt) {
         Eigen::LLT<Mat<1, 1>> s_llt;
         ok = ok && factor_llt(s_eff, s_llt) &&
-             correct_covariance<X, 1>(P_work, work, Mat<N, 1>(c_i / s_eff(0, 0)), s_eff, s_llt, c_i);
+             correct_covariance<X, 1>(P_work, belief, Mat<N, 1>(c_i / s_eff(0, 0)), s_eff, s_llt, c_i);
       } else if (ok) {
-        P_work.noalias() -= c_i * (c_i.transpose() / s_eff(0, 0));
-        ok = !(P_work.diagonal().array() < 0.0).any();
+        // c cᵀ/s as u uᵀ, u = c/√s: exactly symmetric (u_a u_b = u_b u_a), so P stays so.
+        const Mat<N, 1> u = c_i / std::sqrt(s_eff(0, 0));
+        P_work.noalias() -= u * u.transpose();
+        ok = (P_work.diagonal().array() >= 0.0).all();  // false for NaN too; overflow shows here first
       }
       if (!ok) {
+        P_work = P_prior;
         report.status = Status::NumericalFailure;
         report.row_status[i] = Status::NumericalFailure;
-        return report;  // belief untouched: only `work` was modified
+        return report;
       }
       // Condition the remaining joint moments on row i (gain [c_i; Pzz_i] / s_eff).
       const double gain_nu = nu(i) / s_eff(0, 0);
@@ -166,12 +183,11 @@ template <class Derived, class Belief> class MeasurementUpdates {
       ++report.fused;
     }
     if (report.fused == 0) return report;
-    if constexpr (!kSqrt) symmetrize(P_work);
-    if (!all_finite(dx) || !all_finite(P_work)) {
+    if (!all_finite(dx)) {
+      P_work = P_prior;
       report.status = Status::NumericalFailure;
       return report;
     }
-    covariance_storage(belief) = P_work;
     belief.mean = boxplus(belief.mean, dx);
     report.status = Status::Accepted;
     return report;
