@@ -119,21 +119,21 @@ double learned_declination_deg(const nav::InsReplayResult& r) {
   return std::atan2(r.earth_field_n.y(), r.earth_field_n.x()) * 180.0 / std::numbers::pi;
 }
 
-// The wind track's last value and its mean over the samples after the first fused drag.
+// The wind track's last value and its mean from the first GNSS fix on (before it the wind
+// and the velocity are not told apart).
 nlohmann::json wind_summary(const nav::InsReplayResult& r) {
   Vec<2> sum = Vec<2>::Zero(), last = Vec<2>::Constant(NAN);
   int n = 0;
-  const nav::InnovationStats* drag = r.find("drag");
   for (const nav::InsTrackPoint& p : r.track) {
     if (!p.wind_ne.allFinite()) continue;
     last = p.wind_ne;
-    if (drag && drag->accepted > 0 && r.first_gnss_fix_s >= 0.0 && p.t_s >= r.first_gnss_fix_s) {
+    if (r.first_gnss_fix_s >= 0.0 && p.t_s >= r.first_gnss_fix_s) {
       sum += p.wind_ne;
       ++n;
     }
   }
   const Vec<2> mean = n ? Vec<2>(sum / n) : Vec<2>::Constant(NAN);
-  return {{"end", {last(0), last(1)}}, {"mean_airborne", {mean(0), mean(1)}}};
+  return {{"end", {last(0), last(1)}}, {"mean_after_first_fix", {mean(0), mean(1)}}};
 }
 
 }  // namespace
@@ -229,9 +229,9 @@ void replay_command(const ReplayOptions& options) {
     const nlohmann::json w = wind_summary(r);
     fmt::print("\n  declination {:.1f} deg ({}); the Earth-field state's at the end {:.1f} deg\n",
                std::isfinite(declination_deg) ? declination_deg : 0.0, declination_source, learned_declination_deg(r));
-    fmt::print("  wind estimate (north, east) at the end {:.2f}, {:.2f} m/s; mean while airborne {:.2f}, {:.2f} m/s\n",
-               w["end"][0].get<double>(), w["end"][1].get<double>(), w["mean_airborne"][0].get<double>(),
-               w["mean_airborne"][1].get<double>());
+    fmt::print("  wind estimate (north, east) at the end {:.2f}, {:.2f} m/s; mean from the first fix {:.2f}, {:.2f} m/s\n",
+               w["end"][0].get<double>(), w["end"][1].get<double>(), w["mean_after_first_fix"][0].get<double>(),
+               w["mean_after_first_fix"][1].get<double>());
   }
   if (a.attitude_samples || a.velocity_samples)
     fmt::print("\n  against PX4's onboard estimate: attitude {} deg RMS ({} samples), velocity {} m/s RMS ({} samples)\n",

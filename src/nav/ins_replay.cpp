@@ -93,6 +93,7 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
   std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
   double last_horizontal_aiding_s = -1e300, last_unaided_s = -1e300;
   std::optional<RangeSample> last_range;
+  const double start_down_m = ins.belief().mean.template get<kPos>().z();
   ImuSample drag_sum{};  // the IMU summed over one drag interval
   drag_sum.delta_velocity_mps.setZero();
   result.track.reserve(log.imu.size());
@@ -146,7 +147,12 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
       drag_sum.dt_s += s.dt_s;
       drag_sum.delta_velocity_mps += s.delta_velocity_mps;
       if (drag_sum.dt_s >= o.drag_interval_s) {
-        if (!still && !on_ground) {
+        // Airborne: the range finder says so when there is one, else the height estimate
+        // is 1 m above where the replay began.
+        const bool ranged = last_range && s.t_s - last_range->t_s < 0.5;
+        const double climbed_m = start_down_m - ins.belief().mean.template get<kPos>().z();
+        const bool airborne = ranged ? !on_ground : climbed_m > o.airborne_height_m;
+        if (!still && airborne) {
           const AidingReport<2> r = ins.fuse_drag(drag_sum);
           if (r.status != Status::OutsideValidity) record(drag, r);
         }

@@ -113,7 +113,7 @@ TEST(InsModels, StructuredCovarianceStepEqualsTheDenseOne) {
 // 70%: every flight flies the same figure-eight, so the mean NEES swings with the manoeuvre's
 // phase — linearisation and the unmodelled scale errors — rather than scattering as
 // independent draws would), and its average over the steps is within ±10% of 9 (measured
-// 8.80): the margin in the default noise densities covers the IMU errors the filter does
+// 8.81): the margin in the default noise densities covers the IMU errors the filter does
 // not model.
 TEST(InsEkf, NeesInsideChiSquareBoundsOverFiftyFlights) {
   constexpr int kRuns = 50;

@@ -42,11 +42,11 @@ sim::SimulationConfig hard_iron_flight(double duration_s) {
 //       errors up to 14° when read as heading), the 60 s circle
 // WHEN the 24-state INS fuses the three-axis field and the 16-state INS the heading
 // THEN the 24-state INS learns the horizontal bias to 0.01 gauss (measured 0.004) and its
-//      attitude RMSE after 20 s stays below 0.5° (0.26°), while the heading-only INS, which
+//      attitude RMSE after 20 s stays below 0.5° (0.27°), while the heading-only INS, which
 //      cannot tell the bias from its heading, is off by several degrees (6.6°).
 //      The vertical bias is not observable with the body's z axis always near the Earth's
-//      (only yaw turns): the filter must say so — its error stays inside 3σ (measured 0.035
-//      gauss at σ 0.017: the field's dip and the bias share it).
+//      (only yaw turns): the filter must say so — its error stays inside 3σ (measured 0.029
+//      gauss at σ 0.030: the field's dip and the bias share it).
 TEST(InsMagWindEkf, ThreeAxisMagnetometerLearnsTheHardIronBias) {
   const sim::SimulationConfig c = hard_iron_flight(60.0);
   Vec<3> error = Vec<3>::Zero(), sigma = Vec<3>::Zero();
@@ -94,15 +94,20 @@ template <class Ins> WindTrack fly_in_wind(const sim::SimulationConfig& c, doubl
 
 // GIVEN the circle in a 3 m/s north wind, no airspeed sensor
 // WHEN the 24-state INS fuses the rotor-plane specific force as drag (μ the vehicle's)
-// THEN the horizontal wind is known to 0.1 m/s RMS after 20 s (measured 0.041 m/s), its
+// THEN the horizontal wind is known to 0.1 m/s RMS after 20 s (measured 0.039 m/s), its
 //      error well inside its covariance (mean NEES of 2 dof 0.04: the default drag σ and
 //      wind random walk are for real vehicles, whose vibration and gusts the simulator's
 //      steady wind lacks).
+// AND flown with the yaw held (the figure-eight, the same wind) the wind and the horizontal
+//     accelerometer bias are not told apart: several times the error (measured 0.76 m/s).
 TEST(InsMagWindEkf, WindFromMultirotorDrag) {
   const WindTrack w = fly_in_wind<InsMagWindEkf>(circling_in_wind(11, 60.0), 20.0);
-  std::printf("wind from drag (EKF): RMSE %.3f m/s, mean NEES %.2f (2 dof)\n", w.rms(), w.nees / w.n);
+  const WindTrack held = fly_in_wind<InsMagWindEkf>(figure_eight(11, 60.0), 20.0);
+  std::printf("wind from drag (EKF): RMSE %.3f m/s, mean NEES %.2f (2 dof); yaw held: %.3f m/s\n", w.rms(),
+              w.nees / w.n, held.rms());
   EXPECT_LT(w.rms(), 0.1);
   EXPECT_LT(w.nees / w.n, 2.0);
+  EXPECT_GT(held.rms(), 3.0 * w.rms());
 }
 
 // GIVEN the same circle in light Dryden turbulence (W20 = 3 m/s: σ ≈ 0.6 m/s horizontally,
@@ -122,7 +127,7 @@ TEST(InsMagWindEkf, WindInTurbulence) {
 }
 
 // The UKF on the same 24-state models: the same wind bounds on a shorter flight (measured
-// 0.041 m/s, NEES 0.04).
+// 0.037 m/s, NEES 0.03).
 TEST(InsMagWindUkf, WindFromMultirotorDrag) {
   const WindTrack w = fly_in_wind<InsMagWindUkf>(circling_in_wind(11, 30.0), 20.0);
   std::printf("wind from drag (UKF): RMSE %.3f m/s, mean NEES %.2f (2 dof)\n", w.rms(), w.nees / w.n);

@@ -84,14 +84,13 @@ TEST_F(RealFlight, InnovationsTighterThanPx4EclAndConsistent) {
 }
 
 // The 24-state INS (three-axis magnetometer with field states, wind from drag) over the same
-// flight, with the magnetic declination at the set's reference point (−38°, 145°): about
-// 11.5° east — the declinations that fit this flight's GNSS best (2.28 / 2.28 / 2.29 m
-// position innovation RMS at 11.5 / 15 / 20°, 2.40 m at 0°, 2.61 m at −9.4°, printed by
-// `uavkf replay ... --mag-wind --declination D`):
-// - GNSS innovations below ECL's (measured 2.28 m, 0.334 m/s) and below the 16-state INS's
+// flight, with the magnetic declination at the set's reference point (−38°, 145°), about
+// 11.5° east (0 / 5 / 15 / 20° give 2.31 / 2.28 / 2.32 / 2.39 m position innovation RMS,
+// printed by `uavkf replay ... --mag-wind --declination D`):
+// - GNSS innovations below ECL's (measured 2.29 m, 0.336 m/s) and below the 16-state INS's
 //   with the same declination (2.32 m);
 // - test ratios below 1 for ≥ 99% of the three-axis magnetometer rows (99.9%) and of the
-//   drag rows (100%).
+//   drag rows (100%); the field state's declination ends at 11.1°.
 TEST_F(RealFlight, MagneticFieldAndWindStates) {
   InsReplayOptions o;
   o.mag_wind_states = true;

@@ -63,7 +63,10 @@ bool is_symmetric_psd(const Eigen::MatrixBase<Derived>& P, double tol = 1e-9) {
   const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
   if ((P - P.transpose()).cwiseAbs().maxCoeff() > tol * scale) return false;
   const Eigen::SelfAdjointEigenSolver<M> eig(M(P), Eigen::EigenvaluesOnly);
-  return eig.info() == Eigen::Success && eig.eigenvalues().minCoeff() >= -tol * scale;
+  if (eig.info() != Eigen::Success) return false;
+  // Relative to the largest eigenvalue (no absolute floor: a tiny P is judged at its scale).
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  return eig.eigenvalues().minCoeff() >= -tol * largest;
 }
 
 // Rank-one update of a lower Cholesky factor: L Lᵀ + sign·v vᵀ = L' L'ᵀ, in place.

@@ -43,7 +43,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
     out.z_hat += H * boxminus(prior.mean, point);  // zero unless iterating
     // Small fixed sizes: coefficient-wise products (Eigen's GEMM path costs more to set up
     // than a 16×16 by 16×3 product takes).
-    if constexpr (N != Dynamic && Hm::kDim != Dynamic) {
+    if constexpr (N != Dynamic && Hm::kDim != Dynamic && N <= 32) {
       out.C.noalias() = prior.cov.lazyProduct(H.transpose());
       out.Pzz.noalias() = H.lazyProduct(out.C);
     } else {

@@ -78,10 +78,16 @@ template <class E>
 auto fuse(E& e, const BaroSample& s) {
   return e.fuse_baro(s);
 }
+// The three-axis field when the estimator has field states (InsMagWindEkf), else the heading.
+// (Drag is not buffered: it comes with the IMU, which the horizon delays already.)
 template <class E>
   requires requires(E& e, const MagSample& s) { e.fuse_mag(s); }
 auto fuse(E& e, const MagSample& s) {
-  return e.fuse_mag(s);
+  if constexpr (requires { e.fuse_mag_field(s); }) {
+    return e.fuse_mag_field(s);
+  } else {
+    return e.fuse_mag(s);
+  }
 }
 template <class E>
   requires requires(E& e, const RangeSample& s) { e.fuse_range(s); }

@@ -137,7 +137,7 @@ struct MagneticField {
 /// ∂h/∂v = −μ P Rᵀ, ∂h/∂w = μ P Rᵀ[:, 0:2], ∂h/∂δθ = −μ P [Rᵀ(v − w)]×, ∂h/∂b_a = P.
 struct MultirotorDrag {
   static constexpr int kDim = 2;
-  double drag_per_s = 0.17;
+  double drag_per_s = 0.15;  ///< 1/s, EKF2_MCOEF's default
   Vec<2> operator()(const InsMagWindState& x, Mat<2, kInsMagWindDof>* H = nullptr) const {
     const Mat<3, 3> Rt = x.get<kAtt>().toRotationMatrix().transpose();
     const Vec<3> air_n = x.get<kVel>() - Vec<3>(x.get<kWind>()(0), x.get<kWind>()(1), 0.0);

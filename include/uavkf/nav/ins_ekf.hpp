@@ -59,11 +59,10 @@ struct InsParams {
   double mag_field_gate_sigma = 3.0;
   double earth_field_random_walk = 1e-4;   ///< gauss/√s
   double body_field_random_walk = 1e-5;    ///< gauss/√s
-  double initial_earth_field_sigma_gauss = 0.02;  ///< strength and dip, placed from one reading
   /// The placed field's direction: the declination's uncertainty (the World Magnetic Model's
   /// is about 0.5°); the field states then hold the heading reference as PX4's declination
-  /// fusion does — a field direction as loose as its strength (0.02 gauss of the 0.2-gauss
-  /// horizontal field: 6°) gave the simulator's circle 1° of heading error.
+  /// fusion does — a field direction as loose as its strength (6° on the 0.2-gauss
+  /// horizontal field) gave the simulator's circle 1° of heading error.
   double declination_sigma_rad = 0.01;
   double initial_body_field_sigma_gauss = 0.1;    ///< hard iron left after calibration
   /// Momentum-drag coefficient μ of the vehicle, 1/s (EKF2_MCOEF's default 0.15; the
@@ -277,8 +276,9 @@ template <class Filter> class InsFilter {
   }
 
   /// Heading from the magnetometer (no disturbance logic here: see KalmanAhrs for it),
-  /// gated like the other sensors, the body-field estimate taken off the reading when the
-  /// state has one. OutsideValidity for a vertical field (no heading).
+  /// gated like the other sensors. OutsideValidity for a vertical field (no heading). With
+  /// the field states the body-field estimate is taken off the reading as if exact (its
+  /// uncertainty is not in S): fuse the field itself (fuse_mag_field) there.
   AidingReport<1> fuse_mag(const MagSample& m) {
     AidingReport<1> r;
     if (!initialised_ || !m.field_b_gauss.allFinite()) return r;
@@ -441,25 +441,36 @@ template <class Filter> class InsFilter {
       return State(z, z, q, z, z, Vec<1>::Zero());
   }
 
-  // The Earth's field from one reading: its dip and strength as read (less the body-field
-  // estimate), rotated by the attitude estimate, its horizontal direction from the
-  // declination — so the field states carry the heading reference, not the current heading
-  // estimate. Its covariance, reset uncorrelated: σ_strength along the horizontal field u and
-  // down, σ_declination · |m_h| across (w = e_z × u).
+  // The Earth's field from one reading z: its strength and dip as read, m = R(q̂)(z − b̂_m),
+  // its horizontal direction from the declination (u; w = e_z × u across), so the field
+  // states carry the heading reference rather than the current heading estimate:
+  //   m_n = A m,  A = u ũᵀ + e_z e_zᵀ  (ũ the unit horizontal direction of m: A keeps |m_h|
+  //   and m_z and drops the direction), δm = −R̂ [z − b̂_m]× δθ − R̂ δb_m + R̂ n.
+  // Its covariance and cross-covariances follow from J = ∂m_n/∂(δθ, δb_m) — the field is
+  // known only as much as the tilt and the body bias are — plus the reading's noise and the
+  // declination's σ across.
   void place_earth_field(const Vec<3>& field_b)
     requires kHasMagWind<State>
   {
-    const Vec<3> m_n = b_.mean.template get<kAtt>() * (field_b - b_.mean.template get<kBodyField>());
-    const double h = m_n.head<2>().norm();
+    const Mat<3, 3> R = b_.mean.template get<kAtt>().toRotationMatrix();
+    const Vec<3> corrected_b = field_b - b_.mean.template get<kBodyField>();
+    const Vec<3> m = R * corrected_b;
+    const double h = m.head<2>().norm();
     const Vec<3> u(std::cos(p_.declination_rad), std::sin(p_.declination_rad), 0.0);
     const Vec<3> w = Vec<3>::UnitZ().cross(u);
-    b_.mean.template get<kEarthField>() = Vec<3>(h * u.x(), h * u.y(), m_n.z());
-    const double s2 = p_.initial_earth_field_sigma_gauss * p_.initial_earth_field_sigma_gauss;
+    const Vec<3> u_read = h > 0.0 ? Vec<3>(m.x() / h, m.y() / h, 0.0) : u;
+    const Mat<3, 3> A = u * u_read.transpose() + Vec<3>::UnitZ() * Vec<3>::UnitZ().transpose();
+    b_.mean.template get<kEarthField>() = Vec<3>(h * u.x(), h * u.y(), m.z());
+    Mat<3, N> J = Mat<3, N>::Zero();  // ∂m_n/∂δx
+    J.template middleCols<3>(kAttIdx) = -A * R * so3::hat<double>(corrected_b);
+    J.template middleCols<3>(kBodyFieldIdx) = -A * R;
+    const Mat<3, N> cross = J * b_.cov;  // cov(m_n, x) before the reset: m_n's own rows are not in J
+    const double noise = p_.mag_field_noise_gauss * p_.mag_field_noise_gauss;
     const double across = p_.declination_sigma_rad * h;
-    b_.cov.template middleRows<3>(kEarthFieldIdx).setZero();
-    b_.cov.template middleCols<3>(kEarthFieldIdx).setZero();
+    b_.cov.template middleRows<3>(kEarthFieldIdx) = cross;
+    b_.cov.template middleCols<3>(kEarthFieldIdx) = cross.transpose();
     b_.cov.template block<3, 3>(kEarthFieldIdx, kEarthFieldIdx) =
-        s2 * (u * u.transpose() + Vec<3>::UnitZ() * Vec<3>::UnitZ().transpose()) + across * across * w * w.transpose();
+        cross * J.transpose() + noise * A * A.transpose() + across * across * w * w.transpose();
     earth_field_placed_ = true;
   }
 

@@ -50,9 +50,11 @@ struct InsReplayOptions {
   bool use_range = true, use_flow = true, use_mag = true, zero_velocity_at_rest = true;
   /// The 24-state INS (InsMagWindEkf): the three-axis magnetometer instead of the heading,
   /// and the wind from the multirotor's drag, fused from the IMU averaged over
-  /// drag_interval_s while airborne (not at rest, not on the ground by the range finder).
+  /// drag_interval_s while airborne: not at rest and, by the range finder, off the ground —
+  /// without one, airborne_height_m above the height where the replay began.
   bool mag_wind_states = false;
   double drag_interval_s = 0.1;
+  double airborne_height_m = 1.0;
   RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
   double on_ground_range_m = 0.3;
   std::vector<TimeWindow> gnss_outages;
