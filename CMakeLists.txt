@@ -7,6 +7,7 @@ option(UAVKF_BUILD_TESTS "Build the test suite" ${UAVKF_TOP_LEVEL})
 option(UAVKF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${UAVKF_TOP_LEVEL})
 option(UAVKF_BUILD_APPS "Build the uavkf command-line tool" ${UAVKF_TOP_LEVEL})
 option(UAVKF_BUILD_EXAMPLES "Build the example programs" ${UAVKF_TOP_LEVEL})
+option(UAVKF_BUILD_PYTHON "Build the Python module (pybind11, numpy) and the report" ${UAVKF_TOP_LEVEL})
 option(UAVKF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(UAVKF_TOP_LEVEL)
@@ -86,6 +87,7 @@ find_package(tomlplusplus REQUIRED)
 add_library(uavkf_scenario STATIC src/scenario/scenario.cpp)
 target_include_directories(uavkf_scenario PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(uavkf_scenario PUBLIC uavkf PRIVATE tomlplusplus::tomlplusplus)
+set_target_properties(uavkf_scenario PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
 
 install(TARGETS uavkf EXPORT uavkfTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -101,6 +103,21 @@ install(FILES ${PROJECT_BINARY_DIR}/uavkfConfig.cmake
               ${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
         DESTINATION ${UAVKF_CMAKE_DIR})
 
+if(UAVKF_BUILD_PYTHON OR UAVKF_BUILD_APPS)
+  # Debian's interpreter, which has numpy and matplotlib (the first python3 on PATH may be
+  # another one): the module is built for it and the tool runs the report with it.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+  # Where the package is installed: the interpreter's site folder for the prefix
+  # (/usr/local/lib/python3.11/dist-packages on Debian), relative to the prefix.
+  set(UAVKF_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages"
+      CACHE STRING "Install folder of the uavkf Python package, relative to the prefix")
+endif()
+if(UAVKF_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(UAVKF_BUILD_APPS)
   add_subdirectory(apps/uavkf)
 endif()

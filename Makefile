@@ -11,8 +11,15 @@ all: build
 deps:
 	@bash scripts/deps.sh
 
+# Ninja (scripts/deps.sh installs it) compiles a target's sources while the libraries it
+# links are still being built; a build folder made earlier keeps its generator.
+generator = $(if $(wildcard $(1)/CMakeCache.txt),,-G Ninja)
+PYTHON ?= /usr/bin/python3
+PREFIX ?= /usr/local
+
 configure: deps
-	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake $(call generator,$(BUILD)) -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release \
+	  -DPython3_EXECUTABLE=$(PYTHON) -DCMAKE_INSTALL_PREFIX=$(PREFIX) $(CMAKE_FLAGS) >/dev/null
 
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
@@ -27,7 +34,7 @@ demo: build
 # the tool at -O1 (tests/CMakeLists.txt, CMakeLists.txt). The Release build is what
 # `make demo` and `make bench` build; `make test-release` runs the suite on it too.
 test: deps
-	@cmake -S . -B $(ASAN) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DUAVKF_SANITIZE=ON \
+	@cmake $(call generator,$(ASAN)) -S . -B $(ASAN) -DPython3_EXECUTABLE=$(PYTHON) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DUAVKF_SANITIZE=ON \
 	  -DUAVKF_BUILD_BENCHMARKS=OFF -DUAVKF_BUILD_APPS=ON -DUAVKF_BUILD_EXAMPLES=ON \
 	  $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN) -j $(JOBS) --target uavkf_test_programs
@@ -42,6 +49,10 @@ bench: build
 	@mkdir -p $(BUILD)/bench
 	@$(BUILD)/bin/uavkf_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
 	  --benchmark_out=$(BUILD)/bench/results.json --benchmark_out_format=json
+
+# The library, its CMake package, the tool and the Python package, under PREFIX.
+install: build
+	@cmake --install $(BUILD)
 
 clean:
 	rm -rf $(BUILD) $(ASAN)

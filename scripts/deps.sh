@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  cmake make g++ pkg-config
+  cmake make ninja-build g++ pkg-config
   libeigen3-dev        # linear algebra, fixed-size and dynamic (Eigen 3.4)
   libboost-dev         # Boost.Math chi-square quantiles (header-only, private to the library)
   libgtest-dev libgmock-dev   # unit tests
@@ -14,6 +14,10 @@ packages=(
   nlohmann-json3-dev   # --json output
   libtomlplusplus-dev  # scenario files (TOML)
   libhdf5-dev          # the BROAD attitude dataset (HDF5)
+  python3-dev pybind11-dev python3-numpy   # the Python module (built for /usr/bin/python3)
+  python3-matplotlib   # the report's plots
+  python3-pytest       # the Python tests
+  chromium             # the report test renders the page headless
 )
 
 missing=()

@@ -118,15 +118,27 @@ if(TARGET uavkf_cli)
                      -DEXPECTED=${expected} "-DMATCH=${match}"
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   endfunction()
-  uavkf_cli_test(cli_help 0 "demo" --help)
-  uavkf_cli_test(cli_demo_tables 0 "constant-velocity tracking.*SR-UKF.*range-bearing tracking.*IEKF" demo --runs 3)
-  uavkf_cli_test(cli_demo_robust_adaptive 0
-                 "outlier.*Gated-UKF.*Huber-KF.*StudentT-KF.*HajiyevSoken-KF.*wrong noise.*SageHusa-KF.*CovMatch-KF.*VB-AKF.*AUKF"
-                 demo --runs 3)
-  uavkf_cli_test(cli_demo_json 0 "\"cases\".*\"filter\": \"KF\".*\"ns_per_step\"" demo --json --runs 3)
+  uavkf_cli_test(cli_help 0 "demo.*compare.*report" --help)
   uavkf_cli_test(cli_unknown_flag 2 "" demo --no-such-flag)
   uavkf_cli_test(cli_no_subcommand 2 "")
-  uavkf_cli_test(cli_bad_runs 2 "" demo --runs 0)
+  uavkf_cli_test(cli_bad_threads 2 "" demo --threads 0)
+  # A small campaign: the table, the verdicts in words, the files; run twice, the second
+  # run reuses every finished run (resumable).
+  set(UAVKF_COMPARE_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_compare)
+  uavkf_cli_test(cli_compare 0
+                 "runs made.*== outliers \\(tracking, outliers, case outliers\\).*Huber-KF.*Most accurate: .*Consistent: .*== attitude.*mekf.*mahony.*Cheapest: .*Results in"
+                 compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml -o ${UAVKF_COMPARE_DIR} --threads 2 --no-progress)
+  uavkf_cli_test(cli_compare_resumes 0 "0 runs made, 8 reused"
+                 compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml -o ${UAVKF_COMPARE_DIR} --no-progress)
+  set_tests_properties(cli_compare_resumes PROPERTIES DEPENDS cli_compare)
+  # A malformed suite: the error names the file, the line and the key.
+  add_test(NAME cli_compare_bad_suite
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_bad"
+                   -DEXPECTED=1 "-DERROR_MATCH=bad_suite.toml:7: scenario\\[0\\]\\.estimators: 'Kalman' is not one of"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  uavkf_cli_test(cli_compare_missing_suite 2 "" compare ${CMAKE_CURRENT_BINARY_DIR}/no_such_suite.toml)
+  uavkf_cli_test(cli_report_no_results 1 "" report ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   uavkf_cli_test(cli_simulate 0 "simulating hover.*samples: truth 6000, imu 15000, gnss 300.*written to"
                  simulate ${PROJECT_SOURCE_DIR}/scenarios/hover.toml
                  -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_log --no-progress)
@@ -156,6 +168,25 @@ if(TARGET uavkf_cli)
   else()
     message(STATUS "BROAD data not in ${UAVKF_BROAD_DATA}: the attitude-bench data test is skipped")
   endif()
+endif()
+
+# The Python package: pytest over the bound library and the report (rendered in headless
+# Chromium). In the sanitized build the module is instrumented, so Python runs with the ASan
+# runtime preloaded (leak checks off: the interpreter keeps its memory to the end).
+if(TARGET _uavkf AND TARGET uavkf_cli)
+  add_dependencies(uavkf_test_programs uavkf_python)
+  set(UAVKF_PYTEST_ENV "PYTHONPATH=${UAVKF_PYTHON_BUILD_DIR}" "UAVKF_CLI=$<TARGET_FILE:uavkf_cli>"
+      "UAVKF_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data" "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
+  if(UAVKF_SANITIZE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE UAVKF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  foreach(t filters sim_nav readers report)
+    add_test(NAME python_${t}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
+    set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)
+  endforeach()
 endif()
 
 # The README's worked example runs and gates its outlier.

@@ -1,9 +1,10 @@
 #include "attitude_bench_command.hpp"
 
+#include "attitude_estimators.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <stdexcept>
 
@@ -12,83 +13,11 @@
 
 #include "uavkf/eval/attitude_error.hpp"
 #include "uavkf/io/broad.hpp"
-#include "uavkf/nav/kalman_ahrs.hpp"
-#include "uavkf/nav/madgwick.hpp"
-#include "uavkf/nav/mahony.hpp"
 
 namespace uavkf::app {
 namespace {
 
 namespace fs = std::filesystem;
-using Quats = std::vector<Eigen::Quaterniond>;
-
-// Runs one estimator over a trial: 9D with the magnetometer, or 6D without.
-using Runner = std::function<Quats(const FlightLog&, bool nine_d)>;
-
-// The complementary filters start from the first sample's TRIAD attitude (the Kalman AHRS
-// initialises itself the same way).
-template <class Filter, class State> Quats run_complementary(Filter filter, const FlightLog& log, bool nine_d) {
-  const Vec<3>* mag0 = nine_d ? &log.mag.front().field_b_gauss : nullptr;
-  if (const auto q0 = nav::attitude_from_accel_mag(log.imu.front().accel_mps2, mag0)) {
-    State s = filter.state();
-    s.q_nb = *q0;
-    filter.set_state(s);
-  }
-  Quats out;
-  out.reserve(log.imu.size());
-  for (std::size_t k = 0; k < log.imu.size(); ++k) {
-    const ImuSample& s = log.imu[k];
-    if (nine_d) {
-      filter.update(s.gyro_radps, s.accel_mps2, log.mag[k].field_b_gauss, k == 0 ? 0.0 : s.dt_s);
-    } else {
-      filter.update(s.gyro_radps, s.accel_mps2, k == 0 ? 0.0 : s.dt_s);
-    }
-    out.push_back(filter.q_nb());
-  }
-  return out;
-}
-
-template <class Ahrs> Quats run_kalman(const FlightLog& log, bool nine_d) {
-  Ahrs ahrs;  // the one common parameter set
-  Quats out;
-  out.reserve(log.imu.size());
-  for (std::size_t k = 0; k < log.imu.size(); ++k) {
-    const ImuSample& s = log.imu[k];
-    ahrs.update(s.gyro_radps, s.accel_mps2, nine_d ? &log.mag[k].field_b_gauss : nullptr, s.dt_s);
-    out.push_back(ahrs.attitude());
-  }
-  return out;
-}
-
-struct Estimator {
-  std::string name;
-  std::string description;
-  Runner run;
-};
-
-const std::vector<Estimator>& estimators() {
-  static const std::vector<Estimator> all = {
-      {"mekf", "multiplicative EKF (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeMekf>},
-      {"ukf", "quaternion UKF, same models (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeUkf>},
-      {"madgwick", "Madgwick, beta 0.12, the paper's magnetic reference",
-       [](const FlightLog& log, bool nine_d) {
-         return run_complementary<nav::Madgwick, nav::MadgwickState>(
-             nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::Paper}), log, nine_d);
-       }},
-      {"madgwick-c", "Madgwick, beta 0.12, the original C code's halved reference (the published one)",
-       [](const FlightLog& log, bool nine_d) {
-         return run_complementary<nav::Madgwick, nav::MadgwickState>(
-             nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::HalvedAsOriginalC}),
-             log, nine_d);
-       }},
-      {"mahony", "Mahony, Kp 0.74, Ki 0.0012 (the published common parameters)",
-       [](const FlightLog& log, bool nine_d) {
-         return run_complementary<nav::Mahony, nav::MahonyState>(nav::Mahony({.kp = 0.74, .ki = 0.0012}),
-                                                                  log, nine_d);
-       }},
-  };
-  return all;
-}
 
 struct Rmse {
   double total = NAN, heading = NAN, inclination = NAN, inclination_6d = NAN;
@@ -125,15 +54,15 @@ std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) 
 const std::vector<std::string>& attitude_estimator_names() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> n;
-    for (const Estimator& e : estimators()) n.push_back(e.name);
+    for (const AttitudeEstimator& e : attitude_estimators()) n.push_back(e.name);
     return n;
   }();
   return names;
 }
 
 void attitude_bench_command(const AttitudeBenchOptions& options) {
-  std::vector<const Estimator*> chosen;
-  for (const Estimator& e : estimators())
+  std::vector<const AttitudeEstimator*> chosen;
+  for (const AttitudeEstimator& e : attitude_estimators())
     if (options.estimators.empty() ||
         std::find(options.estimators.begin(), options.estimators.end(), e.name) != options.estimators.end())
       chosen.push_back(&e);
@@ -151,8 +80,8 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
     trials.push_back(trial.name);
     if (!options.json) fmt::print(stderr, "  {} ...\n", trial.name);
     for (std::size_t e = 0; e < chosen.size(); ++e) {
-      const eval::AttitudeRmse r9 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, true), trial);
-      const eval::AttitudeRmse r6 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, false), trial);
+      const eval::AttitudeRmse r9 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, true).q_nb, trial);
+      const eval::AttitudeRmse r6 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, false).q_nb, trial);
       results[e].push_back({r9.total_rmse_deg, r9.heading_rmse_deg, r9.inclination_rmse_deg,
                             r6.inclination_rmse_deg});
     }
@@ -231,7 +160,7 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
     }
   }
   fmt::print("\nEstimators:\n");
-  for (const Estimator* e : chosen) fmt::print("  {:<11} {}\n", e->name, e->description);
+  for (const AttitudeEstimator* e : chosen) fmt::print("  {:<11} {}\n", e->name, e->description);
   if (!madgwick.empty() || !mahony.empty())
     fmt::print("  pub. = the dataset authors' published per-trial results (baseline_results/)\n");
 }

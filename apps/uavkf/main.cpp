@@ -1,33 +1,31 @@
 // uavkf — the command-line tool. Exit codes: 0 success, 1 runtime error, 2 usage error.
 #include <cstdio>
 #include <exception>
-#include <limits>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
 #include "attitude_bench_command.hpp"
-#include "demo_cases.hpp"
-#include "json_output.hpp"
+#include "compare_command.hpp"
+#include "demo_suite.hpp"
 #include "replay_command.hpp"
+#include "report_command.hpp"
 #include "simulate_command.hpp"
-#include "table.hpp"
 
 namespace {
 
 enum ExitCode : int { kSuccess = 0, kRuntimeError = 1, kUsageError = 2 };
 
-int demo(const uavkf::app::DemoOptions& options, bool json) {
-  const auto cases = uavkf::app::run_demo(options);
-  if (json) {
-    fmt::print("{}\n", uavkf::app::to_json(cases).dump(2));
-    return kSuccess;
-  }
-  for (std::size_t i = 0; i < cases.size(); ++i) {
-    if (i > 0) fmt::print("\n");
-    uavkf::app::print_table(stdout, cases[i]);
-  }
-  return kSuccess;
+// The main job: the built-in demo suite (suites/demo.toml, compiled in), its comparison
+// printed and its report written.
+void demo(uavkf::app::CampaignOptions options) {
+  const uavkf::app::Suite suite = uavkf::app::parse_suite(uavkf::app::kDemoSuite, "suites/demo.toml", ".");
+  const uavkf::app::CampaignResult result = uavkf::app::run_campaign(suite, options);
+  uavkf::app::print_comparison(stdout, result);
+  std::fflush(stdout);
+  fmt::print("\nResults in {} (results.json, results.csv, runs/, traces/).\n", options.output_dir.string());
+  std::fflush(stdout);
+  uavkf::app::report_command({options.output_dir, {}});  // prints where the report is
 }
 
 }  // namespace
@@ -36,16 +34,35 @@ int main(int argc, char** argv) {
   CLI::App app{"Kalman filtering for unmanned aerial vehicles", "uavkf"};
   app.require_subcommand(1);
 
-  uavkf::app::DemoOptions demo_options;
-  bool json = false;
+  bool no_progress = false;
+  uavkf::app::CampaignOptions demo_options{.output_dir = "uavkf-demo"};
   CLI::App* demo_cmd = app.add_subcommand(
-      "demo", "Monte Carlo comparison of the built-in filters on simulated tracking cases");
-  demo_cmd->add_option("--runs", demo_options.runs, "Monte Carlo runs per case")
-      ->check(CLI::Range(1, std::numeric_limits<int>::max()))
+      "demo", "A short comparison of every estimator on simulated data: the table printed, the report written");
+  demo_cmd->add_option("-o,--output", demo_options.output_dir, "Results and report folder")->capture_default_str();
+  demo_cmd->add_option("--threads", demo_options.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 256));
+  demo_cmd->add_flag("--no-progress", no_progress, "No progress bar");
+
+  uavkf::app::CompareOptions compare_options;
+  compare_options.campaign.output_dir = "uavkf-compare";
+  CLI::App* compare_cmd = app.add_subcommand(
+      "compare", "Run a comparison suite (scenarios x estimators x seeds) and print the comparison");
+  compare_cmd->add_option("suite", compare_options.suite, "Suite file (TOML; suites/ has the shipped ones)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  compare_cmd->add_option("-o,--output", compare_options.campaign.output_dir,
+                          "Results folder (a campaign there is resumed)")
       ->capture_default_str();
-  demo_cmd->add_option("--seed", demo_options.seed, "Seed of the simulation")
-      ->capture_default_str();
-  demo_cmd->add_flag("--json", json, "Print the results as JSON instead of tables");
+  compare_cmd->add_option("--threads", compare_options.campaign.threads, "Worker threads (default: all cores)")
+      ->check(CLI::Range(1, 256));
+  compare_cmd->add_flag("--no-progress", no_progress, "No progress bar");
+
+  uavkf::app::ReportOptions report_options;
+  CLI::App* report_cmd = app.add_subcommand("report", "Write the HTML report (plots) of a comparison's results");
+  report_cmd->add_option("dir", report_options.results_dir, "The folder `uavkf compare` wrote")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  report_cmd->add_option("-o,--output", report_options.output, "The HTML file (default: DIR/report.html)");
 
   uavkf::app::SimulateOptions simulate_options;
   CLI::App* simulate_cmd = app.add_subcommand(
@@ -54,7 +71,6 @@ int main(int argc, char** argv) {
       ->required();
   simulate_cmd->add_option("-o,--output", simulate_options.output, "Flight-log directory")
       ->capture_default_str();
-  bool no_progress = false;
   simulate_cmd->add_flag("--no-progress", no_progress, "No progress bar");
 
   uavkf::app::AttitudeBenchOptions bench_options;
@@ -90,7 +106,20 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kSuccess : kUsageError;  // --help is a ParseError with code 0
   }
   try {
-    if (*demo_cmd) return demo(demo_options, json);
+    if (*demo_cmd) {
+      demo_options.progress = !no_progress;
+      demo(demo_options);
+      return kSuccess;
+    }
+    if (*compare_cmd) {
+      compare_options.campaign.progress = !no_progress;
+      uavkf::app::compare_command(compare_options);
+      return kSuccess;
+    }
+    if (*report_cmd) {
+      uavkf::app::report_command(report_options);  // prints where the report is
+      return kSuccess;
+    }
     if (*replay_cmd) {
       replay_options.use_flow = !no_flow && !no_range;
       replay_options.use_range = !no_range;

@@ -81,6 +81,9 @@ struct InsTrackPoint {
   Vec<3> p_n, v_n;
   Eigen::Quaterniond q_nb;
   Vec<2> wind_ne = Vec<2>::Constant(NAN);  ///< m/s, with the 24-state INS only
+  /// The covariance of position, velocity and attitude (the first nine tangent dofs: δp, δv,
+  /// δθ with q = q̂ ⊞ δθ), for NEES against a simulated flight's truth.
+  Mat<9, 9> cov_pva = Mat<9, 9>::Constant(NAN);
 };
 
 /// The first fix after a cut-out GNSS outage: how far the dead-reckoned estimate was.

@@ -1,0 +1,317 @@
+#include "campaign.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "flight_cases.hpp"
+#include "tracking_cases.hpp"
+#include "uavkf/core/chi_square.hpp"
+
+namespace uavkf::app {
+namespace fs = std::filesystem;
+using nlohmann::ordered_json;
+
+namespace {
+
+// NaN and ±∞ are written as null (JSON has no such numbers) and read back as NaN.
+ordered_json number(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
+double number_of(const nlohmann::json& j) { return j.is_number() ? j.get<double>() : NAN; }
+
+ordered_json series(const std::vector<double>& v) {
+  ordered_json a = ordered_json::array();
+  for (double x : v) a.push_back(number(x));
+  return a;
+}
+
+ordered_json to_json(const RunMetrics& m) {
+  ordered_json j = {{"rmse", number(m.rmse)},          {"nees", number(m.nees)},
+                    {"nees_inside", number(m.nees_inside)}, {"nis", number(m.nis)},
+                    {"ns_per_step", number(m.ns_per_step)}, {"steps", m.steps},
+                    {"rejected", m.rejected}};
+  for (const auto& [k, v] : m.extra) j["extra"][k] = number(v);
+  return j;
+}
+
+RunMetrics metrics_of(const nlohmann::json& j) {
+  RunMetrics m;
+  m.rmse = number_of(j.at("rmse"));
+  m.nees = number_of(j.at("nees"));
+  m.nees_inside = number_of(j.at("nees_inside"));
+  m.nis = number_of(j.at("nis"));
+  m.ns_per_step = number_of(j.at("ns_per_step"));
+  m.steps = j.at("steps").get<int>();
+  m.rejected = j.at("rejected").get<int>();
+  if (j.contains("extra"))
+    for (const auto& [k, v] : j.at("extra").items()) m.extra[k] = number_of(v);
+  return m;
+}
+
+ordered_json to_json(const Trace& t) {
+  ordered_json j = {{"components", t.components}, {"t_s", series(t.t_s)}};
+  for (const auto& [key, v] : {std::pair{"truth", &t.truth}, {"estimate", &t.estimate}, {"sigma", &t.sigma}}) {
+    ordered_json a = ordered_json::array();
+    for (const auto& c : *v) a.push_back(series(c));
+    j[key] = a;
+  }
+  j["nees"] = series(t.nees);
+  j["nis"] = series(t.nis);
+  if (!t.measurements.empty()) {
+    ordered_json a = ordered_json::array();
+    for (const auto& z : t.measurements) a.push_back(series(z));
+    j["measurements"] = a;
+  }
+  return j;
+}
+
+void write_file(const fs::path& file, const std::string& text) {
+  fs::create_directories(file.parent_path());
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  fs::rename(tmp, file);  // a run file exists whole or not at all: resuming never reads half a file
+}
+
+struct Job {
+  const ScenarioSpec* spec;
+  const EstimatorInfo* estimator;
+  int seed_index;
+  fs::path file, trace_file;
+};
+
+std::uint64_t seed_of(int seed_index) { return 1 + static_cast<std::uint64_t>(seed_index); }
+
+// A finished run for the same scenario settings, or nothing (missing, unreadable, stale).
+std::optional<RunMetrics> finished(const Job& job) {
+  std::ifstream in(job.file);
+  if (!in) return std::nullopt;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (j.at("fingerprint").get<std::string>() != job.spec->fingerprint()) return std::nullopt;
+    if (job.seed_index == 0 && !fs::exists(job.trace_file)) return std::nullopt;
+    return metrics_of(j.at("metrics"));
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+}
+
+class ProgressBar {
+ public:
+  ProgressBar(int total, bool enabled) : total_(total), enabled_(enabled && ::isatty(STDERR_FILENO)) {}
+  void tick(const std::string& what) {
+    const std::lock_guard lock(mutex_);
+    ++done_;
+    if (!enabled_) return;
+    constexpr int kWidth = 30;
+    const int filled = total_ ? kWidth * done_ / total_ : kWidth;
+    fmt::print(stderr, "\r[{:<{}}] {}/{} {:<40.40}", std::string(filled, '#'), kWidth, done_, total_, what);
+    if (done_ == total_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  int total_, done_ = 0;
+  bool enabled_;
+  std::mutex mutex_;
+};
+
+double median(std::vector<double> v) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Means over the runs that have the figure (NaN when none has).
+struct Mean {
+  double sum = 0.0;
+  int n = 0;
+  void add(double x) {
+    if (std::isfinite(x)) sum += x, ++n;
+  }
+  double value() const { return n ? sum / n : NAN; }
+};
+
+EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
+  EstimatorSummary s{e.name, e.family, static_cast<int>(runs.size())};
+  Mean sq, nees, inside, nis;
+  std::map<std::string, Mean> extra;
+  std::vector<double> ns;
+  for (const RunMetrics& r : runs) {
+    sq.add(r.rmse * r.rmse);
+    nees.add(r.nees);
+    inside.add(r.nees_inside);
+    nis.add(r.nis);
+    ns.push_back(r.ns_per_step);
+    s.rejected += r.rejected;
+    for (const auto& [k, v] : r.extra) extra[k].add(v);
+  }
+  s.rmse = std::sqrt(sq.value());
+  s.nees = nees.value();
+  s.nees_inside = inside.value();
+  s.nis = nis.value();
+  s.ns_per_step = median(ns);
+  for (const auto& [k, m] : extra) s.extra[k] = m.value();
+  return s;
+}
+
+}  // namespace
+
+const std::vector<ApplicationInfo>& applications() {
+  static const std::vector<ApplicationInfo> all = {
+      {"tracking", "a target tracked from position (or range-bearing) fixes: the generic filters",
+       "position RMSE (m)", 4, 2, tracking_estimators()},
+      {"attitude", "attitude from the simulated IMU and magnetometer: Kalman AHRS and complementary filters",
+       "attitude RMSE (deg)", 3, 3, attitude_flight_estimators()},
+      {"ins", "the INS (IMU, GNSS, baro, mag, range, flow) on a simulated flight", "position RMSE (m)", 9, 1,
+       ins_flight_estimators()},
+  };
+  return all;
+}
+
+const ApplicationInfo& application(const std::string& name) {
+  for (const ApplicationInfo& a : applications())
+    if (a.name == name) return a;
+  throw std::invalid_argument("no application '" + name + "'");
+}
+
+CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) {
+  const fs::path dir = options.output_dir;
+  std::vector<Job> jobs;
+  for (const ScenarioSpec& spec : suite.scenarios) {
+    const ApplicationInfo& app = application(spec.application);
+    for (const std::string& name : spec.estimators) {
+      const auto e = std::find_if(app.estimators.begin(), app.estimators.end(),
+                                  [&](const EstimatorInfo& x) { return x.name == name; });
+      if (e == app.estimators.end()) throw std::invalid_argument(spec.name + ": no estimator '" + name + "'");
+      for (int s = 0; s < suite.seeds; ++s)
+        jobs.push_back({&spec, &*e, s, dir / "runs" / slug(spec.name) / slug(name) / fmt::format("seed-{:04d}.json", s),
+                        dir / "traces" / slug(spec.name) / (slug(name) + ".json")});
+    }
+  }
+
+  CampaignResult result{suite.name};
+  std::vector<std::optional<RunMetrics>> metrics(jobs.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    metrics[i] = finished(jobs[i]);
+    if (metrics[i]) {
+      ++result.runs_reused;
+    } else {
+      todo.push_back(i);
+    }
+  }
+  result.runs_done = static_cast<int>(todo.size());
+
+  ProgressBar bar(static_cast<int>(todo.size()), options.progress);
+  std::atomic<std::size_t> next{0};
+  std::mutex error_mutex;
+  std::string first_error;
+  auto worker = [&] {
+    for (std::size_t t; (t = next.fetch_add(1)) < todo.size();) {
+      const Job& job = jobs[todo[t]];
+      try {
+        RunOutput out = job.estimator->run(*job.spec, seed_of(job.seed_index), job.seed_index == 0);
+        if (out.trace) write_file(job.trace_file, to_json(*out.trace).dump());
+        const ordered_json j = {{"scenario", job.spec->name},       {"estimator", job.estimator->name},
+                                {"seed", seed_of(job.seed_index)},  {"fingerprint", job.spec->fingerprint()},
+                                {"metrics", to_json(out.metrics)}};
+        write_file(job.file, j.dump(1));
+        metrics[todo[t]] = out.metrics;
+      } catch (const std::exception& e) {
+        const std::lock_guard lock(error_mutex);
+        if (first_error.empty()) first_error = fmt::format("{} / {}: {}", job.spec->name, job.estimator->name, e.what());
+        next = todo.size();  // stop handing out runs; the finished ones are kept for a resume
+      }
+      bar.tick(fmt::format("{} / {}", job.spec->name, job.estimator->name));
+    }
+  };
+  const int threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  {
+    std::vector<std::jthread> pool;
+    for (int i = 0; i < std::min<int>(threads, std::max<int>(1, static_cast<int>(todo.size()))); ++i)
+      pool.emplace_back(worker);
+  }
+  if (!first_error.empty()) throw std::runtime_error(first_error);
+
+  std::size_t i = 0;
+  for (const ScenarioSpec& spec : suite.scenarios) {
+    ScenarioSummary s{spec, &application(spec.application)};
+    for (std::size_t e = 0; e < spec.estimators.size(); ++e) {
+      std::vector<RunMetrics> runs;
+      for (int k = 0; k < suite.seeds; ++k, ++i) runs.push_back(*metrics[i]);
+      s.estimators.push_back(summarise(*jobs[i - 1].estimator, runs));
+    }
+    result.scenarios.push_back(std::move(s));
+  }
+
+  write_file(dir / "results.json", to_json(result).dump(2));
+  std::string csv = "scenario,application,condition,estimator,family,seeds,rmse,nees,"
+                    "nees_inside,nis,ns_per_step,rejected\n";
+  for (const ScenarioSummary& s : result.scenarios)
+    for (const EstimatorSummary& e : s.estimators)
+      csv += fmt::format("\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{}\n", s.spec.name, s.spec.application,
+                         s.spec.condition, e.estimator, e.family, e.seeds, e.rmse, e.nees,
+                         e.nees_inside, e.nis, e.ns_per_step, e.rejected);
+  write_file(dir / "results.csv", csv);
+  std::string runs_csv = "scenario,estimator,seed,rmse,nees,nees_inside,nis,ns_per_step,steps,rejected\n";
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    const RunMetrics& m = *metrics[j];
+    runs_csv += fmt::format("\"{}\",\"{}\",{},{},{},{},{},{},{},{}\n", jobs[j].spec->name, jobs[j].estimator->name,
+                            seed_of(jobs[j].seed_index), m.rmse, m.nees, m.nees_inside, m.nis, m.ns_per_step, m.steps,
+                            m.rejected);
+  }
+  write_file(dir / "runs.csv", runs_csv);
+  return result;
+}
+
+ordered_json to_json(const CampaignResult& r) {
+  ordered_json j = {{"suite", r.suite}, {"runs_done", r.runs_done}, {"runs_reused", r.runs_reused}};
+  j["scenarios"] = ordered_json::array();
+  for (const ScenarioSummary& s : r.scenarios) {
+    ordered_json sj = {{"name", s.spec.name},
+                       {"slug", slug(s.spec.name)},
+                       {"application", s.spec.application},
+                       {"application_description", s.app->description},
+                       {"condition", s.spec.condition},
+                       {"case", s.spec.tracking_case},
+                       {"flight", s.spec.flight_source},
+                       {"rmse_label", s.app->rmse_label},
+                       {"nees_dof", s.app->nees_dof},
+                       {"nis_dof", s.app->nis_dof},
+                       {"nees_step_interval", {chi_square_quantile(0.025, s.app->nees_dof),
+                                               chi_square_quantile(0.975, s.app->nees_dof)}},
+                       {"nis_step_interval", {chi_square_quantile(0.025, s.app->nis_dof),
+                                              chi_square_quantile(0.975, s.app->nis_dof)}}};
+    sj["estimators"] = ordered_json::array();
+    for (const EstimatorSummary& e : s.estimators) {
+      ordered_json ej = {{"name", e.estimator},
+                         {"slug", slug(e.estimator)},
+                         {"family", e.family},
+                         {"seeds", e.seeds},
+                         {"rmse", number(e.rmse)},
+                         {"nees", number(e.nees)},
+                         {"nees_inside", number(e.nees_inside)},
+                         {"nis", number(e.nis)},
+                         {"ns_per_step", number(e.ns_per_step)},
+                         {"rejected", e.rejected}};
+      for (const auto& [k, v] : e.extra) ej["extra"][k] = number(v);
+      sj["estimators"].push_back(ej);
+    }
+    j["scenarios"].push_back(sj);
+  }
+  return j;
+}
+
+}  // namespace uavkf::app

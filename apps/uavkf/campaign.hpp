@@ -1,0 +1,109 @@
+#pragma once
+// A comparison campaign: every scenario of a suite × its estimators × the suite's seeds, one
+// run each. A run returns its metrics and, for the first seed, a trace for the report's
+// plots. Runs are independent (each simulates its own data from its seed), so they run on a
+// pool of threads, and each is written to DIR/runs/ as soon as it ends: an interrupted
+// campaign resumes where it stopped (a run whose file exists for the same scenario settings
+// is not redone). The files are described in docs/data_formats.md ("Comparison results").
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "suite.hpp"
+
+namespace uavkf::app {
+
+/// What one run measured. NaN where an estimator has no such figure (a complementary filter
+/// has no covariance, hence no NEES).
+struct RunMetrics {
+  double rmse = NAN;             ///< the application's accuracy figure (ApplicationInfo::rmse_label)
+  double nees = NAN;             ///< mean NEES over the run's steps
+  double nees_inside = NAN;      ///< fraction of steps whose NEES is inside chi2(nees_dof)'s 95% interval
+  double nis = NAN;              ///< mean NIS over the updates
+  double ns_per_step = NAN;      ///< wall time of the estimator per step (filter loop only)
+  int steps = 0;
+  int rejected = 0;              ///< updates gated out or refused
+  std::map<std::string, double> extra;  ///< e.g. "velocity_rmse_mps"
+};
+
+/// The per-step series of one run, for the plots: a few components of the truth and the
+/// estimate with the estimate's σ (NaN without a covariance), NEES and NIS per step.
+struct Trace {
+  std::vector<std::string> components;  ///< e.g. "north (m)"
+  std::vector<double> t_s;
+  std::vector<std::vector<double>> truth, estimate, sigma;  ///< [component][step]
+  std::vector<double> nees, nis;                            ///< [step]; NaN where none
+  /// The measurements, for a tracking run (so another implementation can be checked on
+  /// exactly these data, as the Python tests do): [step][row], NaN rows where lost.
+  std::vector<std::vector<double>> measurements;
+};
+
+struct RunOutput {
+  RunMetrics metrics;
+  std::optional<Trace> trace;
+};
+
+/// One estimator of an application.
+struct EstimatorInfo {
+  std::string name;
+  std::string family;  ///< the survey's classes: KF, EKF, UKF, robust, adaptive, adaptive UKF, ...
+  std::function<RunOutput(const ScenarioSpec&, std::uint64_t seed, bool with_trace)> run;
+};
+
+struct ApplicationInfo {
+  std::string name;         ///< "tracking", "attitude", "ins"
+  std::string description;
+  std::string rmse_label;   ///< what RunMetrics::rmse is, with its unit
+  int nees_dof, nis_dof;    ///< the dimensions NEES and NIS are of (their expected means)
+  std::vector<EstimatorInfo> estimators;
+};
+
+/// The applications the campaign knows; throws std::invalid_argument for an unknown one.
+const std::vector<ApplicationInfo>& applications();
+const ApplicationInfo& application(const std::string& name);
+
+struct CampaignOptions {
+  std::filesystem::path output_dir = "uavkf-compare";
+  int threads = 0;  ///< 0: the machine's hardware threads
+  bool progress = true;
+};
+
+/// Aggregates of one scenario × estimator over its seeds.
+struct EstimatorSummary {
+  std::string estimator, family;
+  int seeds = 0;
+  double rmse = NAN;         ///< √(mean of the runs' RMSE²)
+  double nees = NAN;         ///< mean over runs and steps (the state dimension for a consistent filter)
+  double nees_inside = NAN;  ///< mean fraction of steps inside the per-step 95% interval (0.95 if consistent)
+  double nis = NAN;
+  double ns_per_step = NAN;  ///< median over runs
+  int rejected = 0;
+  std::map<std::string, double> extra;  ///< means over runs
+};
+
+struct ScenarioSummary {
+  ScenarioSpec spec;
+  const ApplicationInfo* app = nullptr;
+  std::vector<EstimatorSummary> estimators;
+};
+
+struct CampaignResult {
+  std::string suite;
+  int runs_done = 0, runs_reused = 0;
+  std::vector<ScenarioSummary> scenarios;
+};
+
+/// Runs (or resumes) the campaign and writes DIR/results.json, DIR/results.csv, DIR/runs.csv
+/// beside the per-run files and traces.
+CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options);
+
+/// The JSON written as DIR/results.json.
+nlohmann::ordered_json to_json(const CampaignResult& result);
+
+}  // namespace uavkf::app

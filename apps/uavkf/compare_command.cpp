@@ -1,0 +1,109 @@
+#include "compare_command.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace uavkf::app {
+namespace {
+
+// Consistency verdicts on the fraction of steps whose NEES lies inside the per-step 95%
+// chi-square interval (0.95 for a consistent filter) and the mean NEES over its dimension.
+constexpr double kConsistentInside = 0.85;
+constexpr double kOverconfident = 1.5, kPessimistic = 1.0 / 1.5;
+
+std::string cell(double v, int precision = 3) {
+  if (!std::isfinite(v)) return "n/a";
+  return fmt::format("{:.{}g}", v, precision);
+}
+
+std::string verdict(const EstimatorSummary& e, int dof) {
+  if (!std::isfinite(e.nees)) return "no covariance";
+  const double ratio = e.nees / dof;
+  if (ratio > kOverconfident) return "overconfident";
+  if (ratio < kPessimistic) return "pessimistic";
+  return e.nees_inside >= kConsistentInside ? "consistent" : "inconsistent";
+}
+
+std::string duration(double ns) { return ns >= 1e4 ? fmt::format("{:.1f} µs", ns / 1e3) : fmt::format("{:.0f} ns", ns); }
+
+void print_scenario(std::FILE* out, const ScenarioSummary& s) {
+  const ApplicationInfo& app = *s.app;
+  fmt::print(out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition,
+             s.spec.tracking_case.empty() ? ", flight " + s.spec.flight_source
+                                          : ", case " + s.spec.tracking_case);
+  std::size_t w = 9;
+  for (const EstimatorSummary& e : s.estimators) w = std::max(w, e.estimator.size());
+  fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", "estimator", w, "family", "RMSE",
+             fmt::format("NEES/{}", app.nees_dof), "in 95%", fmt::format("NIS/{}", app.nis_dof), "ns/step", "rejected",
+             "consistency");
+  for (const EstimatorSummary& e : s.estimators)
+    fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w, e.family, cell(e.rmse),
+               cell(e.nees / app.nees_dof), std::isfinite(e.nees_inside) ? fmt::format("{:.0f}%", 100 * e.nees_inside) : "n/a",
+               cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, verdict(e, app.nees_dof));
+  fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label, s.estimators.empty() ? 0 : s.estimators.front().seeds);
+
+  // In words.
+  std::vector<const EstimatorSummary*> by_rmse;
+  for (const EstimatorSummary& e : s.estimators)
+    if (std::isfinite(e.rmse)) by_rmse.push_back(&e);
+  if (by_rmse.empty()) return;
+  std::sort(by_rmse.begin(), by_rmse.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
+  const EstimatorSummary& best = *by_rmse.front();
+  const EstimatorSummary& worst = *by_rmse.back();
+  std::string words = fmt::format("Most accurate: {} ({})", best.estimator, cell(best.rmse));
+  if (by_rmse.size() > 1)
+    words += fmt::format("; least: {} ({}, {:.1f}x)", worst.estimator, cell(worst.rmse), worst.rmse / best.rmse);
+  std::vector<std::string> consistent, over;
+  for (const EstimatorSummary& e : s.estimators) {
+    const std::string v = verdict(e, app.nees_dof);
+    if (v == "consistent") consistent.push_back(e.estimator);
+    if (v == "overconfident") over.push_back(e.estimator);
+  }
+  words += fmt::format(". Consistent: {}", consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
+  if (!over.empty()) words += fmt::format("; overconfident: {}", fmt::join(over, ", "));
+  // What the robust or adaptive filters buy against the plain one of their family.
+  const auto plain = std::find_if(s.estimators.begin(), s.estimators.end(), [](const EstimatorSummary& e) {
+    return e.family == "KF" || e.family == "EKF";
+  });
+  if (plain != s.estimators.end() && best.estimator != plain->estimator && std::isfinite(plain->rmse))
+    words += fmt::format(". Against {}: {} has {:.0f}% of its error", plain->estimator, best.estimator,
+                         100.0 * best.rmse / plain->rmse);
+  const auto cheapest = std::min_element(s.estimators.begin(), s.estimators.end(), [](auto& a, auto& b) {
+    return a.ns_per_step < b.ns_per_step;
+  });
+  const auto dearest = std::max_element(s.estimators.begin(), s.estimators.end(), [](auto& a, auto& b) {
+    return a.ns_per_step < b.ns_per_step;
+  });
+  words += fmt::format(". Cheapest: {} ({}/step), dearest: {} ({}/step, {:.1f}x).", cheapest->estimator,
+                       duration(cheapest->ns_per_step), dearest->estimator, duration(dearest->ns_per_step),
+                       dearest->ns_per_step / cheapest->ns_per_step);
+  fmt::print(out, "{}\n", words);
+}
+
+}  // namespace
+
+void print_comparison(std::FILE* out, const CampaignResult& result) {
+  fmt::print(out, "Suite '{}': {} runs made, {} reused from an earlier run of the campaign.\n", result.suite,
+             result.runs_done, result.runs_reused);
+  for (const ScenarioSummary& s : result.scenarios) print_scenario(out, s);
+  fmt::print(out,
+             "\nNEES/n and NIS/m: the means over their dimensions (1 for a consistent filter); in 95%: the steps "
+             "whose NEES lies inside chi2(n)'s 95% interval (95% if consistent; 'consistent' from {:.0f}% with "
+             "NEES/n within [{:.2f}, {:.2f}]). ns/step: wall time of the estimator's loop while the campaign ran "
+             "(for clean figures: `make bench`).\n",
+             100 * kConsistentInside, kPessimistic, kOverconfident);
+}
+
+void compare_command(const CompareOptions& options) {
+  const Suite suite = load_suite(options.suite);
+  const CampaignResult result = run_campaign(suite, options.campaign);
+  print_comparison(stdout, result);
+  fmt::print("\nResults in {} (results.json, results.csv, runs.csv, runs/, traces/); `uavkf report {}` draws them.\n",
+             options.campaign.output_dir.string(), options.campaign.output_dir.string());
+}
+
+}  // namespace uavkf::app

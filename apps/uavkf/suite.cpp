@@ -1,0 +1,135 @@
+#include "suite.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "campaign.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/toml_table.hpp"
+#include "tracking_cases.hpp"
+
+namespace uavkf::app {
+namespace {
+
+using Table = scenario::TomlTable<SuiteError>;
+
+ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
+  ScenarioSpec s;
+  std::vector<std::string> app_names;
+  for (const ApplicationInfo& a : applications()) app_names.push_back(a.name);
+  const toml::node* name = t.get("name");
+  if (!name || !name->is_string()) t.fail(name, "name", "expected the scenario's name (a string)");
+  s.name = *name->value<std::string>();
+  const toml::node* app = t.get("application");
+  if (!app) t.fail(nullptr, "application", "missing (one of: tracking, attitude, ins)");
+  if (!app->is_string() || std::find(app_names.begin(), app_names.end(), *app->value<std::string>()) == app_names.end())
+    t.fail(app, "application", "expected one of: tracking, attitude, ins");
+  s.application = *app->value<std::string>();
+  const toml::node* condition = t.get("condition");
+  if (condition) {
+    const auto& allowed = suite_conditions();
+    if (!condition->is_string() ||
+        std::find(allowed.begin(), allowed.end(), *condition->value<std::string>()) == allowed.end())
+      t.fail(condition, "condition", fmt::format("expected one of: {}", fmt::join(allowed, ", ")));
+    s.condition = *condition->value<std::string>();
+  }
+  const ApplicationInfo& info = application(s.application);
+  if (s.application == "tracking") {
+    const toml::node* c = t.get("case");
+    const auto& cases = tracking_case_names();
+    if (!c || !c->is_string() || std::find(cases.begin(), cases.end(), *c->value<std::string>()) == cases.end())
+      t.fail(c, "case", fmt::format("expected one of: {}", fmt::join(cases, ", ")));
+    s.tracking_case = *c->value<std::string>();
+  } else {
+    const toml::node* f = t.get("flight");
+    if (f && f->is_table()) {
+      std::ostringstream text;
+      text << *f->as_table();
+      s.flight_text = text.str();
+      s.flight_source = fmt::format("{}: scenario '{}': flight", t.source_name(), s.name);
+    } else if (f && f->is_string()) {
+      const std::filesystem::path file = base_dir / *f->value<std::string>();
+      std::ifstream in(file);
+      if (!in) t.fail(f, "flight", file.string() + ": cannot open the scenario file");
+      std::ostringstream text;
+      text << in.rdbuf();
+      s.flight_text = text.str();
+      s.flight_source = file.string();
+    } else {
+      t.fail(f, "flight", "expected a scenario file (a path, relative to the suite) or a [scenario.flight] table");
+    }
+    try {
+      scenario::parse_scenario(s.flight_text, s.flight_source);  // a bad flight fails the suite now, not mid-campaign
+    } catch (const scenario::ScenarioError& e) {
+      throw SuiteError(e.what());
+    }
+    if (t.get("duration_s")) s.duration_s = t.positive("duration_s", 1.0);
+  }
+  std::vector<std::string> names;
+  for (const EstimatorInfo& e : info.estimators)
+    if (s.application != "tracking" || tracking_case_has(s.tracking_case, e.name)) names.push_back(e.name);
+  s.estimators = t.strings("estimators", names);
+  if (s.estimators.empty()) s.estimators = names;
+  t.finish();
+  return s;
+}
+
+}  // namespace
+
+std::string ScenarioSpec::fingerprint() const {
+  // The flight's content, not its file name: an edited scenario is a different one.
+  return fmt::format("{}|{}|{}|{}|{}|{}", application, condition, tracking_case,
+                     std::hash<std::string>{}(flight_text), duration_s ? *duration_s : -1.0, name);
+}
+
+std::string slug(const std::string& name) {
+  std::string out;
+  for (const char c : name) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    } else if (!out.empty() && out.back() != '-') {
+      out += '-';
+    }
+  }
+  while (!out.empty() && out.back() == '-') out.pop_back();
+  return out.empty() ? "unnamed" : out;
+}
+
+Suite parse_suite(const std::string& text, const std::string& source, const std::filesystem::path& base_dir) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw SuiteError(fmt::format("{}:{}: {}", source, e.source().begin.line, e.description()));
+  }
+  Table t(root, "", source);
+  Suite suite;
+  const toml::node* name = t.get("name");
+  if (name && !name->is_string()) t.fail(name, "name", "expected a string");
+  suite.name = name ? *name->value<std::string>() : std::filesystem::path(source).stem().string();
+  suite.seeds = static_cast<int>(t.integer("seeds", suite.seeds, 1, 10000));
+  scenario::each_table(t, "scenario", [&](Table s) { suite.scenarios.push_back(scenario_spec(std::move(s), base_dir)); },
+                       source);
+  if (suite.scenarios.empty()) t.fail(nullptr, "scenario", "the suite has no [[scenario]]");
+  std::set<std::string> slugs;
+  for (const ScenarioSpec& s : suite.scenarios)
+    if (!slugs.insert(slug(s.name)).second)
+      throw SuiteError(fmt::format("{}: scenario '{}': two scenarios share this name", source, s.name));
+  t.finish();
+  return suite;
+}
+
+Suite load_suite(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw SuiteError(file.string() + ": cannot open the suite file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_suite(ss.str(), file.string(), file.parent_path());
+}
+
+}  // namespace uavkf::app

@@ -1,0 +1,391 @@
+#include "tracking_cases.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+
+#include "simulation.hpp"
+#include "uavkf/core/chi_square.hpp"
+
+namespace uavkf::app {
+namespace {
+
+// A target ~100 m from a sensor at the origin, heading north at 5 m/s, for 200 steps of 0.1 s.
+// The filters are given the true process model and noise unless a case says otherwise.
+Scenario tracking_scenario() {
+  const State mean{100.0, 0.0, 0.0, 5.0};  // m, m/s
+  const Vec<4> sigma{5.0, 5.0, 2.0, 2.0};  // m, m/s
+  return {Model{.q = 0.5}, {mean, sigma.cwiseAbs2().asDiagonal()}, 0.1, 200};
+}
+
+constexpr double kPositionSigma = 1.0;  // m, per axis
+
+SqrtGaussian<State> square_root(const Gaussian<State>& b) { return {b.mean, cholesky(b.cov)}; }
+
+/// eᵀ P⁻¹ e by Cholesky solve; infinite when P is not positive definite.
+double normalized_squared_error(const TangentOf<State>& e, const CovOf<State>& P) {
+  Eigen::LLT<CovOf<State>> llt;
+  if (!factor_llt(P, llt)) return std::numeric_limits<double>::infinity();
+  return e.dot(llt.solve(e));
+}
+
+// The per-step 95% interval of one run's NEES (4 dof).
+const ChiSquareInterval& nees_interval() {
+  static const ChiSquareInterval i{chi_square_quantile(0.025, kDof<State>), chi_square_quantile(0.975, kDof<State>)};
+  return i;
+}
+
+/// Scores one run step by step (and keeps the trace when asked).
+class RunScorer {
+ public:
+  RunScorer(int steps, bool with_trace) {
+    if (with_trace) {
+      trace_.emplace();
+      trace_->components = {"x (m)", "y (m)"};
+      trace_->truth.resize(2);
+      trace_->estimate.resize(2);
+      trace_->sigma.resize(2);
+      for (auto* v : {&trace_->truth, &trace_->estimate, &trace_->sigma})
+        for (auto& c : *v) c.reserve(steps);
+    }
+  }
+  /// nis: NaN when the step had no measurement.
+  void add(double t, const State& truth, const State& mean, const CovOf<State>& P, double nis, const Vec<2>& z) {
+    const TangentOf<State> e = boxminus(truth, mean);
+    sq_position_error_ += e.segment<kAxes>(Model::kPos).squaredNorm();
+    const double nees = normalized_squared_error(e, P);
+    nees_sum_ += nees;
+    inside_ += nees >= nees_interval().lower && nees <= nees_interval().upper;
+    if (std::isfinite(nis)) {
+      nis_sum_ += nis;
+      ++updates_;
+    }
+    ++steps_;
+    if (trace_) {
+      trace_->t_s.push_back(t);
+      for (int i = 0; i < 2; ++i) {
+        trace_->truth[i].push_back(truth(Model::kPos + i));
+        trace_->estimate[i].push_back(mean(Model::kPos + i));
+        trace_->sigma[i].push_back(std::sqrt(P(Model::kPos + i, Model::kPos + i)));
+      }
+      trace_->nees.push_back(nees);
+      trace_->nis.push_back(nis);
+      trace_->measurements.push_back({z(0), z(1)});
+    }
+  }
+  RunOutput result(std::chrono::nanoseconds filter_time, int rejected) && {
+    RunOutput out;
+    const auto n = static_cast<double>(steps_);
+    out.metrics.rmse = std::sqrt(sq_position_error_ / n);
+    out.metrics.nees = nees_sum_ / n;
+    out.metrics.nees_inside = inside_ / n;
+    out.metrics.nis = updates_ > 0 ? nis_sum_ / updates_ : NAN;
+    out.metrics.ns_per_step = static_cast<double>(filter_time.count()) / n;
+    out.metrics.steps = steps_;
+    out.metrics.rejected = rejected;
+    out.trace = std::move(trace_);
+    return out;
+  }
+
+ private:
+  double sq_position_error_ = 0.0, nees_sum_ = 0.0, nis_sum_ = 0.0, inside_ = 0.0;
+  int steps_ = 0, updates_ = 0;
+  std::optional<Trace> trace_;
+};
+
+/// One seeded run of a filter: each step predicts by dt and updates with z_k (no update where
+/// z_k was lost: NaN). Policies with a fading factor (AdaptiveFading) inflate the prior before
+/// each prediction. Only the filter loop is timed; scoring runs afterwards.
+template <class Filter, class Belief, class Hm, class Policy = Standard>
+RunOutput run_filter(const Filter& filter, const Belief& prior, const Hm& h, const Dataset<Hm::kDim>& data,
+                     bool with_trace, Policy policy = {}) {
+  const Run<Hm::kDim>& run = data.runs.front();
+  std::vector<Belief> posteriors(data.steps);
+  std::vector<double> nis(data.steps, NAN);
+  int rejected = 0;
+  Belief b = prior;
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 0; k < data.steps; ++k) {
+    if constexpr (requires { policy.factor(); }) apply_fading_memory(b, policy.factor());
+    const Status predicted = filter.predict(b, data.dt);
+    rejected += predicted != Status::Accepted;
+    if (all_finite(run.z[k])) {
+      const auto report = filter.update(b, h, run.z[k], data.R, policy);
+      rejected += report.status != Status::Accepted;
+      nis[k] = report.nis;
+    }
+    posteriors[k] = b;
+  }
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+  RunScorer scorer(data.steps, with_trace);
+  for (int k = 0; k < data.steps; ++k) {
+    const Vec<2> z = run.z[k].template head<2>();
+    scorer.add((k + 1) * data.dt, run.truth[k], posteriors[k].mean, posteriors[k].covariance(), nis[k], z);
+  }
+  return std::move(scorer).result(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed), rejected);
+}
+
+using Runner = std::function<RunOutput(std::uint64_t seed, bool with_trace)>;
+
+struct TrackingCase {
+  std::string name;
+  std::vector<std::pair<std::string, Runner>> estimators;
+};
+
+Dataset<2> position_data(const Scenario& s, std::uint64_t seed, Contamination outliers = {}) {
+  return simulate(s, PositionMeasurement<kAxes>{}, Mat<2, 2>(kPositionSigma * kPositionSigma * Mat<2, 2>::Identity()),
+                  1, seed, outliers);
+}
+
+// Nominal: the linear case where KF, EKF and UKF are one filter (the survey's baseline).
+TrackingCase constant_velocity() {
+  const Scenario s = tracking_scenario();
+  const Model m = s.truth;
+  const PositionMeasurement<kAxes> h;
+  auto with = [s, h](auto filter, auto prior) {
+    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, position_data(s, seed), trace); };
+  };
+  return {"constant-velocity",
+          {{"KF", with(Kf{m}, s.prior)},
+           {"EKF", with(Ekf{m}, s.prior)},
+           {"UKF", with(Ukf{m}, s.prior)},
+           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+}
+
+// Nonlinear: range and bearing from a sensor at the origin (EKF linearisation vs sigma points).
+TrackingCase range_bearing() {
+  const Scenario s = tracking_scenario();
+  const Model m = s.truth;
+  const RangeBearing h;
+  const Vec<2> sigma{1.0, 0.5 * std::numbers::pi / 180};  // m, rad
+  const Mat<2, 2> R = sigma.cwiseAbs2().asDiagonal();
+  auto with = [s, h, R](auto filter, auto prior) {
+    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, simulate(s, h, R, 1, seed), trace); };
+  };
+  return {"range-bearing",
+          {{"EKF", with(Ekf{m}, s.prior)},
+           {"IEKF", with(Ekf{m, EkfOptions{.iterations = 5}}, s.prior)},
+           {"UKF", with(Ukf{m}, s.prior)},
+           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+}
+
+// 10% of the fixes replaced by 20σ outliers; the filters start at the sensor's accuracy, so an
+// outlier is 20 prior-σ away from the start. Every filter is told the true R.
+TrackingCase outliers() {
+  Scenario s = tracking_scenario();
+  s.prior.cov = Mat<4, 4>::Identity();
+  const Model m = s.truth;
+  const PositionMeasurement<kAxes> h;
+  auto with = [s, h](auto filter, auto policy) {
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter(filter, s.prior, h, position_data(s, seed, Contamination{.rate = 0.1, .sigmas = 20.0}), trace,
+                        policy);
+    };
+  };
+  return {"outliers",
+          {{"KF", with(Kf{m}, Standard{})},
+           {"EKF", with(Ekf{m}, Standard{})},
+           {"UKF", with(Ukf{m}, Standard{})},
+           {"Gated-KF", with(Kf{m}, ChiSquareGate{})},
+           {"Gated-UKF", with(Ukf{m}, ChiSquareGate{})},
+           {"Huber-KF", with(Kf{m}, HuberWeighting{})},
+           {"Huber-EKF", with(Ekf{m}, HuberWeighting{})},
+           {"Huber-UKF", with(Ukf{m}, HuberWeighting{})},
+           {"StudentT-KF", with(Kf{m}, StudentTWeighting{})},
+           {"StudentT-UKF", with(Ukf{m}, StudentTWeighting{})},
+           {"HajiyevSoken-KF", with(Kf{m}, FaultNoiseScaling{})}}};
+}
+
+// Twice as long, every filter told R ten times too large: the fixed-noise filters
+// over-smooth, the adaptive ones estimate R from the innovations. "KF (true R)" is the
+// reference an adaptive filter can at best reach.
+TrackingCase wrong_noise() {
+  Scenario s = tracking_scenario();
+  s.steps = 400;
+  const Model m = s.truth;
+  const PositionMeasurement<kAxes> h;
+  using HuberSageHusa = RobustAdaptive<SageHusaNoise<2>, HuberWeighting>;
+  auto with = [s, h](auto filter, auto policy, double told_factor = 10.0) {
+    return [=](std::uint64_t seed, bool trace) {
+      Dataset<2> data = position_data(s, seed);
+      data.R *= told_factor;
+      return run_filter(filter, s.prior, h, data, trace, policy);
+    };
+  };
+  return {"wrong-noise",
+          {{"KF", with(Kf{m}, Standard{})},
+           {"EKF", with(Ekf{m}, Standard{})},
+           {"UKF", with(Ukf{m}, Standard{})},
+           {"SageHusa-KF", with(Kf{m}, SageHusaNoise<2>{})},
+           {"CovMatch-KF", with(Kf{m}, CovarianceMatchingNoise<2>{})},
+           {"VB-AKF", with(Kf{m}, VbAdaptiveNoise<2>{})},
+           {"AUKF", with(Ukf{m}, SageHusaNoise<2>{})},
+           {"Huber-SageHusa-KF", with(Kf{m}, HuberSageHusa{})},
+           {"KF (true R)", with(Kf{m}, Standard{}, 1.0)}}};
+}
+
+// 30% of the fixes lost at random and all of them for 4 s (steps 100-139): the filters
+// coast on the model; a consistent filter's covariance grows to cover the drift.
+TrackingCase data_loss() {
+  const Scenario s = tracking_scenario();
+  const Model m = s.truth;
+  const PositionMeasurement<kAxes> h;
+  auto with = [s, h](auto filter, auto prior, auto policy) {
+    return [=](std::uint64_t seed, bool trace) {
+      Dataset<2> data = position_data(s, seed);
+      std::mt19937_64 rng(seed ^ 0xbf58476d1ce4e5b9ULL);
+      std::uniform_real_distribution<double> u(0.0, 1.0);
+      for (int k = 0; k < s.steps; ++k)
+        if (u(rng) < 0.3 || (k >= 100 && k < 140)) data.runs.front().z[k].setConstant(NAN);
+      return run_filter(filter, prior, h, data, trace, policy);
+    };
+  };
+  return {"data-loss",
+          {{"KF", with(Kf{m}, s.prior, Standard{})},
+           {"EKF", with(Ekf{m}, s.prior, Standard{})},
+           {"UKF", with(Ukf{m}, s.prior, Standard{})},
+           {"SR-UKF", with(SrUkf{m}, square_root(s.prior), Standard{})},
+           {"Gated-KF", with(Kf{m}, s.prior, ChiSquareGate{})},
+           {"SageHusa-KF", with(Kf{m}, s.prior, SageHusaNoise<2>{})}}};
+}
+
+// An unmodelled manoeuvre: the truth's process noise is 100x what the filters are told (the
+// survey's model error). Fading memory discounts the model; "KF (true q)" is the reference.
+TrackingCase model_mismatch() {
+  Scenario s = tracking_scenario();
+  s.truth.q = 50.0;
+  const Model told{.q = 0.5};
+  const PositionMeasurement<kAxes> h;
+  auto with = [s, h](auto filter, auto policy) {
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter(filter, s.prior, h, position_data(s, seed), trace, policy);
+    };
+  };
+  return {"model-mismatch",
+          {{"KF", with(Kf{told}, Standard{})},
+           {"EKF", with(Ekf{told}, Standard{})},
+           {"UKF", with(Ukf{told}, Standard{})},
+           {"Fading-KF", with(Kf{told}, AdaptiveFading<2>{})},
+           {"Fading-UKF", with(Ukf{told}, AdaptiveFading<2>{})},
+           {"Huber-KF", with(Kf{told}, HuberWeighting{})},
+           {"KF (true q)", with(Kf{s.truth}, Standard{})}}};
+}
+
+// Uncertain parameters (Xie, Soh & de Souza 1994): the velocity decays or grows by up to 3% a
+// step, v ← (1 + 0.03 f_k) v with an unknown f_k ∈ [−1, 1] drawn per step. The KF runs the
+// nominal model; the guaranteed-cost filter bounds the error for every admissible f_k.
+TrackingCase parameter_uncertainty() {
+  const Scenario s = tracking_scenario();
+  constexpr double kDelta = 0.03;
+  const Model m = s.truth;
+  UncertainLinearSystem<4, 2, 2> sys;
+  sys.A = m.F(s.dt);
+  sys.C = PositionMeasurement<kAxes>{}.H();
+  sys.Q = m.Q(s.dt);
+  sys.R = kPositionSigma * kPositionSigma * Mat<2, 2>::Identity();
+  sys.H1.setZero();
+  sys.H1.bottomRows<2>() = kDelta * Mat<2, 2>::Identity();
+  sys.E.setZero();
+  sys.E.rightCols<2>().setIdentity();
+  sys.H2.setZero();
+  auto data_of = [s, sys](std::uint64_t seed) {
+    GaussianSampler draw(seed);
+    std::mt19937_64 rng(seed ^ 0x94d049bb133111ebULL);
+    std::uniform_real_distribution<double> f(-1.0, 1.0);
+    const CovOf<State> L_P0 = cholesky(s.prior.cov), L_Q = cholesky(sys.Q);
+    const Mat<2, 2> L_R = cholesky(sys.R);
+    Dataset<2> data{s.dt, s.steps, sys.R, std::vector<Run<2>>(1)};
+    State x = s.prior.mean + draw(L_P0);
+    for (int k = 0; k < s.steps; ++k) {
+      const Vec<2> F{f(rng), f(rng)};
+      x = sys.A * x + sys.H1 * F.asDiagonal() * sys.E * x + draw(L_Q);
+      data.runs[0].truth.push_back(x);
+      data.runs[0].z.push_back(sys.C * x + draw(L_R));
+    }
+    return data;
+  };
+  const PositionMeasurement<kAxes> h;
+  return {"parameter-uncertainty",
+          {{"KF", [=](std::uint64_t seed, bool trace) { return run_filter(Kf{m}, s.prior, h, data_of(seed), trace); }},
+           {"GuaranteedCost-KF", [=](std::uint64_t seed, bool trace) {
+              const Dataset<2> data = data_of(seed);
+              const GuaranteedCostKf<4, 2, 2> gc(sys);
+              auto b = GuaranteedCostBelief<4>::from_prior(s.prior.mean, s.prior.cov);
+              std::vector<GuaranteedCostBelief<4>> posteriors;
+              std::vector<double> nis;
+              int rejected = 0;
+              const auto start = std::chrono::steady_clock::now();
+              for (int k = 0; k < data.steps; ++k) {
+                rejected += gc.predict(b) != Status::Accepted;
+                const UpdateReport<2> r = gc.update(b, data.runs[0].z[k]);
+                rejected += r.status != Status::Accepted;
+                nis.push_back(r.nis);
+                posteriors.push_back(b);
+              }
+              const auto elapsed = std::chrono::steady_clock::now() - start;
+              RunScorer scorer(data.steps, trace);
+              for (int k = 0; k < data.steps; ++k)
+                scorer.add((k + 1) * data.dt, data.runs[0].truth[k], posteriors[k].mean, posteriors[k].covariance(),
+                           nis[k], data.runs[0].z[k]);
+              return std::move(scorer).result(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed), rejected);
+            }}}};
+}
+
+const std::vector<TrackingCase>& cases() {
+  static const std::vector<TrackingCase> all = {constant_velocity(), range_bearing(), outliers(), wrong_noise(),
+                                                data_loss(), model_mismatch(), parameter_uncertainty()};
+  return all;
+}
+
+const TrackingCase& find_case(const std::string& name) {
+  for (const TrackingCase& c : cases())
+    if (c.name == name) return c;
+  throw std::invalid_argument("tracking: no case '" + name + "'");
+}
+
+std::string family_of(const std::string& estimator) {
+  static const std::map<std::string, std::string> families = {
+      {"KF", "KF"}, {"KF (true R)", "KF"}, {"KF (true q)", "KF"}, {"EKF", "EKF"}, {"IEKF", "EKF"},
+      {"UKF", "UKF"}, {"SR-UKF", "UKF"}, {"AUKF", "adaptive UKF"}, {"Huber-SageHusa-KF", "robust adaptive"},
+      {"GuaranteedCost-KF", "robust (parameters)"}};
+  if (const auto it = families.find(estimator); it != families.end()) return it->second;
+  for (const char* p : {"Gated", "Huber", "StudentT", "HajiyevSoken"})
+    if (estimator.rfind(p, 0) == 0) return "robust";
+  return "adaptive";  // SageHusa, CovMatch, VB-AKF, Fading
+}
+
+}  // namespace
+
+const std::vector<std::string>& tracking_case_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const TrackingCase& c : cases()) n.push_back(c.name);
+    return n;
+  }();
+  return names;
+}
+
+bool tracking_case_has(const std::string& case_name, const std::string& estimator) {
+  const TrackingCase& c = find_case(case_name);
+  return std::any_of(c.estimators.begin(), c.estimators.end(), [&](const auto& e) { return e.first == estimator; });
+}
+
+std::vector<EstimatorInfo> tracking_estimators() {
+  std::vector<EstimatorInfo> out;
+  for (const TrackingCase& c : cases())
+    for (const auto& [name, runner] : c.estimators) {
+      if (std::any_of(out.begin(), out.end(), [&](const EstimatorInfo& e) { return e.name == name; })) continue;
+      out.push_back({name, family_of(name), [name](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
+                       for (const auto& [n, run] : find_case(spec.tracking_case).estimators)
+                         if (n == name) return run(seed, trace);
+                       throw std::invalid_argument("tracking: " + name + " does not run in case " + spec.tracking_case);
+                     }});
+    }
+  return out;
+}
+
+}  // namespace uavkf::app

@@ -1,0 +1,348 @@
+// The uavkf Python module (pybind11 + numpy): the generic filters at dynamic sizes with models
+// as Python callables, the simulator, the INS replay and the attitude estimators, the log
+// readers. Vectors and matrices are numpy arrays; quaternions are [w, x, y, z].
+#include <optional>
+#include <string>
+#include <variant>
+
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include "scenario/scenario.hpp"
+#include "uavkf/io/broad.hpp"
+#include "uavkf/io/flight_log_csv.hpp"
+#include "uavkf/io/px4_log.hpp"
+#include "uavkf/io/px4_replay_csv.hpp"
+#include "uavkf/nav/ins_replay.hpp"
+#include "uavkf/nav/kalman_ahrs.hpp"
+#include "uavkf/nav/madgwick.hpp"
+#include "uavkf/nav/mahony.hpp"
+#include "uavkf/sim/simulator.hpp"
+#include "uavkf/uavkf.hpp"
+
+namespace py = pybind11;
+using namespace uavkf;
+
+namespace {
+
+// A matrix given as an array, or as a callable of dt.
+using MatrixOfDt = std::variant<MatX, py::function>;
+MatX evaluate(const MatrixOfDt& m, double dt) {
+  if (const MatX* a = std::get_if<MatX>(&m)) return *a;
+  return std::get<py::function>(m)(dt).cast<MatX>();
+}
+
+// A process model x' = f(x, dt) from Python, with its Jacobian from Python when given (else
+// central differences, as core/model.hpp does for a model without one).
+struct PyProcess {
+  using State = VecX;
+  py::function f;
+  std::optional<py::function> jacobian;
+  MatrixOfDt Q_;
+
+  VecX operator()(const VecX& x, double dt) const { return f(x, dt).cast<VecX>(); }
+  VecX operator()(const VecX& x, double dt, MatX* J) const {
+    if (jacobian) {
+      *J = (*jacobian)(x, dt).cast<MatX>();
+    } else {
+      *J = numeric_jacobian([&](const VecX& xx) { return (*this)(xx, dt); }, x);
+    }
+    return (*this)(x, dt);
+  }
+  MatX Q(double dt) const { return evaluate(Q_, dt); }
+};
+
+// The linear model x' = F(dt) x for the Kalman filter.
+struct PyLinearProcess {
+  using State = VecX;
+  MatrixOfDt F_, Q_;
+  VecX operator()(const VecX& x, double dt) const { return F(dt) * x; }
+  MatX F(double dt) const { return evaluate(F_, dt); }
+  MatX Q(double dt) const { return evaluate(Q_, dt); }
+};
+
+struct PyMeasurement {
+  static constexpr int kDim = Dynamic;
+  int m;
+  py::function h;
+  std::optional<py::function> jacobian;
+  int dim() const { return m; }
+  VecX operator()(const VecX& x) const { return h(x).cast<VecX>(); }
+  VecX operator()(const VecX& x, MatX* J) const {
+    if (jacobian) {
+      *J = (*jacobian)(x).cast<MatX>();
+    } else {
+      *J = numeric_jacobian([&](const VecX& xx) { return (*this)(xx); }, x);
+    }
+    return (*this)(x);
+  }
+};
+
+struct PyLinearMeasurement {
+  static constexpr int kDim = Dynamic;
+  MatX H_;
+  int dim() const { return static_cast<int>(H_.rows()); }
+  MatX H() const { return H_; }
+  VecX operator()(const VecX& x) const { return H_ * x; }
+};
+
+using Belief = Gaussian<VecX>;
+
+// The correction policies a Python caller picks by name.
+template <class Filter, class Hm>
+UpdateReport<Dynamic> update_with(const Filter& filter, Belief& b, const Hm& h, const VecX& z, const MatX& R,
+                                  const std::string& policy) {
+  if (policy == "standard") return filter.update(b, h, z, R);
+  if (policy == "gate") return filter.update(b, h, z, R, ChiSquareGate{});
+  if (policy == "huber") return filter.update(b, h, z, R, HuberWeighting{});
+  if (policy == "student-t") return filter.update(b, h, z, R, StudentTWeighting{});
+  throw py::value_error("policy: expected 'standard', 'gate', 'huber' or 'student-t', got '" + policy + "'");
+}
+
+// The measurement size is the data's; a model of another size is the filter's InvalidInput.
+template <class Filter> void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
+  py::class_<Filter>(m, name, doc)
+      .def(py::init([](py::function f, MatrixOfDt Q, std::optional<py::function> jacobian) {
+             return Filter(PyProcess{std::move(f), std::move(jacobian), std::move(Q)});
+           }),
+           py::arg("f"), py::arg("Q"), py::arg("jacobian") = py::none(),
+           "f(x, dt) -> x'; Q: array or callable Q(dt); jacobian(x, dt) -> F (default: central differences)")
+      .def("predict", [](const Filter& filter, Belief& b, double dt) { return filter.predict(b, dt); },
+           py::arg("belief"), py::arg("dt"))
+      .def(
+          "update",
+          [](const Filter& filter, Belief& b, py::function h, const VecX& z, const MatX& R,
+             std::optional<py::function> jacobian, const std::string& policy) {
+            const PyMeasurement model{static_cast<int>(z.size()), std::move(h), std::move(jacobian)};
+            return update_with(filter, b, model, z, R, policy);
+          },
+          py::arg("belief"), py::arg("h"), py::arg("z"), py::arg("R"), py::arg("jacobian") = py::none(),
+          py::arg("policy") = "standard", "h(x) -> z; jacobian(x) -> H (default: central differences)");
+}
+
+py::array_t<double> rows(const std::vector<Vec<3>>& v) {
+  py::array_t<double> a({static_cast<py::ssize_t>(v.size()), py::ssize_t{3}});
+  auto r = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int c = 0; c < 3; ++c) r(i, c) = v[i](c);
+  return a;
+}
+
+Eigen::Vector4d wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+
+py::array_t<double> quaternion_rows(const std::vector<Eigen::Quaterniond>& q) {
+  py::array_t<double> a({static_cast<py::ssize_t>(q.size()), py::ssize_t{4}});
+  auto r = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < q.size(); ++i)
+    for (int c = 0; c < 4; ++c) r(i, c) = wxyz(q[i])(c);
+  return a;
+}
+
+// A stream of samples as a dict of numpy arrays, one per field.
+template <class Sample> py::dict stream(const std::vector<Sample>& samples) {
+  py::dict d;
+  auto column = [&](const char* name, auto get) {
+    std::vector<double> v;
+    v.reserve(samples.size());
+    for (const Sample& s : samples) v.push_back(get(s));
+    d[name] = py::array_t<double>(static_cast<py::ssize_t>(v.size()), v.data());
+  };
+  auto vec3 = [&](const char* name, auto get) {
+    std::vector<Vec<3>> v;
+    v.reserve(samples.size());
+    for (const Sample& s : samples) v.push_back(get(s));
+    d[name] = rows(v);
+  };
+  column("t_s", [](const Sample& s) { return s.t_s; });
+  if constexpr (std::is_same_v<Sample, ImuSample>) {
+    column("dt_s", [](const ImuSample& s) { return s.dt_s; });
+    vec3("gyro_radps", [](const ImuSample& s) { return s.gyro_radps; });
+    vec3("accel_mps2", [](const ImuSample& s) { return s.accel_mps2; });
+  } else if constexpr (std::is_same_v<Sample, TruthSample>) {
+    vec3("p_n", [](const TruthSample& s) { return s.p_n; });
+    vec3("v_n", [](const TruthSample& s) { return s.v_n; });
+    vec3("omega_b", [](const TruthSample& s) { return s.omega_b; });
+    vec3("wind_n", [](const TruthSample& s) { return s.wind_n; });
+    std::vector<Eigen::Quaterniond> q;
+    for (const TruthSample& s : samples) q.push_back(s.q_nb);
+    d["q_nb"] = quaternion_rows(q);
+    column("battery_soc", [](const TruthSample& s) { return s.battery_soc; });
+  } else if constexpr (std::is_same_v<Sample, GnssSample>) {
+    column("t_received_s", [](const GnssSample& s) { return s.t_received_s; });
+    vec3("p_n", [](const GnssSample& s) { return s.p_n; });
+    vec3("v_n", [](const GnssSample& s) { return s.v_n; });
+    column("horizontal_accuracy_m", [](const GnssSample& s) { return s.horizontal_accuracy_m; });
+  } else if constexpr (std::is_same_v<Sample, BaroSample>) {
+    column("altitude_m", [](const BaroSample& s) { return s.altitude_m; });
+  } else if constexpr (std::is_same_v<Sample, MagSample>) {
+    vec3("field_b_gauss", [](const MagSample& s) { return s.field_b_gauss; });
+  } else if constexpr (std::is_same_v<Sample, RangeSample>) {
+    column("range_m", [](const RangeSample& s) { return s.range_m; });
+  }
+  return d;
+}
+
+py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_range,
+                const std::vector<std::pair<double, double>>& gnss_outages) {
+  nav::InsReplayOptions o;
+  o.mag_wind_states = mag_wind;
+  o.use_flow = use_flow;
+  o.use_range = use_range;
+  for (const auto& [start, length] : gnss_outages) o.gnss_outages.push_back({start, start + length});
+  nav::InsReplayResult r;
+  {
+    py::gil_scoped_release release;  // pure C++ from here on
+    r = nav::replay_ins(log, o);
+  }
+  std::vector<double> t;
+  std::vector<Vec<3>> p, v;
+  std::vector<Eigen::Quaterniond> q;
+  for (const nav::InsTrackPoint& k : r.track) {
+    t.push_back(k.t_s);
+    p.push_back(k.p_n);
+    v.push_back(k.v_n);
+    q.push_back(k.q_nb);
+  }
+  py::dict track;
+  track["t_s"] = py::array_t<double>(static_cast<py::ssize_t>(t.size()), t.data());
+  track["p_n"] = rows(p);
+  track["v_n"] = rows(v);
+  track["q_nb"] = quaternion_rows(q);
+  py::dict sensors;
+  for (const nav::InnovationStats& s : r.sensors) {
+    py::dict d;
+    d["samples"] = s.samples;
+    d["accepted"] = s.accepted;
+    d["rejected"] = s.rejected;
+    d["innovation_rms"] = s.innovation_rms();
+    d["normalised_innovation_rms"] = s.normalised_innovation_rms();
+    d["fraction_test_ratio_below_1"] = s.fraction_test_ratio_below_1();
+    sensors[py::str(s.sensor)] = d;
+  }
+  py::dict out;
+  out["track"] = track;
+  out["sensors"] = sensors;
+  out["first_gnss_fix_s"] = r.first_gnss_fix_s;
+  py::list outages;
+  for (const nav::OutageReturn& o : r.outage_returns) outages.append(o.horizontal_innovation_m);
+  out["outage_return_m"] = outages;
+  return out;
+}
+
+// The attitude estimators share one Python shape: update(gyro, accel, mag=None, dt) and q_nb.
+template <class Filter> void bind_complementary(py::class_<Filter>& c) {
+  c.def(
+       "update",
+       [](Filter& f, const Vec<3>& gyro, const Vec<3>& accel, std::optional<Vec<3>> mag, double dt) {
+         if (mag) return f.update(gyro, accel, *mag, dt).status;
+         return f.update(gyro, accel, dt).status;
+       },
+       py::arg("gyro_radps"), py::arg("accel_mps2"), py::arg("mag") = py::none(), py::arg("dt_s"))
+      .def_property_readonly("q_nb", [](const Filter& f) { return wxyz(f.q_nb()); });
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_uavkf, m) {
+  m.doc() = "uavkf: Kalman filtering for unmanned aerial vehicles (C++ core)";
+
+  py::enum_<Status>(m, "Status")
+      .value("Accepted", Status::Accepted)
+      .value("GatedOut", Status::GatedOut)
+      .value("InvalidInput", Status::InvalidInput)
+      .value("NumericalFailure", Status::NumericalFailure)
+      .value("OutsideValidity", Status::OutsideValidity);
+
+  py::class_<Belief>(m, "Gaussian", "A Gaussian belief: mean and covariance (dynamic size)")
+      .def(py::init([](const VecX& mean, const MatX& cov) {
+             if (cov.rows() != mean.size() || cov.cols() != mean.size())
+               throw py::value_error("Gaussian: cov must be n x n for a mean of size n");
+             return Belief{mean, cov};
+           }),
+           py::arg("mean"), py::arg("cov"))
+      .def_readwrite("mean", &Belief::mean)
+      .def_readwrite("cov", &Belief::cov)
+      .def("__repr__", [](const Belief& b) { return "Gaussian(n=" + std::to_string(b.mean.size()) + ")"; });
+
+  py::class_<UpdateReport<Dynamic>>(m, "UpdateReport")
+      .def_readonly("status", &UpdateReport<Dynamic>::status)
+      .def_readonly("innovation", &UpdateReport<Dynamic>::innovation)
+      .def_readonly("S", &UpdateReport<Dynamic>::S)
+      .def_readonly("nis", &UpdateReport<Dynamic>::nis)
+      .def_readonly("weight", &UpdateReport<Dynamic>::weight)
+      .def_readonly("test_ratio", &UpdateReport<Dynamic>::test_ratio);
+
+  using PyKf = Kf<PyLinearProcess>;
+  py::class_<PyKf>(m, "Kf", "The Kalman filter on x' = F x + w, z = H x + v (Joseph-form update)")
+      .def(py::init([](MatrixOfDt F, MatrixOfDt Q) { return PyKf(PyLinearProcess{std::move(F), std::move(Q)}); }),
+           py::arg("F"), py::arg("Q"), "F, Q: arrays, or callables of dt")
+      .def("predict", [](const PyKf& kf, Belief& b, double dt) { return kf.predict(b, dt); }, py::arg("belief"),
+           py::arg("dt"))
+      .def(
+          "update",
+          [](const PyKf& kf, Belief& b, const MatX& H, const VecX& z, const MatX& R, const std::string& policy) {
+            return update_with(kf, b, PyLinearMeasurement{H}, z, R, policy);
+          },
+          py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), py::arg("policy") = "standard");
+  bind_nonlinear<Ekf<PyProcess>>(m, "Ekf", "The extended Kalman filter, models as Python callables");
+  bind_nonlinear<Ukf<PyProcess>>(m, "Ukf", "The unscented Kalman filter (Merwe's scaled sigma points)");
+
+  py::class_<FlightLog>(m, "FlightLog", "A flight: its streams as dicts of numpy arrays (SI units, NED, FRD)")
+      .def_readonly("source", &FlightLog::source)
+      .def_property_readonly("truth", [](const FlightLog& l) { return stream(l.truth); })
+      .def_property_readonly("imu", [](const FlightLog& l) { return stream(l.imu); })
+      .def_property_readonly("gnss", [](const FlightLog& l) { return stream(l.gnss); })
+      .def_property_readonly("baro", [](const FlightLog& l) { return stream(l.baro); })
+      .def_property_readonly("mag", [](const FlightLog& l) { return stream(l.mag); })
+      .def_property_readonly("range", [](const FlightLog& l) { return stream(l.range); })
+      .def("__repr__", [](const FlightLog& l) {
+        return "FlightLog('" + l.source + "', imu=" + std::to_string(l.imu.size()) + ", gnss=" +
+               std::to_string(l.gnss.size()) + ")";
+      });
+
+  m.def(
+      "simulate",
+      [](const std::string& scenario, std::optional<std::uint64_t> seed, std::optional<double> duration_s) {
+        const bool is_file = scenario.find('\n') == std::string::npos && scenario.ends_with(".toml");
+        const scenario::Scenario s = is_file ? scenario::load_scenario(scenario)
+                                             : scenario::parse_scenario(scenario, "<scenario text>");
+        sim::SimulationConfig c = s.config;
+        if (seed) c.seed = *seed;
+        if (duration_s) c.duration_s = *duration_s;
+        py::gil_scoped_release release;
+        return sim::simulate(c);
+      },
+      py::arg("scenario"), py::arg("seed") = py::none(), py::arg("duration_s") = py::none(),
+      "Flies a scenario (a .toml file or its text) in the quadrotor simulator");
+  m.def("read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); }, py::arg("dir"));
+  m.def("read_ulog", [](const std::filesystem::path& file) { return io::read_px4_log(file).log; }, py::arg("file"),
+        "A PX4 ULog file as a FlightLog");
+  m.def("read_px4_replay_csv", [](const std::filesystem::path& dir) { return io::read_px4_replay_csv(dir).log; },
+        py::arg("dir"));
+  m.def("read_broad_trial", [](const std::filesystem::path& file) { return io::read_broad_trial(file).log; },
+        py::arg("file"), "A BROAD trial (HDF5) as a FlightLog");
+  m.def("replay_ins", &replay, py::arg("log"), py::arg("mag_wind") = false, py::arg("use_flow") = true,
+        py::arg("use_range") = true, py::arg("gnss_outages") = std::vector<std::pair<double, double>>{},
+        "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, length) s");
+
+  py::class_<nav::AttitudeMekf>(m, "AttitudeMekf", "The multiplicative EKF AHRS (gyro bias states)")
+      .def(py::init<>())
+      .def(
+          "update",
+          [](nav::AttitudeMekf& a, const Vec<3>& gyro, const Vec<3>& accel, std::optional<Vec<3>> mag, double dt) {
+            return a.update(gyro, accel, mag ? &*mag : nullptr, dt).status;
+          },
+          py::arg("gyro_radps"), py::arg("accel_mps2"), py::arg("mag") = py::none(), py::arg("dt_s"))
+      .def_property_readonly("q_nb", [](const nav::AttitudeMekf& a) { return wxyz(a.attitude()); })
+      .def_property_readonly("covariance", [](const nav::AttitudeMekf& a) { return MatX(a.belief().cov); });
+  py::class_<nav::Madgwick> madgwick(m, "Madgwick", "Madgwick's gradient-descent complementary filter");
+  madgwick.def(py::init([](double beta) { return nav::Madgwick({.beta = beta}); }), py::arg("beta") = 0.12);
+  bind_complementary(madgwick);
+  py::class_<nav::Mahony> mahony(m, "Mahony", "Mahony's explicit complementary filter");
+  mahony.def(py::init([](double kp, double ki) { return nav::Mahony({.kp = kp, .ki = ki}); }), py::arg("kp") = 0.74,
+             py::arg("ki") = 0.0012);
+  bind_complementary(mahony);
+}

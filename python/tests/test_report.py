@@ -1,0 +1,54 @@
+"""The report of a small campaign renders in headless Chromium with every image decoded."""
+import re
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import environment_without_preload
+
+SUITE = """
+name = "report check"
+seeds = 2
+[[scenario]]
+name = "outliers"
+application = "tracking"
+condition = "outliers"
+case = "outliers"
+estimators = ["KF", "Huber-KF"]
+[[scenario]]
+name = "attitude"
+application = "attitude"
+estimators = ["mekf", "mahony"]
+[scenario.flight]
+duration_s = 4
+[scenario.flight.trajectory]
+kind = "hover"
+position_n = [0, 0, -2]
+"""
+
+
+def chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if not exe:
+        pytest.skip("chromium is not installed (scripts/deps.sh installs Debian's)")
+    return exe
+
+
+def test_report_renders_with_its_images(cli, tmp_path):
+    suite = tmp_path / "suite.toml"
+    suite.write_text(SUITE)
+    out = tmp_path / "results"
+    subprocess.run([cli, "compare", str(suite), "-o", str(out), "--no-progress"], check=True, capture_output=True)
+    subprocess.run([cli, "report", str(out)], check=True, capture_output=True)
+    page = out / "report.html"
+    text = page.read_text()
+    images = len(re.findall(r"<img ", text))
+    assert images >= 7  # per scenario: accuracy, estimates, errors (+ consistency)
+    assert "Huber-KF" in text and "mahony" in text
+    dom = subprocess.run([chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=10000",
+                          "--user-data-dir=" + str(tmp_path / "chromium"), "--dump-dom", page.as_uri()],
+                         check=True, capture_output=True, text=True, timeout=120, env=environment_without_preload())
+    loaded = re.search(r'data-images="(\d+)/(\d+)"', dom.stdout)
+    assert loaded, dom.stdout[:500]
+    assert loaded.group(1) == loaded.group(2) == str(images)

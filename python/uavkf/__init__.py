@@ -1,0 +1,37 @@
+"""uavkf: Kalman filtering for unmanned aerial vehicles.
+
+The C++ core through pybind11, numpy arrays in and out:
+
+- filters at dynamic sizes with models as Python callables: ``Kf``, ``Ekf``, ``Ukf`` on a
+  ``Gaussian`` belief, corrections ``policy="standard" | "gate" | "huber" | "student-t"``;
+- the quadrotor simulator: ``simulate(scenario_toml, seed=None, duration_s=None)``;
+- navigation: ``replay_ins(log)``, ``AttitudeMekf``, ``Madgwick``, ``Mahony``;
+- readers: ``read_flight_log``, ``read_ulog``, ``read_px4_replay_csv``, ``read_broad_trial``;
+- ``uavkf.report``: the HTML report of a ``uavkf compare`` run (matplotlib).
+
+Quaternions are [w, x, y, z], body to NED.
+"""
+from ._uavkf import (  # noqa: F401
+    AttitudeMekf,
+    Ekf,
+    FlightLog,
+    Gaussian,
+    Kf,
+    Madgwick,
+    Mahony,
+    Status,
+    Ukf,
+    UpdateReport,
+    read_broad_trial,
+    read_flight_log,
+    read_px4_replay_csv,
+    read_ulog,
+    replay_ins,
+    simulate,
+)
+
+__all__ = [
+    "AttitudeMekf", "Ekf", "FlightLog", "Gaussian", "Kf", "Madgwick", "Mahony", "Status", "Ukf",
+    "UpdateReport", "read_broad_trial", "read_flight_log", "read_px4_replay_csv", "read_ulog",
+    "replay_ins", "simulate",
+]

@@ -1,0 +1,258 @@
+"""The HTML report of a comparison campaign (``uavkf compare`` / ``uavkf demo``).
+
+    python3 -m uavkf.report DIR [-o FILE]
+
+Reads DIR/results.json and the traces in DIR/traces/ and writes one self-contained HTML file
+(the plots are PNGs inlined as data URIs): per scenario the comparison table, the estimate
+against the truth, the errors with their ±3σ bounds, and NEES / NIS per step against the
+per-step 95% chi-square interval. The plots are drawn by matplotlib (Agg backend).
+"""
+import argparse
+import base64
+import html
+import io
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+# Consistency verdicts, as `uavkf compare` prints them (apps/uavkf/compare_command.cpp).
+CONSISTENT_INSIDE = 0.85
+OVERCONFIDENT = 1.5
+
+
+def _array(values):
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def _png(fig):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _img(data, alt):
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def load_traces(results_dir, scenario):
+    """{estimator name: trace dict} for the estimators of a scenario that have a trace."""
+    traces = {}
+    for e in scenario["estimators"]:
+        path = os.path.join(results_dir, "traces", scenario["slug"], e["slug"] + ".json")
+        if os.path.exists(path):
+            with open(path, encoding="utf-8") as f:
+                traces[e["name"]] = json.load(f)
+    return traces
+
+
+def _wrap_degrees(e, component):
+    # Yaw errors wrap at ±180°.
+    return (e + 180.0) % 360.0 - 180.0 if component.startswith("yaw") else e
+
+
+def estimate_figure(scenario, traces):
+    names = list(traces)
+    components = traces[names[0]]["components"]
+    fig, axes = plt.subplots(len(components), 1, figsize=(9, 2.2 * len(components)), sharex=True, squeeze=False)
+    for c, label in enumerate(components):
+        ax = axes[c][0]
+        first = traces[names[0]]
+        ax.plot(_array(first["t_s"]), _array(first["truth"][c]), color="black", lw=2.0, label="truth")
+        for name in names:
+            t = traces[name]
+            ax.plot(_array(t["t_s"]), _array(t["estimate"][c]), lw=0.9, label=name)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1][0].set_xlabel("time (s)")
+    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    fig.suptitle(f"{scenario['name']}: estimate against truth (seed 1)", y=1.02 + 0.04 * (len(names) > 8))
+    return _png(fig)
+
+
+def error_figure(scenario, traces):
+    names = list(traces)
+    components = traces[names[0]]["components"]
+    fig, axes = plt.subplots(len(components), 1, figsize=(9, 2.2 * len(components)), sharex=True, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, label in enumerate(components):
+        ax = axes[c][0]
+        for i, name in enumerate(names):
+            t = traces[name]
+            time = _array(t["t_s"])
+            err = _wrap_degrees(_array(t["estimate"][c]) - _array(t["truth"][c]), label)
+            color = colors[i % len(colors)]
+            ax.plot(time, err, color=color, lw=0.9, label=name)
+            sigma = _array(t["sigma"][c])
+            if np.isfinite(sigma).any():
+                ax.plot(time, 3 * sigma, color=color, lw=0.6, ls="--")
+                ax.plot(time, -3 * sigma, color=color, lw=0.6, ls="--")
+        ax.set_ylabel("error, " + label)
+        ax.grid(alpha=0.3)
+    axes[-1][0].set_xlabel("time (s)")
+    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    fig.suptitle(f"{scenario['name']}: errors with ±3σ (dashed)", y=1.02 + 0.04 * (len(names) > 8))
+    return _png(fig)
+
+
+def consistency_figure(scenario, traces):
+    """NEES (and NIS where the estimators report it) per step, log scale, with the per-step
+    95% chi-square interval; None when no estimator has either."""
+    series = [("NEES", "nees", scenario["nees_dof"], scenario["nees_step_interval"]),
+              ("NIS", "nis", scenario["nis_dof"], scenario["nis_step_interval"])]
+    shown = [s for s in series if any(np.isfinite(_array(t[s[1]])).any() for t in traces.values())]
+    if not shown:
+        return None
+    fig, axes = plt.subplots(len(shown), 1, figsize=(9, 2.6 * len(shown)), sharex=True, squeeze=False)
+    for row, (title, key, dof, interval) in enumerate(shown):
+        ax = axes[row][0]
+        for name, t in traces.items():
+            v = _array(t[key])
+            if np.isfinite(v).any():
+                ax.semilogy(_array(t["t_s"]), np.clip(v, 1e-4, None), lw=0.8, label=name)
+        lo, hi = interval
+        ax.axhline(lo, color="black", ls="--", lw=1.0)
+        ax.axhline(hi, color="black", ls="--", lw=1.0, label="95% interval")
+        ax.axhline(dof, color="black", lw=0.6, alpha=0.5)
+        ax.set_ylabel(f"{title} (dof {dof})")
+        ax.grid(alpha=0.3, which="both")
+    axes[-1][0].set_xlabel("time (s)")
+    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    fig.suptitle(f"{scenario['name']}: consistency per step (seed 1)", y=1.04)
+    return _png(fig)
+
+
+def rmse_figure(scenario):
+    est = [e for e in scenario["estimators"] if e["rmse"] is not None]
+    if not est:
+        return None
+    fig, ax = plt.subplots(figsize=(9, 0.35 * len(est) + 1.0))
+    names = [e["name"] for e in est]
+    ax.barh(names, [e["rmse"] for e in est], color="#4c72b0")
+    ax.invert_yaxis()
+    ax.set_xlabel(scenario["rmse_label"])
+    ax.grid(alpha=0.3, axis="x")
+    fig.suptitle(f"{scenario['name']}: accuracy over {est[0]['seeds']} seeds")
+    return _png(fig)
+
+
+def _cell(v, digits=3):
+    return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{digits}g}"
+
+
+def verdict(e, dof):
+    if e["nees"] is None:
+        return "no covariance"
+    ratio = e["nees"] / dof
+    if ratio > OVERCONFIDENT:
+        return "overconfident"
+    if ratio < 1.0 / OVERCONFIDENT:
+        return "pessimistic"
+    return "consistent" if (e["nees_inside"] or 0.0) >= CONSISTENT_INSIDE else "inconsistent"
+
+
+def table(scenario):
+    n, m = scenario["nees_dof"], scenario["nis_dof"]
+    head = ("<tr><th>estimator</th><th>family</th><th>RMSE</th>"
+            f"<th>NEES/{n}</th><th>in 95%</th><th>NIS/{m}</th><th>ns/step</th><th>rejected</th>"
+            "<th>consistency</th></tr>")
+    best = min((e["rmse"] for e in scenario["estimators"] if e["rmse"] is not None), default=None)
+    rows = []
+    for e in scenario["estimators"]:
+        cls = ' class="best"' if e["rmse"] is not None and e["rmse"] == best else ""
+        inside = "n/a" if e["nees_inside"] is None else f"{100 * e['nees_inside']:.0f}%"
+        nees = None if e["nees"] is None else e["nees"] / n
+        nis = None if e["nis"] is None else e["nis"] / m
+        rows.append(f"<tr{cls}><td>{html.escape(e['name'])}</td><td>{html.escape(e['family'])}</td>"
+                    f"<td>{_cell(e['rmse'])}</td><td>{_cell(nees)}</td><td>{inside}</td><td>{_cell(nis)}</td>"
+                    f"<td>{_cell(e['ns_per_step'], 4)}</td><td>{e['rejected']}</td><td>{verdict(e, n)}</td></tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+PAGE = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1000px; margin: 2em auto; color: #222; }}
+table {{ border-collapse: collapse; margin: 0.5em 0 1em; font-size: 0.9em; }}
+th, td {{ border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: right; }}
+th:first-child, td:first-child, td:nth-child(2) {{ text-align: left; }}
+tr.best td {{ background: #e6f2e6; }}
+img {{ max-width: 100%; display: block; margin: 0.5em 0; }}
+.meta {{ color: #666; font-size: 0.9em; }}
+</style></head>
+<body data-images="pending">
+<h1>{title}</h1>
+<p class="meta">{meta}</p>
+<h2>Contents</h2><ul>{toc}</ul>
+{sections}
+<script>
+// How many of the page's images decoded (the report test reads this attribute).
+window.addEventListener("load", function () {{
+  var images = document.images, ok = 0;
+  for (var i = 0; i < images.length; ++i) if (images[i].complete && images[i].naturalWidth > 0) ++ok;
+  document.body.setAttribute("data-images", ok + "/" + images.length);
+}});
+</script>
+</body></html>
+"""
+
+
+def write_report(results_dir, output=None):
+    """Writes the report and returns its path."""
+    with open(os.path.join(results_dir, "results.json"), encoding="utf-8") as f:
+        results = json.load(f)
+    output = output or os.path.join(results_dir, "report.html")
+    sections, toc = [], []
+    for i, s in enumerate(results["scenarios"]):
+        anchor = f"s{i}"
+        toc.append(f'<li><a href="#{anchor}">{html.escape(s["name"])}</a> ({s["application"]}, {s["condition"]})</li>')
+        parts = [f'<h2 id="{anchor}">{html.escape(s["name"])}</h2>',
+                 f'<p class="meta">{html.escape(s["application_description"])}; condition: {s["condition"]}'
+                 + (f'; case: {html.escape(s["case"])}' if s["case"] else f'; flight: {html.escape(s["flight"])}')
+                 + f'. RMSE: {html.escape(s["rmse_label"])}.</p>',
+                 table(s)]
+        bars = rmse_figure(s)
+        if bars:
+            parts.append(_img(bars, s["name"] + " accuracy"))
+        traces = load_traces(results_dir, s)
+        if traces:
+            parts.append(_img(estimate_figure(s, traces), s["name"] + " estimates"))
+            parts.append(_img(error_figure(s, traces), s["name"] + " errors"))
+            nees = consistency_figure(s, traces)
+            if nees:
+                parts.append(_img(nees, s["name"] + " consistency"))
+        sections.append("\n".join(parts))
+    meta = (f"Suite '{html.escape(results['suite'])}'. Made by <code>uavkf compare</code> (or <code>uavkf demo</code>);"
+            " NEES/n and NIS/m are means over the dimensions (1 if consistent); 'in 95%': steps whose NEES lies"
+            " inside the per-step 95% chi-square interval (95% if consistent). ns/step: wall time while the"
+            " campaign ran on all its threads (for clean figures: <code>make bench</code>).")
+    page = PAGE.format(title=f"uavkf comparison: {html.escape(results['suite'])}", meta=meta, toc="".join(toc),
+                       sections="\n".join(sections))
+    with open(output, "w", encoding="utf-8") as f:
+        f.write(page)
+    return output
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python3 -m uavkf.report", description=__doc__.splitlines()[0])
+    parser.add_argument("results_dir", help="the folder `uavkf compare` wrote")
+    parser.add_argument("-o", "--output", help="the HTML file (default: DIR/report.html)")
+    args = parser.parse_args(argv)
+    try:
+        path = write_report(args.results_dir, args.output)
+    except (OSError, KeyError, ValueError) as e:
+        print(f"uavkf.report: {args.results_dir}: {e}", file=sys.stderr)
+        return 1
+    print(f"report written to {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
