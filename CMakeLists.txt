@@ -46,6 +46,10 @@ add_library(uavkf
   src/io/px4_log.cpp
   src/io/px4_replay_csv.cpp
   src/io/ulog.cpp
+  src/nav/ins_filter_ekf.cpp
+  src/nav/ins_filter_mag_wind_ekf.cpp
+  src/nav/ins_filter_mag_wind_ukf.cpp
+  src/nav/ins_filter_ukf.cpp
   src/nav/ins_replay.cpp
   src/sim/battery.cpp
   src/sim/faults.cpp

@@ -12,12 +12,38 @@ if(TARGET example_range_bearing_tracking)
   add_dependencies(uavkf_test_programs example_range_bearing_tracking)
 endif()
 
+# The sanitizer build compiles at -O0 (fast to build); the Monte Carlo tests would then run
+# for minutes under ASan, so they alone are optimised (-O1) there. (The INS tests are not:
+# the INS filters they run are compiled once, optimised, in the library.)
+set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
+    test_imm test_imu test_simulator test_faults test_flight_controller test_riccati test_aiding_sensors
+    test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines)
+
+# Every test parses the same headers (GoogleTest, Eigen, the library): they are precompiled
+# once per set of compile flags and reused by every test of that set.
+function(uavkf_test_pch name)
+  add_library(${name} OBJECT support/pch.cpp)
+  target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest)
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> "uavkf/uavkf.hpp")
+endfunction()
+uavkf_test_pch(uavkf_test_pch)
+if(UAVKF_SANITIZE)
+  uavkf_test_pch(uavkf_test_pch_o1)
+  target_compile_options(uavkf_test_pch_o1 PRIVATE -O1)
+endif()
+
 # One executable per test file; tests are discovered when ctest runs (not at build time).
 function(uavkf_test name)
   add_executable(${name} ${ARGN})
   add_dependencies(uavkf_test_programs ${name})
   target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
+    target_compile_options(${name} PRIVATE -O1)
+    target_precompile_headers(${name} REUSE_FROM uavkf_test_pch_o1)
+  else()
+    target_precompile_headers(${name} REUSE_FROM uavkf_test_pch)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endfunction()
 
@@ -80,20 +106,6 @@ target_link_libraries(test_broad_baselines PRIVATE nlohmann_json::nlohmann_json)
 foreach(t test_broad_reader test_broad_baselines)
   target_compile_definitions(${t} PRIVATE UAVKF_BROAD_DIR="${PROJECT_SOURCE_DIR}/../shared/data/broad")
 endforeach()
-if(UAVKF_SANITIZE)
-  target_compile_options(test_broad_baselines PRIVATE -O1)  # two filters over ~0.5 M samples
-endif()
-
-# The sanitizer build compiles at -O0 (fast to build); the Monte Carlo tests would then run
-# for minutes under ASan, so they alone are optimised (-O1) there.
-if(UAVKF_SANITIZE)
-  foreach(t test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
-            test_imm test_imu test_simulator test_faults test_flight_controller test_riccati
-            test_aiding_sensors test_kalman_ahrs test_wind test_battery test_ins_ekf
-            test_ins_mag_wind test_heading_alignment test_fusion_horizon test_altitude_kf)
-    target_compile_options(${t} PRIVATE -O1)
-  endforeach()
-endif()
 
 # A downstream project builds against an install tree through find_package(uavkf).
 set(UAVKF_CONSUMER_FLAGS "")
@@ -182,6 +194,14 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
                     OUTPUT_VARIABLE UAVKF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
     list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0")
   endif()
+  # The main job (`make demo`): every estimator, the comparison printed, the report written.
+  add_test(NAME cli_demo
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=demo;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_demo;--no-progress"
+                   -DEXPECTED=0
+                   "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*report written to .*report.html"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)
   foreach(t filters sim_nav readers report)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)

@@ -1,6 +1,7 @@
 """The simulator, the INS replay and the attitude estimators from Python, against the
-simulator's truth. Bounds: the C++ tests' figures for these flights with margin (the INS on
-the simulated circle has ~0.2 m position RMSE, the MEKF ~0.3 deg attitude error)."""
+simulator's truth. Bounds are loose, with the reason beside each: they check that the
+bindings carry the C++ results over (frames, units, quaternion order), the C++ tests check
+the estimators' accuracy."""
 import numpy as np
 
 import uavkf
@@ -50,8 +51,11 @@ def test_ins_replay_follows_the_truth():
     assert r["first_gnss_fix_s"] >= 0
     keep = truth["t_s"] > r["first_gnss_fix_s"] + 2
     p = at(track["t_s"], track["p_n"], truth["t_s"][keep])
-    rmse = np.sqrt(np.mean(np.sum((p - truth["p_n"][keep]) ** 2, axis=1)))
+    # Horizontal: the INS counts heights from where the replay began (baro zeroed there).
+    rmse = np.sqrt(np.mean(np.sum((p[:, :2] - truth["p_n"][keep][:, :2]) ** 2, axis=1)))
     assert rmse < 1.0, rmse
+    climb = p[:, 2] - (truth["p_n"][keep][:, 2] - truth["p_n"][0, 2])
+    assert np.sqrt(np.mean(climb**2)) < 1.0
     assert r["sensors"]["gnss position"]["accepted"] > 50
 
 
@@ -80,7 +84,9 @@ def test_attitude_estimators_follow_the_truth():
     gravity_est = [quat_rotate_inverse(q, [0, 0, 1]) for q in at(imu["t_s"], np.array(q_madgwick), t)]
     gravity_true = [quat_rotate_inverse(q, [0, 0, 1]) for q in q_true]
     tilt = np.degrees(np.arccos(np.clip(np.sum(np.array(gravity_est) * np.array(gravity_true), axis=1), -1, 1)))
-    assert np.sqrt(np.mean(tilt**2)) < 3.0
+    # The circle's centripetal 0.49 m/s² tilts the accelerometer's "down" by 2.9°, which a
+    # complementary filter follows in part.
+    assert np.sqrt(np.mean(tilt**2)) < 5.0
 
 
 def quat_rotate_inverse(q, v):

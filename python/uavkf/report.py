@@ -72,7 +72,7 @@ def estimate_figure(scenario, traces):
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[-1][0].set_xlabel("time (s)")
-    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    axes[0][0].legend(fontsize=7, ncol=4, loc="best", framealpha=0.8)
     fig.suptitle(f"{scenario['name']}: estimate against truth (seed 1)", y=1.02 + 0.04 * (len(names) > 8))
     return _png(fig)
 
@@ -97,7 +97,7 @@ def error_figure(scenario, traces):
         ax.set_ylabel("error, " + label)
         ax.grid(alpha=0.3)
     axes[-1][0].set_xlabel("time (s)")
-    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    axes[0][0].legend(fontsize=7, ncol=4, loc="best", framealpha=0.8)
     fig.suptitle(f"{scenario['name']}: errors with ±3σ (dashed)", y=1.02 + 0.04 * (len(names) > 8))
     return _png(fig)
 
@@ -124,7 +124,7 @@ def consistency_figure(scenario, traces):
         ax.set_ylabel(f"{title} (dof {dof})")
         ax.grid(alpha=0.3, which="both")
     axes[-1][0].set_xlabel("time (s)")
-    axes[0][0].legend(fontsize=7, ncol=4, loc="upper left", bbox_to_anchor=(0, 1.35))
+    axes[0][0].legend(fontsize=7, ncol=4, loc="best", framealpha=0.8)
     fig.suptitle(f"{scenario['name']}: consistency per step (seed 1)", y=1.04)
     return _png(fig)
 
@@ -145,6 +145,10 @@ def rmse_figure(scenario):
 
 def _cell(v, digits=3):
     return "n/a" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{digits}g}"
+
+
+def _ns(v):
+    return "n/a" if v is None else f"{v:,.0f}"
 
 
 def verdict(e, dof):
@@ -172,7 +176,7 @@ def table(scenario):
         nis = None if e["nis"] is None else e["nis"] / m
         rows.append(f"<tr{cls}><td>{html.escape(e['name'])}</td><td>{html.escape(e['family'])}</td>"
                     f"<td>{_cell(e['rmse'])}</td><td>{_cell(nees)}</td><td>{inside}</td><td>{_cell(nis)}</td>"
-                    f"<td>{_cell(e['ns_per_step'], 4)}</td><td>{e['rejected']}</td><td>{verdict(e, n)}</td></tr>")
+                    f"<td>{_ns(e['ns_per_step'])}</td><td>{e['rejected']}</td><td>{verdict(e, n)}</td></tr>")
     return f"<table>{head}{''.join(rows)}</table>"
 
 
@@ -240,12 +244,37 @@ def write_report(results_dir, output=None):
     return output
 
 
+def markdown(results_dir):
+    """The comparison tables as Markdown (the README's results section is this output)."""
+    with open(os.path.join(results_dir, "results.json"), encoding="utf-8") as f:
+        results = json.load(f)
+    lines = []
+    for s in results["scenarios"]:
+        n, m = s["nees_dof"], s["nis_dof"]
+        where = f"case `{s['case']}`" if s["case"] else f"flight `{os.path.basename(s['flight'])}`"
+        lines += ["", f"**{s['name']}** ({s['application']}, {s['condition']}, {where}; "
+                  f"{s['rmse_label']}, {s['estimators'][0]['seeds']} seeds)", "",
+                  f"| estimator | family | RMSE | NEES/{n} | in 95% | NIS/{m} | ns/step | consistency |",
+                  "|---|---|---:|---:|---:|---:|---:|---|"]
+        for e in s["estimators"]:
+            inside = "n/a" if e["nees_inside"] is None else f"{100 * e['nees_inside']:.0f}%"
+            nees = None if e["nees"] is None else e["nees"] / n
+            nis = None if e["nis"] is None else e["nis"] / m
+            lines.append(f"| {e['name']} | {e['family']} | {_cell(e['rmse'])} | {_cell(nees)} | {inside} | "
+                         f"{_cell(nis)} | {_ns(e['ns_per_step'])} | {verdict(e, n)} |")
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python3 -m uavkf.report", description=__doc__.splitlines()[0])
     parser.add_argument("results_dir", help="the folder `uavkf compare` wrote")
     parser.add_argument("-o", "--output", help="the HTML file (default: DIR/report.html)")
+    parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown instead")
     args = parser.parse_args(argv)
     try:
+        if args.markdown:
+            sys.stdout.write(markdown(args.results_dir))
+            return 0
         path = write_report(args.results_dir, args.output)
     except (OSError, KeyError, ValueError) as e:
         print(f"uavkf.report: {args.results_dir}: {e}", file=sys.stderr)

@@ -537,4 +537,12 @@ using InsUkf = InsFilter<Ukf<InsMechanisation>>;
 using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>>;
 using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>>;
 
+// The four are compiled once, in the library (src/nav/ins_filter_*.cpp): a program that
+// includes this header links them instead of instantiating them again (their code is the
+// heaviest of the library to compile).
+extern template class InsFilter<Ekf<InsMechanisation>>;
+extern template class InsFilter<Ukf<InsMechanisation>>;
+extern template class InsFilter<Ekf<InsMagWindMechanisation>>;
+extern template class InsFilter<Ukf<InsMagWindMechanisation>>;
+
 }  // namespace uavkf::nav

@@ -1,0 +1,6 @@
+// The explicit instantiation of InsFilter<Ukf<InsMagWindMechanisation>> (declared extern in nav/ins_ekf.hpp).
+#include "uavkf/nav/ins_ekf.hpp"
+
+namespace uavkf::nav {
+template class InsFilter<Ukf<InsMagWindMechanisation>>;
+}  // namespace uavkf::nav
