@@ -1,6 +1,7 @@
 // The uavkf Python module (pybind11 + numpy): the generic filters at dynamic sizes with models
 // as Python callables, the simulator, the INS replay and the attitude estimators, the log
 // readers. Vectors and matrices are numpy arrays; quaternions are [w, x, y, z].
+#include <numbers>
 #include <optional>
 #include <string>
 #include <variant>
@@ -28,11 +29,21 @@ using namespace uavkf;
 
 namespace {
 
+// Sizes are checked where Python hands data over: a wrong shape is a ValueError, never an
+// out-of-bounds access in the C++ core.
+template <class M> const M& expect_shape(const M& m, Eigen::Index rows, Eigen::Index cols, const char* what) {
+  if (m.rows() != rows || m.cols() != cols)
+    throw py::value_error(std::string(what) + ": expected shape (" + std::to_string(rows) + ", " +
+                          std::to_string(cols) + "), got (" + std::to_string(m.rows()) + ", " +
+                          std::to_string(m.cols()) + ")");
+  return m;
+}
+
 // A matrix given as an array, or as a callable of dt.
 using MatrixOfDt = std::variant<MatX, py::function>;
-MatX evaluate(const MatrixOfDt& m, double dt) {
-  if (const MatX* a = std::get_if<MatX>(&m)) return *a;
-  return std::get<py::function>(m)(dt).cast<MatX>();
+MatX evaluate(const MatrixOfDt& m, double dt, Eigen::Index n, const char* what) {
+  const MatX a = std::holds_alternative<MatX>(m) ? std::get<MatX>(m) : std::get<py::function>(m)(dt).cast<MatX>();
+  return expect_shape(a, n, n, what);
 }
 
 // A process model x' = f(x, dt) from Python, with its Jacobian from Python when given (else
@@ -43,25 +54,32 @@ struct PyProcess {
   std::optional<py::function> jacobian;
   MatrixOfDt Q_;
 
-  VecX operator()(const VecX& x, double dt) const { return f(x, dt).cast<VecX>(); }
+  // Q(dt) has no state to take its size from: the size of the last state propagated.
+  mutable Eigen::Index n = -1;
+
+  VecX operator()(const VecX& x, double dt) const {
+    n = x.size();
+    return expect_shape(VecX(f(x, dt).cast<VecX>()), x.size(), 1, "f(x, dt)");
+  }
   VecX operator()(const VecX& x, double dt, MatX* J) const {
     if (jacobian) {
-      *J = (*jacobian)(x, dt).cast<MatX>();
+      *J = expect_shape(MatX((*jacobian)(x, dt).cast<MatX>()), x.size(), x.size(), "jacobian(x, dt)");
     } else {
       *J = numeric_jacobian([&](const VecX& xx) { return (*this)(xx, dt); }, x);
     }
     return (*this)(x, dt);
   }
-  MatX Q(double dt) const { return evaluate(Q_, dt); }
+  MatX Q(double dt) const { return evaluate(Q_, dt, n, "Q"); }
 };
 
 // The linear model x' = F(dt) x for the Kalman filter.
 struct PyLinearProcess {
   using State = VecX;
   MatrixOfDt F_, Q_;
+  mutable Eigen::Index n = -1;  ///< the belief's size, set before each predict
   VecX operator()(const VecX& x, double dt) const { return F(dt) * x; }
-  MatX F(double dt) const { return evaluate(F_, dt); }
-  MatX Q(double dt) const { return evaluate(Q_, dt); }
+  MatX F(double dt) const { return evaluate(F_, dt, n, "F"); }
+  MatX Q(double dt) const { return evaluate(Q_, dt, n, "Q"); }
 };
 
 struct PyMeasurement {
@@ -70,10 +88,10 @@ struct PyMeasurement {
   py::function h;
   std::optional<py::function> jacobian;
   int dim() const { return m; }
-  VecX operator()(const VecX& x) const { return h(x).cast<VecX>(); }
+  VecX operator()(const VecX& x) const { return expect_shape(VecX(h(x).cast<VecX>()), m, 1, "h(x)"); }
   VecX operator()(const VecX& x, MatX* J) const {
     if (jacobian) {
-      *J = (*jacobian)(x).cast<MatX>();
+      *J = expect_shape(MatX((*jacobian)(x).cast<MatX>()), m, x.size(), "jacobian(x)");
     } else {
       *J = numeric_jacobian([&](const VecX& xx) { return (*this)(xx); }, x);
     }
@@ -91,10 +109,18 @@ struct PyLinearMeasurement {
 
 using Belief = Gaussian<VecX>;
 
+// A belief whose mean or cov was reassigned to another size.
+const Belief& checked(const Belief& b) {
+  expect_shape(b.cov, b.mean.size(), b.mean.size(), "belief.cov");
+  return b;
+}
+
 // The correction policies a Python caller picks by name.
 template <class Filter, class Hm>
 UpdateReport<Dynamic> update_with(const Filter& filter, Belief& b, const Hm& h, const VecX& z, const MatX& R,
                                   const std::string& policy) {
+  checked(b);
+  expect_shape(R, z.size(), z.size(), "R");
   if (policy == "standard") return filter.update(b, h, z, R);
   if (policy == "gate") return filter.update(b, h, z, R, ChiSquareGate{});
   if (policy == "huber") return filter.update(b, h, z, R, HuberWeighting{});
@@ -102,7 +128,7 @@ UpdateReport<Dynamic> update_with(const Filter& filter, Belief& b, const Hm& h, 
   throw py::value_error("policy: expected 'standard', 'gate', 'huber' or 'student-t', got '" + policy + "'");
 }
 
-// The measurement size is the data's; a model of another size is the filter's InvalidInput.
+// The measurement size is z's; h(x), its Jacobian and R must match it (ValueError).
 template <class Filter> void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
   py::class_<Filter>(m, name, doc)
       .def(py::init([](py::function f, MatrixOfDt Q, std::optional<py::function> jacobian) {
@@ -110,7 +136,11 @@ template <class Filter> void bind_nonlinear(py::module_& m, const char* name, co
            }),
            py::arg("f"), py::arg("Q"), py::arg("jacobian") = py::none(),
            "f(x, dt) -> x'; Q: array or callable Q(dt); jacobian(x, dt) -> F (default: central differences)")
-      .def("predict", [](const Filter& filter, Belief& b, double dt) { return filter.predict(b, dt); },
+      .def("predict",
+           [](const Filter& filter, Belief& b, double dt) {
+             checked(b);
+             return filter.predict(b, dt);
+           },
            py::arg("belief"), py::arg("dt"))
       .def(
           "update",
@@ -186,8 +216,10 @@ template <class Sample> py::dict stream(const std::vector<Sample>& samples) {
 }
 
 py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_range,
-                const std::vector<std::pair<double, double>>& gnss_outages) {
+                const std::vector<std::pair<double, double>>& gnss_outages, double declination_deg) {
+  if (log.imu.empty()) throw py::value_error("replay_ins: the log has no IMU samples");
   nav::InsReplayOptions o;
+  o.ins.declination_rad = declination_deg * std::numbers::pi / 180.0;
   o.mag_wind_states = mag_wind;
   o.use_flow = use_flow;
   o.use_range = use_range;
@@ -279,12 +311,16 @@ PYBIND11_MODULE(_uavkf, m) {
   py::class_<PyKf>(m, "Kf", "The Kalman filter on x' = F x + w, z = H x + v (Joseph-form update)")
       .def(py::init([](MatrixOfDt F, MatrixOfDt Q) { return PyKf(PyLinearProcess{std::move(F), std::move(Q)}); }),
            py::arg("F"), py::arg("Q"), "F, Q: arrays, or callables of dt")
-      .def("predict", [](const PyKf& kf, Belief& b, double dt) { return kf.predict(b, dt); }, py::arg("belief"),
-           py::arg("dt"))
+      .def("predict",
+           [](const PyKf& kf, Belief& b, double dt) {
+             kf.model.n = checked(b).mean.size();
+             return kf.predict(b, dt);
+           },
+           py::arg("belief"), py::arg("dt"))
       .def(
           "update",
           [](const PyKf& kf, Belief& b, const MatX& H, const VecX& z, const MatX& R, const std::string& policy) {
-            return update_with(kf, b, PyLinearMeasurement{H}, z, R, policy);
+            return update_with(kf, b, PyLinearMeasurement{expect_shape(H, z.size(), b.mean.size(), "H")}, z, R, policy);
           },
           py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), py::arg("policy") = "standard");
   bind_nonlinear<Ekf<PyProcess>>(m, "Ekf", "The extended Kalman filter, models as Python callables");
@@ -326,6 +362,7 @@ PYBIND11_MODULE(_uavkf, m) {
         py::arg("file"), "A BROAD trial (HDF5) as a FlightLog");
   m.def("replay_ins", &replay, py::arg("log"), py::arg("mag_wind") = false, py::arg("use_flow") = true,
         py::arg("use_range") = true, py::arg("gnss_outages") = std::vector<std::pair<double, double>>{},
+        py::arg("declination_deg") = 0.0,
         "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, length) s");
 
   py::class_<nav::AttitudeMekf>(m, "AttitudeMekf", "The multiplicative EKF AHRS (gyro bias states)")

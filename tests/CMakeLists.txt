@@ -24,7 +24,7 @@ set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency tes
 function(uavkf_test_pch name)
   add_library(${name} OBJECT support/pch.cpp)
   target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest)
-  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> "uavkf/uavkf.hpp")
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <uavkf/uavkf.hpp>)
 endfunction()
 uavkf_test_pch(uavkf_test_pch)
 if(UAVKF_SANITIZE)
@@ -137,11 +137,13 @@ if(TARGET uavkf_cli)
   # A small campaign: the table, the verdicts in words, the files; run twice, the second
   # run reuses every finished run (resumable).
   set(UAVKF_COMPARE_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_compare)
+  add_test(NAME cli_compare_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_demo)
   uavkf_cli_test(cli_compare 0
-                 "runs made.*== outliers \\(tracking, outliers, case outliers\\).*Huber-KF.*Most accurate: .*Consistent: .*== attitude.*mekf.*mahony.*Cheapest: .*Results in"
+                 "8 runs made, 0 reused.*== outliers \\(tracking, outliers, case outliers\\).*Huber-KF.*Most accurate: Huber-KF .*Consistent: Huber-KF; overconfident: KF\\..*== attitude.*mekf.*mahony.*Cheapest: .*Results in"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml -o ${UAVKF_COMPARE_DIR} --threads 2 --no-progress)
   uavkf_cli_test(cli_compare_resumes 0 "0 runs made, 8 reused"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml -o ${UAVKF_COMPARE_DIR} --no-progress)
+  set_tests_properties(cli_compare PROPERTIES DEPENDS cli_compare_clean)
   set_tests_properties(cli_compare_resumes PROPERTIES DEPENDS cli_compare)
   # A malformed suite: the error names the file, the line and the key.
   add_test(NAME cli_compare_bad_suite
@@ -201,7 +203,7 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
                    -DEXPECTED=0
                    "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*report written to .*report.html"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
-  set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)
+  set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600 DEPENDS cli_compare_clean)
   foreach(t filters sim_nav readers report)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -36,7 +37,7 @@ ordered_json to_json(const RunMetrics& m) {
   ordered_json j = {{"rmse", number(m.rmse)},          {"nees", number(m.nees)},
                     {"nees_inside", number(m.nees_inside)}, {"nis", number(m.nis)},
                     {"ns_per_step", number(m.ns_per_step)}, {"steps", m.steps},
-                    {"rejected", m.rejected}};
+                    {"rejected", m.rejected}, {"covariance_failures", m.covariance_failures}};
   for (const auto& [k, v] : m.extra) j["extra"][k] = number(v);
   return j;
 }
@@ -50,6 +51,7 @@ RunMetrics metrics_of(const nlohmann::json& j) {
   m.ns_per_step = number_of(j.at("ns_per_step"));
   m.steps = j.at("steps").get<int>();
   m.rejected = j.at("rejected").get<int>();
+  m.covariance_failures = j.at("covariance_failures").get<int>();
   if (j.contains("extra"))
     for (const auto& [k, v] : j.at("extra").items()) m.extra[k] = number_of(v);
   return m;
@@ -92,13 +94,25 @@ struct Job {
 
 std::uint64_t seed_of(int seed_index) { return 1 + static_cast<std::uint64_t>(seed_index); }
 
+// The tool itself, as a hash of its executable: results of another build are not reused.
+const std::string& tool_identity() {
+  static const std::string id = [] {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return fmt::format("{:016x}", std::hash<std::string>{}(bytes));
+  }();
+  return id;
+}
+
+std::string fingerprint(const ScenarioSpec& spec) { return tool_identity() + "|" + spec.fingerprint(); }
+
 // A finished run for the same scenario settings, or nothing (missing, unreadable, stale).
 std::optional<RunMetrics> finished(const Job& job) {
   std::ifstream in(job.file);
   if (!in) return std::nullopt;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
-    if (j.at("fingerprint").get<std::string>() != job.spec->fingerprint()) return std::nullopt;
+    if (j.at("fingerprint").get<std::string>() != fingerprint(*job.spec)) return std::nullopt;
     if (job.seed_index == 0 && !fs::exists(job.trace_file)) return std::nullopt;
     return metrics_of(j.at("metrics"));
   } catch (const nlohmann::json::exception&) {
@@ -144,9 +158,12 @@ struct Mean {
 };
 
 EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
-  EstimatorSummary s{e.name, e.family, static_cast<int>(runs.size())};
+  EstimatorSummary s;
+  s.estimator = e.name;
+  s.family = e.family;
+  s.seeds = static_cast<int>(runs.size());
   Mean sq, nees, inside, nis;
-  std::map<std::string, Mean> extra;
+  std::map<std::string, Mean> extra_sq;
   std::vector<double> ns;
   for (const RunMetrics& r : runs) {
     sq.add(r.rmse * r.rmse);
@@ -155,14 +172,15 @@ EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>
     nis.add(r.nis);
     ns.push_back(r.ns_per_step);
     s.rejected += r.rejected;
-    for (const auto& [k, v] : r.extra) extra[k].add(v);
+    s.covariance_failures += r.covariance_failures;
+    for (const auto& [k, v] : r.extra) extra_sq[k].add(v * v);
   }
   s.rmse = std::sqrt(sq.value());
   s.nees = nees.value();
   s.nees_inside = inside.value();
   s.nis = nis.value();
   s.ns_per_step = median(ns);
-  for (const auto& [k, m] : extra) s.extra[k] = m.value();
+  for (const auto& [k, m] : extra_sq) s.extra[k] = std::sqrt(m.value());
   return s;
 }
 
@@ -201,7 +219,8 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
     }
   }
 
-  CampaignResult result{suite.name};
+  CampaignResult result;
+  result.suite = suite.name;
   std::vector<std::optional<RunMetrics>> metrics(jobs.size());
   std::vector<std::size_t> todo;
   for (std::size_t i = 0; i < jobs.size(); ++i) {
@@ -225,7 +244,7 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
         RunOutput out = job.estimator->run(*job.spec, seed_of(job.seed_index), job.seed_index == 0);
         if (out.trace) write_file(job.trace_file, to_json(*out.trace).dump());
         const ordered_json j = {{"scenario", job.spec->name},       {"estimator", job.estimator->name},
-                                {"seed", seed_of(job.seed_index)},  {"fingerprint", job.spec->fingerprint()},
+                                {"seed", seed_of(job.seed_index)},  {"fingerprint", fingerprint(*job.spec)},
                                 {"metrics", to_json(out.metrics)}};
         write_file(job.file, j.dump(1));
         metrics[todo[t]] = out.metrics;
@@ -247,7 +266,9 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
 
   std::size_t i = 0;
   for (const ScenarioSpec& spec : suite.scenarios) {
-    ScenarioSummary s{spec, &application(spec.application)};
+    ScenarioSummary s;
+    s.spec = spec;
+    s.app = &application(spec.application);
     for (std::size_t e = 0; e < spec.estimators.size(); ++e) {
       std::vector<RunMetrics> runs;
       for (int k = 0; k < suite.seeds; ++k, ++i) runs.push_back(*metrics[i]);
@@ -258,12 +279,12 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
 
   write_file(dir / "results.json", to_json(result).dump(2));
   std::string csv = "scenario,application,condition,estimator,family,seeds,rmse,nees,"
-                    "nees_inside,nis,ns_per_step,rejected\n";
+                    "nees_inside,nis,ns_per_step,rejected,covariance_failures\n";
   for (const ScenarioSummary& s : result.scenarios)
     for (const EstimatorSummary& e : s.estimators)
-      csv += fmt::format("\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{}\n", s.spec.name, s.spec.application,
+      csv += fmt::format("\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}\n", s.spec.name, s.spec.application,
                          s.spec.condition, e.estimator, e.family, e.seeds, e.rmse, e.nees,
-                         e.nees_inside, e.nis, e.ns_per_step, e.rejected);
+                         e.nees_inside, e.nis, e.ns_per_step, e.rejected, e.covariance_failures);
   write_file(dir / "results.csv", csv);
   std::string runs_csv = "scenario,estimator,seed,rmse,nees,nees_inside,nis,ns_per_step,steps,rejected\n";
   for (std::size_t j = 0; j < jobs.size(); ++j) {
@@ -305,7 +326,8 @@ ordered_json to_json(const CampaignResult& r) {
                          {"nees_inside", number(e.nees_inside)},
                          {"nis", number(e.nis)},
                          {"ns_per_step", number(e.ns_per_step)},
-                         {"rejected", e.rejected}};
+                         {"rejected", e.rejected},
+                         {"covariance_failures", e.covariance_failures}};
       for (const auto& [k, v] : e.extra) ej["extra"][k] = number(v);
       sj["estimators"].push_back(ej);
     }

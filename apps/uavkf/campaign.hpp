@@ -4,7 +4,8 @@
 // plots. Runs are independent (each simulates its own data from its seed), so they run on a
 // pool of threads, and each is written to DIR/runs/ as soon as it ends: an interrupted
 // campaign resumes where it stopped (a run whose file exists for the same scenario settings
-// is not redone). The files are described in docs/data_formats.md ("Comparison results").
+// is not redone; the tool that made it is part of the settings, so a rebuilt tool redoes
+// everything). The files are described in docs/compare.md.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -29,7 +30,8 @@ struct RunMetrics {
   double ns_per_step = NAN;      ///< wall time of the estimator per step (filter loop only)
   int steps = 0;
   int rejected = 0;              ///< updates gated out or refused
-  std::map<std::string, double> extra;  ///< e.g. "velocity_rmse_mps"
+  int covariance_failures = 0;   ///< scored steps whose covariance was not positive definite
+  std::map<std::string, double> extra;  ///< further RMSEs, e.g. "velocity_rmse_mps"
 };
 
 /// The per-step series of one run, for the plots: a few components of the truth and the
@@ -84,7 +86,8 @@ struct EstimatorSummary {
   double nis = NAN;
   double ns_per_step = NAN;  ///< median over runs
   int rejected = 0;
-  std::map<std::string, double> extra;  ///< means over runs
+  int covariance_failures = 0;  ///< summed over runs: > 0 is a diverged filter
+  std::map<std::string, double> extra;  ///< √(mean of the runs' squares), like rmse
 };
 
 struct ScenarioSummary {

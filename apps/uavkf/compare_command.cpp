@@ -20,7 +20,9 @@ std::string cell(double v, int precision = 3) {
   return fmt::format("{:.{}g}", v, precision);
 }
 
+// The same rules as the report's (python/uavkf/report.py), which reads results.json.
 std::string verdict(const EstimatorSummary& e, int dof) {
+  if (e.covariance_failures > 0) return "diverged";
   if (!std::isfinite(e.nees)) return "no covariance";
   const double ratio = e.nees / dof;
   if (ratio > kOverconfident) return "overconfident";

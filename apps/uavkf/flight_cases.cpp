@@ -22,28 +22,36 @@ FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfi
   c.seed = seed;
   if (spec.duration_s) c.duration_s = *spec.duration_s;
   if (used) *used = c;
-  return sim::simulate(c);
+  FlightLog log = sim::simulate(c);
+  if (log.imu.size() < 2 || log.truth.empty())
+    throw std::invalid_argument(spec.flight_source + ": the flight is too short to estimate anything");
+  return log;
 }
 
-// Mean NEES and the fraction inside the per-step 95% interval of chi2(dof).
+// Mean NEES and the fraction inside the per-step 95% interval of chi2(dof). A step whose
+// covariance is not positive definite (NEES not finite) counts as outside and as a failure.
 class NeesScore {
  public:
   explicit NeesScore(int dof) : lower_(chi_square_quantile(0.025, dof)), upper_(chi_square_quantile(0.975, dof)) {}
   void add(double nees) {
-    if (!std::isfinite(nees)) return;
+    ++n_;
+    if (!std::isfinite(nees)) {
+      ++failures_;
+      return;
+    }
     sum_ += nees;
     inside_ += nees >= lower_ && nees <= upper_;
-    ++n_;
   }
   void write(RunMetrics& m) const {
     if (n_ == 0) return;
-    m.nees = sum_ / n_;
+    m.nees = n_ > failures_ ? sum_ / (n_ - failures_) : NAN;
     m.nees_inside = inside_ / n_;
+    m.covariance_failures = failures_;
   }
 
  private:
   double lower_, upper_, sum_ = 0.0, inside_ = 0.0;
-  int n_ = 0;
+  int n_ = 0, failures_ = 0;
 };
 
 template <int N> double nees_of(const Vec<N>& e, const Mat<N, N>& P) {
@@ -112,7 +120,7 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
     sq_heading += std::pow(eval::attitude_error(q_est, q_true).heading_rad, 2);
     ++n;
     const double nees_k = track.cov.empty() ? NAN : nees_of<3>(e, track.cov[*k]);
-    nees.add(nees_k);
+    if (!track.cov.empty()) nees.add(nees_k);  // a complementary filter has no covariance
     if (trace && i % kTraceEvery == 0) {
       const Vec<3> truth = euler_deg(q_true), est = euler_deg(q_est);
       trace->t_s.push_back(log.truth[i].t_s);
@@ -166,6 +174,8 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
   const FlightLog log = fly(spec, seed, &config);
   nav::InsReplayOptions options;
   options.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
+  options.ins.drag_per_s = sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
+  options.track_covariance = true;
   variant.configure(options);
   const auto start = std::chrono::steady_clock::now();
   const nav::InsReplayResult r = nav::replay_ins(log, options);

@@ -74,6 +74,9 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   for (const EstimatorInfo& e : info.estimators)
     if (s.application != "tracking" || tracking_case_has(s.tracking_case, e.name)) names.push_back(e.name);
   s.estimators = t.strings("estimators", names);
+  for (std::size_t i = 0; i < s.estimators.size(); ++i)
+    if (std::find(s.estimators.begin(), s.estimators.begin() + i, s.estimators[i]) != s.estimators.begin() + i)
+      t.fail(t.get("estimators"), "estimators", "'" + s.estimators[i] + "' is named twice");
   if (s.estimators.empty()) s.estimators = names;
   t.finish();
   return s;

@@ -7,10 +7,10 @@
 //   [[scenario]]
 //   name = "outliers"        application = "tracking"     condition = "outliers"
 //   case = "outliers"        # tracking: constant-velocity, range-bearing, outliers,
-//                            #   wrong-noise, data-loss, model-mismatch
+//                            #   wrong-noise, data-loss, model-mismatch, parameter-uncertainty
 //   flight = "../scenarios/gnss_outage.toml"  # attitude, ins: a simulated flight (relative to the
 //                            #   suite), or the scenario itself inline: [scenario.flight] ...
-//   duration_s = 30          # optional: shortens the flight
+//   duration_s = 30          # optional: the flight's duration instead of the scenario's
 //   estimators = ["KF", "Huber-KF"]  # optional: default, all of the application's
 #include <filesystem>
 #include <optional>
@@ -39,7 +39,7 @@ struct ScenarioSpec {
   std::string tracking_case;             ///< tracking only
   std::string flight_text;    ///< attitude and ins: the flight's scenario (TOML)
   std::string flight_source;  ///< its file, or "SUITE: scenario NAME" when inline
-  std::optional<double> duration_s;      ///< shortens the flight
+  std::optional<double> duration_s;      ///< replaces the flight's duration
   std::vector<std::string> estimators;   ///< resolved: never empty after parsing
   /// The settings a run depends on, so a resumed campaign redoes runs whose scenario changed.
   std::string fingerprint() const;

@@ -58,8 +58,12 @@ class RunScorer {
     const TangentOf<State> e = boxminus(truth, mean);
     sq_position_error_ += e.segment<kAxes>(Model::kPos).squaredNorm();
     const double nees = normalized_squared_error(e, P);
-    nees_sum_ += nees;
-    inside_ += nees >= nees_interval().lower && nees <= nees_interval().upper;
+    if (std::isfinite(nees)) {
+      nees_sum_ += nees;
+      inside_ += nees >= nees_interval().lower && nees <= nees_interval().upper;
+    } else {
+      ++failures_;  // the covariance is not positive definite: outside, and a failure
+    }
     if (std::isfinite(nis)) {
       nis_sum_ += nis;
       ++updates_;
@@ -81,8 +85,9 @@ class RunScorer {
     RunOutput out;
     const auto n = static_cast<double>(steps_);
     out.metrics.rmse = std::sqrt(sq_position_error_ / n);
-    out.metrics.nees = nees_sum_ / n;
+    out.metrics.nees = steps_ > failures_ ? nees_sum_ / (steps_ - failures_) : NAN;
     out.metrics.nees_inside = inside_ / n;
+    out.metrics.covariance_failures = failures_;
     out.metrics.nis = updates_ > 0 ? nis_sum_ / updates_ : NAN;
     out.metrics.ns_per_step = static_cast<double>(filter_time.count()) / n;
     out.metrics.steps = steps_;
@@ -93,7 +98,7 @@ class RunScorer {
 
  private:
   double sq_position_error_ = 0.0, nees_sum_ = 0.0, nis_sum_ = 0.0, inside_ = 0.0;
-  int steps_ = 0, updates_ = 0;
+  int steps_ = 0, updates_ = 0, failures_ = 0;
   std::optional<Trace> trace_;
 };
 

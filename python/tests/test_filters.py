@@ -63,6 +63,7 @@ def run(filter_step, zs):
 
 
 def assert_same(a, b, tol):
+    assert len(a) == len(b)
     for (ma, Pa), (mb, Pb) in zip(a, b):
         np.testing.assert_allclose(ma, mb, atol=tol, rtol=0)
         np.testing.assert_allclose(Pa, Pb, atol=tol, rtol=0)
@@ -138,3 +139,24 @@ def test_python_kf_reproduces_the_cpp_campaign(cli, tmp_path):
         np.testing.assert_allclose([m[c] for m, _ in got], cpp, atol=1e-9, rtol=0)
         np.testing.assert_allclose([np.sqrt(P[c, c]) for _, P in got], np.array(trace["sigma"][c], dtype=float),
                                    atol=1e-9, rtol=0)
+
+
+def test_wrong_shapes_raise_value_error_and_leave_the_belief():
+    F, Q, H = cv_model()
+    kf = uavkf.Kf(F, Q)
+    b = uavkf.Gaussian(PRIOR_MEAN, PRIOR_COV)
+    with pytest.raises(ValueError, match="H"):
+        kf.update(b, np.eye(3), np.zeros(3), np.eye(3))
+    with pytest.raises(ValueError, match="R"):
+        kf.update(b, H, np.zeros(2), np.eye(3))
+    with pytest.raises(ValueError, match="F"):
+        uavkf.Kf(np.eye(3), Q).predict(b, DT)
+    ekf = uavkf.Ekf(lambda x, dt: F @ x, Q)
+    with pytest.raises(ValueError, match=r"h\(x\)"):
+        ekf.update(b, lambda x: x[:3], np.zeros(2), np.eye(2))
+    with pytest.raises(ValueError, match="f"):
+        uavkf.Ekf(lambda x, dt: x[:2], Q).predict(b, DT)
+    with pytest.raises(ValueError, match="jacobian"):
+        ekf.update(b, lambda x: x[:2], np.zeros(2), np.eye(2), jacobian=lambda x: np.eye(2))
+    np.testing.assert_array_equal(b.mean, PRIOR_MEAN)
+    np.testing.assert_array_equal(b.cov, PRIOR_COV)

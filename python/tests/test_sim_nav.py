@@ -46,7 +46,7 @@ def test_simulate_gives_the_streams_at_their_rates():
 
 def test_ins_replay_follows_the_truth():
     log = uavkf.simulate(CIRCLE)
-    r = uavkf.replay_ins(log)
+    r = uavkf.replay_ins(log, declination_deg=np.degrees(0.05))  # the simulator's default declination
     track, truth = r["track"], log.truth
     assert r["first_gnss_fix_s"] >= 0
     keep = truth["t_s"] > r["first_gnss_fix_s"] + 2

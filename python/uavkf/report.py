@@ -22,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-# Consistency verdicts, as `uavkf compare` prints them (apps/uavkf/compare_command.cpp).
+# Consistency verdicts, the rules `uavkf compare` prints them by (apps/uavkf/compare_command.cpp).
 CONSISTENT_INSIDE = 0.85
 OVERCONFIDENT = 1.5
 
@@ -152,6 +152,8 @@ def _ns(v):
 
 
 def verdict(e, dof):
+    if e.get("covariance_failures", 0) > 0:
+        return "diverged"
     if e["nees"] is None:
         return "no covariance"
     ratio = e["nees"] / dof

@@ -170,7 +170,7 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
     }
     const auto& x = ins.belief().mean;
     result.track.push_back({s.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
-    result.track.back().cov_pva = ins.belief().cov.template topLeftCorner<9, 9>();
+    if (o.track_covariance) result.track.back().cov_pva = ins.belief().cov.template topLeftCorner<9, 9>();
     if constexpr (kMagWind) result.track.back().wind_ne = x.template get<kWind>();
   }
   if constexpr (kMagWind) result.earth_field_n = ins.belief().mean.template get<kEarthField>();

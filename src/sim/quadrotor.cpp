@@ -46,6 +46,10 @@ double QuadrotorDynamics::hover_rotor_speed() const {
   return std::sqrt(params_.mass_kg * params_.gravity_mps2 / (4.0 * params_.thrust_coefficient));
 }
 
+double QuadrotorDynamics::momentum_drag_per_s() const {
+  return (params_.linear_drag_nspm.x() + params_.rotor_drag_nspmrad * 4.0 * hover_rotor_speed()) / params_.mass_kg;
+}
+
 Wrench QuadrotorDynamics::wrench(const QuadrotorState& x, const Vec3& wind_n) const {
   const QuadrotorParams& p = params_;
   const Vec3 v_rel_b = x.q_nb.conjugate() * (x.v_n - wind_n);

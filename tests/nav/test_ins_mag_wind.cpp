@@ -13,12 +13,6 @@ namespace {
 
 using namespace testing;
 
-// The simulator's momentum-drag coefficient at hover: μ = (D + k_rd Σω) / m (sim/quadrotor.hpp).
-double simulator_drag_per_s(const sim::QuadrotorParams& v) {
-  const double hover = std::sqrt(v.mass_kg * v.gravity_mps2 / (4.0 * v.thrust_coefficient));
-  return (v.linear_drag_nspm.x() + v.rotor_drag_nspmrad * 4.0 * hover) / v.mass_kg;
-}
-
 // A 20 s-lap circle of 5 m radius facing forward in a 3 m/s north wind: the body axes turn
 // once per lap, which is what tells a wind (fixed in NED) from an accelerometer bias (fixed
 // in the body) — with the yaw held they enter the drag alike.
@@ -75,7 +69,7 @@ struct WindTrack {
 
 // Fuses the drag every 10th IMU sample (25 Hz) and tracks the wind error after from_s.
 template <class Ins> WindTrack fly_in_wind(const sim::SimulationConfig& c, double from_s, InsParams p = {}) {
-  p.drag_per_s = simulator_drag_per_s(c.vehicle);
+  p.drag_per_s = sim::QuadrotorDynamics(c.vehicle).momentum_drag_per_s();
   WindTrack w;
   int k = 0;
   fly<Ins>(

@@ -537,9 +537,11 @@ using InsUkf = InsFilter<Ukf<InsMechanisation>>;
 using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>>;
 using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>>;
 
-// The four are compiled once, in the library (src/nav/ins_filter_*.cpp): a program that
-// includes this header links them instead of instantiating them again (their code is the
-// heaviest of the library to compile).
+// The four are compiled in the library (src/nav/ins_filter_*.cpp). A program built without
+// optimisation links them instead of instantiating them again (the heaviest code of the
+// library to compile: this is what keeps the sanitized test build fast); an optimised one
+// still instantiates what it inlines. Build against the library with the Eigen settings and
+// instruction set it was built with (as for any compiled Eigen code).
 extern template class InsFilter<Ekf<InsMechanisation>>;
 extern template class InsFilter<Ukf<InsMechanisation>>;
 extern template class InsFilter<Ekf<InsMagWindMechanisation>>;

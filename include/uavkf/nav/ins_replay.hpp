@@ -58,6 +58,9 @@ struct InsReplayOptions {
   RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
   double on_ground_range_m = 0.3;
   std::vector<TimeWindow> gnss_outages;
+  /// Keep the covariance of position, velocity and attitude at every track point (648 bytes
+  /// per IMU sample: for scoring against a simulated flight's truth).
+  bool track_covariance = false;
 };
 
 /// Innovation statistics of one sensor.
@@ -82,7 +85,7 @@ struct InsTrackPoint {
   Eigen::Quaterniond q_nb;
   Vec<2> wind_ne = Vec<2>::Constant(NAN);  ///< m/s, with the 24-state INS only
   /// The covariance of position, velocity and attitude (the first nine tangent dofs: δp, δv,
-  /// δθ with q = q̂ ⊞ δθ), for NEES against a simulated flight's truth.
+  /// δθ with q = q̂ ⊞ δθ), with InsReplayOptions::track_covariance; NaN without.
   Mat<9, 9> cov_pva = Mat<9, 9>::Constant(NAN);
 };
 

@@ -92,6 +92,9 @@ class QuadrotorDynamics {
 
   /// Rotor speed at which the four rotors together carry the weight.
   double hover_rotor_speed() const;
+  /// The momentum-drag coefficient at hover, μ = (D_x + k_rd Σω) / m (1/s): what a
+  /// multirotor drag model (PX4's EKF2_MCOEF) sees of this vehicle.
+  double momentum_drag_per_s() const;
 
  private:
   using Packed = Vec<17>;  // p, v, q (w x y z), ω_b, rotor speeds
