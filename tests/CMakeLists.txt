@@ -20,7 +20,9 @@ set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency tes
     test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines)
 
 # Every test parses the same headers (GoogleTest, Eigen, the library): they are precompiled
-# once per set of compile flags and reused by every test of that set.
+# once per set of compile flags and reused by every test of that set — except by the tests
+# that configure Eigen (its malloc check, its assert) before including it.
+set(UAVKF_NO_PCH_TESTS test_no_allocation test_fusion_horizon)
 function(uavkf_test_pch name)
   add_library(${name} OBJECT support/pch.cpp)
   target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest)
@@ -41,7 +43,7 @@ function(uavkf_test name)
   if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
     target_compile_options(${name} PRIVATE -O1)
     target_precompile_headers(${name} REUSE_FROM uavkf_test_pch_o1)
-  else()
+  elseif(NOT name IN_LIST UAVKF_NO_PCH_TESTS)
     target_precompile_headers(${name} REUSE_FROM uavkf_test_pch)
   endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)

@@ -31,8 +31,9 @@ target_link_libraries(uavkf_cli PRIVATE
   uavkf::uavkf uavkf_scenario tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   Threads::Threads)
 install(TARGETS uavkf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# In the sanitized build the tool stays at -O0 like the tests: its tests run short campaigns,
+# and the heavy parts (simulator, INS) are the library's optimised code. The attitude
+# estimators are the exception: `attitude-bench` runs them over the whole BROAD dataset.
 if(UAVKF_SANITIZE)
-  # `make test` runs the tool's tests in the sanitized build; its demo runs Monte Carlo
-  # filter comparisons, too slow at -O0 under ASan.
-  target_compile_options(uavkf_cli PRIVATE -O1)
+  set_source_files_properties(attitude_estimators.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
