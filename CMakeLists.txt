@@ -65,13 +65,11 @@ add_library(uavkf
   src/sim/wind.cpp)
 add_library(uavkf::uavkf ALIAS uavkf)
 if(UAVKF_SANITIZE)
-  # The sanitizer build runs at -O0; the simulator, the log readers and the INS filters are
-  # what the flight and real-data tests spend their time in, so they alone are optimised there
-  # (minutes saved under ASan). The replay loop is not: at -O0 it calls the INS filters'
-  # optimised instantiations, where at -O1 it would instantiate them again to inline them.
+  # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters and the
+  # replay are what the flight and real-data tests spend their time in, so they alone are
+  # optimised there (minutes saved under ASan).
   get_target_property(uavkf_sources uavkf SOURCES)
   list(FILTER uavkf_sources INCLUDE REGEX "^src/(sim|nav|io)/")
-  list(REMOVE_ITEM uavkf_sources src/nav/ins_replay.cpp)
   set_source_files_properties(${uavkf_sources} PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 target_compile_features(uavkf PUBLIC cxx_std_20)

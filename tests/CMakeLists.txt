@@ -13,11 +13,12 @@ if(TARGET example_range_bearing_tracking)
 endif()
 
 # The sanitizer build compiles at -O0 (fast to build); the Monte Carlo tests would then run
-# for minutes under ASan, so they alone are optimised (-O1) there. (The INS tests are not:
-# the INS filters they run are compiled once, optimised, in the library.)
+# for minutes under ASan, so they alone are optimised (-O1) there. (test_ins_mag_wind is not:
+# its flights are short, and the INS filters it runs are the library's optimised ones.)
 set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
     test_imm test_imu test_simulator test_faults test_flight_controller test_riccati test_aiding_sensors
-    test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines)
+    test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines test_ins_ekf
+    test_heading_alignment test_fusion_horizon)
 
 # Every test parses the same headers (GoogleTest, Eigen, the library): they are precompiled
 # once per set of compile flags and reused by every test of that set — except by the tests
@@ -42,9 +43,13 @@ function(uavkf_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
     target_compile_options(${name} PRIVATE -O1)
-    target_precompile_headers(${name} REUSE_FROM uavkf_test_pch_o1)
-  elseif(NOT name IN_LIST UAVKF_NO_PCH_TESTS)
-    target_precompile_headers(${name} REUSE_FROM uavkf_test_pch)
+  endif()
+  if(NOT name IN_LIST UAVKF_NO_PCH_TESTS)
+    if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
+      target_precompile_headers(${name} REUSE_FROM uavkf_test_pch_o1)
+    else()
+      target_precompile_headers(${name} REUSE_FROM uavkf_test_pch)
+    endif()
   endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endfunction()
@@ -194,9 +199,13 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
   set(UAVKF_PYTEST_ENV "PYTHONPATH=${UAVKF_PYTHON_BUILD_DIR}" "UAVKF_CLI=$<TARGET_FILE:uavkf_cli>"
       "UAVKF_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data" "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
   if(UAVKF_SANITIZE)
+    # libstdc++ too: ASan intercepts __cxa_throw and must find the real one when it starts
+    # (Python itself does not link libstdc++), or a C++ exception aborts the interpreter.
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                     OUTPUT_VARIABLE UAVKF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
-    list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                    OUTPUT_VARIABLE UAVKF_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}:${UAVKF_LIBSTDCXX}" "ASAN_OPTIONS=detect_leaks=0")
   endif()
   # The main job (`make demo`): every estimator, the comparison printed, the report written.
   add_test(NAME cli_demo

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <iterator>
 #include <mutex>
 #include <stdexcept>
 #include <thread>
@@ -94,12 +93,16 @@ struct Job {
 
 std::uint64_t seed_of(int seed_index) { return 1 + static_cast<std::uint64_t>(seed_index); }
 
-// The tool itself, as a hash of its executable: results of another build are not reused.
+// The tool itself, as its executable's size and modification time: results of another build
+// are not reused.
 const std::string& tool_identity() {
   static const std::string id = [] {
-    std::ifstream in("/proc/self/exe", std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    return fmt::format("{:016x}", std::hash<std::string>{}(bytes));
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (ec) return std::string("unknown");
+    const auto size = fs::file_size(exe, ec);
+    const auto time = fs::last_write_time(exe, ec).time_since_epoch().count();
+    return fmt::format("{}:{}", size, time);
   }();
   return id;
 }
