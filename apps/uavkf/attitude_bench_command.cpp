@@ -80,8 +80,8 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
     trials.push_back(trial.name);
     if (!options.json) fmt::print(stderr, "  {} ...\n", trial.name);
     for (std::size_t e = 0; e < chosen.size(); ++e) {
-      const eval::AttitudeRmse r9 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, true).q_nb, trial);
-      const eval::AttitudeRmse r6 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, false).q_nb, trial);
+      const eval::AttitudeRmse r9 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, true).q_nb, trial.log.truth, trial.movement);
+      const eval::AttitudeRmse r6 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, false).q_nb, trial.log.truth, trial.movement);
       results[e].push_back({r9.total_rmse_deg, r9.heading_rmse_deg, r9.inclination_rmse_deg,
                             r6.inclination_rmse_deg});
     }

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 namespace uavkf::eval {
 
@@ -17,9 +18,9 @@ AttitudeError attitude_error(const Eigen::Quaterniond& q_est, const Eigen::Quate
 }
 
 AttitudeRmse broad_attitude_rmse(const std::vector<Eigen::Quaterniond>& q_nb_est,
-                                 const io::BroadTrial& trial) {
-  const std::vector<TruthSample>& truth = trial.log.truth;
-  if (q_nb_est.size() != truth.size() || trial.movement.size() != truth.size())
+                                 const std::vector<TruthSample>& truth,
+                                 const std::vector<std::uint8_t>& movement) {
+  if (q_nb_est.size() != truth.size() || movement.size() != truth.size())
     throw std::invalid_argument("broad_attitude_rmse: " + std::to_string(q_nb_est.size()) +
                                 " estimates for " + std::to_string(truth.size()) + " samples");
   // NED -> ENU, the inverse of the reader's rotation (a half turn: its own inverse).
@@ -27,7 +28,7 @@ AttitudeRmse broad_attitude_rmse(const std::vector<Eigen::Quaterniond>& q_nb_est
   double total = 0.0, heading = 0.0, inclination = 0.0;
   std::size_t n = 0;
   for (std::size_t k = 0; k < truth.size(); ++k) {
-    if (!trial.movement[k] || !truth[k].q_nb.coeffs().allFinite()) continue;
+    if (!movement[k] || !truth[k].q_nb.coeffs().allFinite()) continue;
     const AttitudeError e = attitude_error(q_enu_ned * q_nb_est[k], q_enu_ned * truth[k].q_nb);
     total += e.total_rad * e.total_rad;
     heading += e.heading_rad * e.heading_rad;

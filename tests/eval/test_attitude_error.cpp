@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "uavkf/eval/attitude_error.hpp"
+#include "uavkf/io/broad.hpp"
 
 namespace uavkf::eval {
 namespace {
@@ -91,7 +92,7 @@ TEST(BroadAttitudeRmse, CountsMovementSamplesWithAReferenceOnly) {
     est.push_back(Q(AngleAxisd(heading, Vector3d::UnitZ())) * t.log.truth[k].q_nb);
   }
   // WHEN the BROAD RMSE is taken THEN the rest and the lost sample do not count
-  const AttitudeRmse r = broad_attitude_rmse(est, t);
+  const AttitudeRmse r = broad_attitude_rmse(est, t.log.truth, t.movement);
   EXPECT_EQ(r.samples, 3u);
   EXPECT_NEAR(r.heading_rmse_deg, 10.0, 1e-9);
   EXPECT_NEAR(r.total_rmse_deg, 10.0, 1e-9);
@@ -104,7 +105,7 @@ TEST(BroadAttitudeRmse, RmsOfUnequalErrors) {
   const double tilt_deg[6] = {0, 3, 0, 4, 0, 0};  // counted: 3, 4, 0 -> RMS 5/√3
   for (std::size_t k = 0; k < 6; ++k)
     est.push_back(Q(AngleAxisd(tilt_deg[k] * kDeg, Vector3d::UnitX())) * t.log.truth[k].q_nb);
-  const AttitudeRmse r = broad_attitude_rmse(est, t);
+  const AttitudeRmse r = broad_attitude_rmse(est, t.log.truth, t.movement);
   EXPECT_NEAR(r.inclination_rmse_deg, 5.0 / std::sqrt(3.0), 1e-6);
   EXPECT_NEAR(r.heading_rmse_deg, 0.0, 1e-9);
 }
@@ -113,11 +114,11 @@ TEST(BroadAttitudeRmse, NoCountedSampleIsNaNAndWrongSizeThrows) {
   io::BroadTrial t = small_trial();
   std::vector<Q> est(6, Q::Identity());
   t.movement.assign(6, 0);
-  const AttitudeRmse r = broad_attitude_rmse(est, t);
+  const AttitudeRmse r = broad_attitude_rmse(est, t.log.truth, t.movement);
   EXPECT_EQ(r.samples, 0u);
   EXPECT_TRUE(std::isnan(r.total_rmse_deg));
   est.pop_back();
-  EXPECT_THROW(broad_attitude_rmse(est, t), std::invalid_argument);
+  EXPECT_THROW(broad_attitude_rmse(est, t.log.truth, t.movement), std::invalid_argument);
 }
 
 }  // namespace

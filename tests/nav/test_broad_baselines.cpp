@@ -66,7 +66,7 @@ eval::AttitudeRmse run(Filter filter, const io::BroadTrial& trial) {
     filter.update(s.gyro_radps, s.accel_mps2, log.mag[k].field_b_gauss, s.dt_s);
     q_nb.push_back(filter.q_nb());
   }
-  return eval::broad_attitude_rmse(q_nb, trial);
+  return eval::broad_attitude_rmse(q_nb, trial.log.truth, trial.movement);
 }
 
 fs::path baseline_file(const std::string& filter) {
@@ -141,7 +141,7 @@ TEST_F(BroadBaselines, KalmanAhrsIsFortyPercentBelowThePublishedMadgwick) {
                 Status::Accepted);
       q.push_back(mekf.attitude());
     }
-    ours += eval::broad_attitude_rmse(q, trial).total_rmse_deg;
+    ours += eval::broad_attitude_rmse(q, trial.log.truth, trial.movement).total_rmse_deg;
     theirs += published.at("trials").at(trial.name).at("tagp_parameters").at("total_rmse_deg").get<double>();
     ++n;
   }

@@ -11,11 +11,12 @@
 // All three are the same in ENU and NED (the vertical only changes sign) and do not depend on
 // the body frame.
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Geometry>
 
-#include "uavkf/io/broad.hpp"
+#include "uavkf/data/flight_log.hpp"
 
 namespace uavkf::eval {
 
@@ -35,11 +36,13 @@ struct AttitudeRmse {
   std::size_t samples;  ///< movement samples with a reference (NaN rows are skipped)
 };
 
-/// The BROAD per-trial RMSE of estimates q_nb (NED, one per sample of the trial), computed as
-/// documented: both rotated into ENU, q_err = q_est ⊗ q_opt⁻¹, RMSE over the movement samples
-/// whose reference is not NaN (the authors' nanmean). NaN RMSEs when no sample counts;
-/// std::invalid_argument when the sizes differ.
+/// The BROAD per-trial RMSE of estimates q_nb (NED, one per truth sample; a trial's
+/// `log.truth` and `movement`, io/broad.hpp), computed as documented: both rotated into ENU,
+/// q_err = q_est ⊗ q_opt⁻¹, RMSE over the movement samples whose reference is not NaN (the
+/// authors' nanmean). NaN RMSEs when no sample counts; std::invalid_argument when the sizes
+/// differ.
 AttitudeRmse broad_attitude_rmse(const std::vector<Eigen::Quaterniond>& q_nb_est,
-                                 const io::BroadTrial& trial);
+                                 const std::vector<TruthSample>& truth,
+                                 const std::vector<std::uint8_t>& movement);
 
 }  // namespace uavkf::eval

@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "uavkf/io/flight_log.hpp"
-#include "uavkf/io/flight_log_csv.hpp"  // FormatError
+#include "uavkf/data/flight_log.hpp"
+#include "uavkf/io/error.hpp"
 
 namespace uavkf::io {
 

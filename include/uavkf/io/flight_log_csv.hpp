@@ -10,15 +10,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
+#include "uavkf/io/error.hpp"
 
 namespace uavkf::io {
-
-/// Thrown for unreadable or malformed files; what() is "FILE:LINE: reason".
-class FormatError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// Writes `log` into `dir` (created if missing; existing stream files are replaced).
 void write_flight_log(const std::filesystem::path& dir, const FlightLog& log);

@@ -42,7 +42,7 @@
 #include <Eigen/Geometry>
 
 #include "uavkf/core/types.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/io/ulog.hpp"
 
 namespace uavkf::io {

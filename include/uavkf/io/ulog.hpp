@@ -35,7 +35,7 @@
 #include <variant>
 #include <vector>
 
-#include "uavkf/io/flight_log_csv.hpp"  // FormatError
+#include "uavkf/io/error.hpp"
 
 namespace uavkf::io {
 

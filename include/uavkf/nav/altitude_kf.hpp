@@ -53,7 +53,7 @@
 
 #include "uavkf/filters/kf.hpp"
 #include "uavkf/filters/robust/chi_square_gate.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/models/linear.hpp"
 
 namespace uavkf::nav {

@@ -47,7 +47,7 @@
 
 #include "uavkf/core/ring_buffer.hpp"
 #include "uavkf/core/status.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/nav/ins_models.hpp"
 #include "uavkf/nav/output_predictor.hpp"
 

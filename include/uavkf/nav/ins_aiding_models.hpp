@@ -51,7 +51,7 @@ struct RangeToGround {
 };
 
 /// Optical flow as the ground's line-of-sight rate (rad/s) after the sensor's rotation is
-/// removed, the PX4Flow model of PX4 EKF2 in its sign convention (io/flight_log.hpp):
+/// removed, the PX4Flow model of PX4 EKF2 in its sign convention (data/flight_log.hpp):
 ///   h = [v_y, −v_x]_b / d,  v_b = R(q)ᵀ v_n,  d = (g − p_z) / cos(tilt) the range along z_b.
 /// Jacobians: ∂v_b/∂v = Rᵀ, ∂v_b/∂δθ = [v_b]× (Rᵀ → (I − [δθ]×) Rᵀ), and 1/d = cos(tilt)/(g − p_z).
 struct OpticalFlowRate {

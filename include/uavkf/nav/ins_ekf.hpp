@@ -28,7 +28,7 @@
 #include "uavkf/filters/ekf.hpp"
 #include "uavkf/filters/robust/chi_square_gate.hpp"
 #include "uavkf/filters/ukf.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/nav/attitude_models.hpp"
 #include "uavkf/nav/ins_aiding_models.hpp"
 #include "uavkf/nav/ins_models.hpp"

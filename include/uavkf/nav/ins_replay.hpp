@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
 #include "uavkf/nav/rest_detector.hpp"
 

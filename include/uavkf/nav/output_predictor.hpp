@@ -37,7 +37,7 @@
 #include "uavkf/core/ring_buffer.hpp"
 #include "uavkf/core/so3.hpp"
 #include "uavkf/core/status.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/nav/ins_models.hpp"
 
 namespace uavkf::nav {

@@ -29,7 +29,7 @@
 #include <random>
 #include <vector>
 
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/sim/quadrotor.hpp"
 
 namespace uavkf::sim {

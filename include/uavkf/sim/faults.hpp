@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "uavkf/core/types.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 
 namespace uavkf::sim {
 

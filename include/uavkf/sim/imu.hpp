@@ -12,7 +12,7 @@
 #include <random>
 
 #include "uavkf/core/types.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 
 namespace uavkf::sim {
 

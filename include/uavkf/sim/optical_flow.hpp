@@ -13,7 +13,7 @@
 #include <Eigen/Geometry>
 
 #include "uavkf/core/types.hpp"
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 
 namespace uavkf::sim {
 

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <functional>
 
-#include "uavkf/io/flight_log.hpp"
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/sim/battery.hpp"
 #include "uavkf/sim/faults.hpp"
 #include "uavkf/sim/flight_controller.hpp"
