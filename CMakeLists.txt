@@ -32,25 +32,47 @@ endif()
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(Boost 1.74 REQUIRED)   # header-only Boost.Math, private to the library
-enable_language(C)  # FindHDF5 probes its C library with a C compile
-find_package(HDF5 REQUIRED COMPONENTS C)  # the BROAD reader (io/broad.hpp), private
 
-# --- the library -------------------------------------------------------------
-add_library(uavkf
-  src/core/chi_square.cpp
+# --- the library, in layers (dependencies point down only) ----------------------
+#   uavkf::core  core/, filters/, models/ — header-only, needs Eigen alone (INTERFACE)
+#   uavkf::data  data/: the FlightLog and its sample types (INTERFACE, on core)
+#   uavkf::eval  eval/: error metrics on data
+#   uavkf::nav   nav/: attitude, INS, fusion horizon (on core and data)
+#   uavkf::sim   sim/: quadrotor, sensors, wind, faults (on data; knows no filter)
+#   uavkf::io    io/: readers and writers — the only one that needs HDF5 (BROAD)
+#   uavkf::uavkf all of them
+set(UAVKF_COMPONENTS core data eval nav sim io)
+add_library(uavkf_core INTERFACE)
+target_compile_features(uavkf_core INTERFACE cxx_std_20)
+target_include_directories(uavkf_core INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(uavkf_core INTERFACE Eigen3::Eigen)
+add_library(uavkf_data INTERFACE)
+target_link_libraries(uavkf_data INTERFACE uavkf_core)
+
+function(uavkf_layer name)
+  cmake_parse_arguments(L "" "" "SOURCES;DEPENDS" ${ARGN})
+  add_library(uavkf_${name} STATIC ${L_SOURCES})
+  target_link_libraries(uavkf_${name} PUBLIC ${L_DEPENDS})
+  set_target_properties(uavkf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io)$")
+    # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters and
+    # the replay are what the flight and real-data tests spend their time in, so they alone
+    # are optimised there (minutes saved under ASan).
+    target_compile_options(uavkf_${name} PRIVATE -O1)
+  endif()
+endfunction()
+uavkf_layer(eval DEPENDS uavkf_data SOURCES
   src/eval/allan_deviation.cpp
-  src/eval/attitude_error.cpp
-  src/io/broad.cpp
-  src/io/flight_log_csv.cpp
-  src/io/px4_log.cpp
-  src/io/px4_replay_csv.cpp
-  src/io/ulog.cpp
+  src/eval/attitude_error.cpp)
+uavkf_layer(nav DEPENDS uavkf_data SOURCES
   src/nav/ins_filter_ekf.cpp
   src/nav/ins_filter_mag_wind_ekf.cpp
   src/nav/ins_filter_mag_wind_ukf.cpp
   src/nav/ins_filter_ukf.cpp
-  src/nav/ins_replay.cpp
+  src/nav/ins_replay.cpp)
+uavkf_layer(sim DEPENDS uavkf_data SOURCES
   src/sim/battery.cpp
   src/sim/faults.cpp
   src/sim/flight_controller.cpp
@@ -63,42 +85,40 @@ add_library(uavkf
   src/sim/trajectory.cpp
   src/sim/uwb.cpp
   src/sim/wind.cpp)
-add_library(uavkf::uavkf ALIAS uavkf)
-if(UAVKF_SANITIZE)
-  # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters and the
-  # replay are what the flight and real-data tests spend their time in, so they alone are
-  # optimised there (minutes saved under ASan).
-  get_target_property(uavkf_sources uavkf SOURCES)
-  list(FILTER uavkf_sources INCLUDE REGEX "^src/(sim|nav|io)/")
-  set_source_files_properties(${uavkf_sources} PROPERTIES COMPILE_OPTIONS -O1)
-endif()
-target_compile_features(uavkf PUBLIC cxx_std_20)
-target_include_directories(uavkf PUBLIC
-  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Boost.Math is header-only and used only in src/: keep it out of the installed interface.
-target_link_libraries(uavkf PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:Boost::headers>)
+uavkf_layer(io DEPENDS uavkf_data SOURCES
+  src/io/broad.cpp
+  src/io/flight_log_csv.cpp
+  src/io/px4_log.cpp
+  src/io/px4_replay_csv.cpp
+  src/io/ulog.cpp)
 # HDF5 stays out of the headers; the static library still needs it at link time, so the
-# package config finds it too (cmake/uavkfConfig.cmake.in).
-target_link_libraries(uavkf PRIVATE HDF5::HDF5)
-set_target_properties(uavkf PROPERTIES EXPORT_NAME uavkf POSITION_INDEPENDENT_CODE ON)
+# package finds it with the io component (cmake/uavkfConfig.cmake.in).
+enable_language(C)  # FindHDF5 probes its C library with a C compile
+find_package(HDF5 REQUIRED COMPONENTS C)
+target_link_libraries(uavkf_io PRIVATE HDF5::HDF5)
+add_library(uavkf INTERFACE)
+target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io)
+foreach(c ${UAVKF_COMPONENTS})
+  set_target_properties(uavkf_${c} PROPERTIES EXPORT_NAME ${c})
+  add_library(uavkf::${c} ALIAS uavkf_${c})
+endforeach()
+set_target_properties(uavkf PROPERTIES EXPORT_NAME uavkf)
+add_library(uavkf::uavkf ALIAS uavkf)
 
 # --- install and exported package ---------------------------------------------
+# One export set per component, so that find_package(uavkf COMPONENTS core) loads (and
+# needs) only what core needs.
 include(CMakePackageConfigHelpers)
-# Scenario files (TOML) for the tool and the tests: internal, not installed, so the installed
-# package has no TOML dependency.
-find_package(tomlplusplus REQUIRED)
-add_library(uavkf_scenario STATIC src/scenario/scenario.cpp)
-target_include_directories(uavkf_scenario PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(uavkf_scenario PUBLIC uavkf PRIVATE tomlplusplus::tomlplusplus)
-set_target_properties(uavkf_scenario PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
-
-install(TARGETS uavkf EXPORT uavkfTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/uavkf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 set(UAVKF_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/uavkf)
-install(EXPORT uavkfTargets NAMESPACE uavkf:: DESTINATION ${UAVKF_CMAKE_DIR})
+foreach(c ${UAVKF_COMPONENTS})
+  install(TARGETS uavkf_${c} EXPORT uavkf_${c}Targets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(EXPORT uavkf_${c}Targets NAMESPACE uavkf:: DESTINATION ${UAVKF_CMAKE_DIR})
+endforeach()
+install(TARGETS uavkf EXPORT uavkf_allTargets)
+install(EXPORT uavkf_allTargets NAMESPACE uavkf:: DESTINATION ${UAVKF_CMAKE_DIR})
+install(DIRECTORY include/uavkf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 configure_package_config_file(cmake/uavkfConfig.cmake.in
   ${PROJECT_BINARY_DIR}/uavkfConfig.cmake INSTALL_DESTINATION ${UAVKF_CMAKE_DIR})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
@@ -106,6 +126,14 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
 install(FILES ${PROJECT_BINARY_DIR}/uavkfConfig.cmake
               ${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
         DESTINATION ${UAVKF_CMAKE_DIR})
+
+# Scenario files (TOML) for the tool and the tests: internal, not installed, so the installed
+# package has no TOML dependency.
+find_package(tomlplusplus REQUIRED)
+add_library(uavkf_scenario STATIC src/scenario/scenario.cpp)
+target_include_directories(uavkf_scenario PUBLIC ${PROJECT_SOURCE_DIR}/src/scenario/include)  # its headers only
+target_link_libraries(uavkf_scenario PUBLIC uavkf PRIVATE tomlplusplus::tomlplusplus)
+set_target_properties(uavkf_scenario PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module
 
 if(UAVKF_BUILD_PYTHON OR UAVKF_BUILD_APPS)
   # Debian's interpreter, which has numpy and matplotlib (the first python3 on PATH may be

@@ -24,7 +24,9 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD) -j $(JOBS)
 
-demo: build
+# The demo needs the tool and the Python module (its report) only: no tests, no benchmarks.
+demo: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target uavkf_cli uavkf_python
 	@$(BUILD)/bin/uavkf demo
 
 # The whole suite (library tests, the tool's tests, the example, the install test) in one
@@ -45,13 +47,16 @@ test-release: configure
 	@cmake --build $(BUILD) -j $(JOBS) --target uavkf_test_programs
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-bench: build
+bench: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target uavkf_bench
 	@mkdir -p $(BUILD)/bench
 	@$(BUILD)/bin/uavkf_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
 	  --benchmark_out=$(BUILD)/bench/results.json --benchmark_out_format=json
 
+INSTALLED = uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_cli uavkf_python
 # The library, its CMake package, the tool and the Python package, under PREFIX.
-install: build
+install: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target $(INSTALLED)
 	@cmake --install $(BUILD)
 
 clean:

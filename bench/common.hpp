@@ -13,7 +13,7 @@
 #include <Eigen/Eigenvalues>
 #include <benchmark/benchmark.h>
 
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf_bench {
 

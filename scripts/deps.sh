@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake make ninja-build g++ pkg-config
+  clang-format         # the layout check (.clang-format) of make test
   libeigen3-dev        # linear algebra, fixed-size and dynamic (Eigen 3.4)
   libboost-dev         # Boost.Math chi-square quantiles (header-only, private to the library)
   libgtest-dev libgmock-dev   # unit tests

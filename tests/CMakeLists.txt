@@ -4,7 +4,7 @@ include(GoogleTest)
 # Everything ctest runs, so `make test` builds only that (not the benchmarks): the test
 # executables, the tool and the example (their ctest cases), and the installed targets.
 add_custom_target(uavkf_test_programs)
-add_dependencies(uavkf_test_programs uavkf)
+add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io)
 if(TARGET uavkf_cli)
   add_dependencies(uavkf_test_programs uavkf_cli)
 endif()
@@ -12,22 +12,29 @@ if(TARGET example_range_bearing_tracking)
   add_dependencies(uavkf_test_programs example_range_bearing_tracking)
 endif()
 
-# The sanitizer build compiles at -O0 (fast to build); the Monte Carlo tests would then run
-# for minutes under ASan, so they alone are optimised (-O1) there. (test_ins_mag_wind is not:
-# its flights are short, and the INS filters it runs are the library's optimised ones.)
-set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
-    test_imm test_imu test_simulator test_faults test_flight_controller test_riccati test_aiding_sensors
-    test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines test_ins_ekf
-    test_heading_alignment test_fusion_horizon)
+# Tests are grouped per layer, one executable a group (fewer links, one precompiled header a
+# set of flags): core, filters, sim, nav, io, eval, scenario; `integration` holds the Monte
+# Carlo statistics and the simulated-flight tests, which the sanitizer build (-O0 elsewhere)
+# compiles at -O1 or they would run for minutes under ASan; `allocation` holds the tests that
+# count heap allocations with the one shared counting allocator (support/counting_allocator).
+# Every group sees the data directories beside the project (../shared/data): the tests that
+# need them skip without them.
+set(UAVKF_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+set(UAVKF_TEST_DEFINITIONS
+    UAVKF_PX4_ULOG_DIR="${UAVKF_SHARED_DATA}/px4_ulog"
+    UAVKF_PX4_REPLAY_DIR="${UAVKF_SHARED_DATA}/px4_replay_optical_flow"
+    UAVKF_BROAD_DIR="${UAVKF_SHARED_DATA}/broad"
+    UAVKF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Boost.Math: the reference the header-only chi-square is checked against
 
-# Every test parses the same headers (GoogleTest, Eigen, the library): they are precompiled
-# once per set of compile flags and reused by every test of that set — except by the tests
-# that configure Eigen (its malloc check, its assert) before including it.
-set(UAVKF_NO_PCH_TESTS test_no_allocation test_fusion_horizon)
+# Every test parses the same headers (GoogleTest, Eigen, the core): they are precompiled once
+# per set of compile flags and reused by the groups of that set — except by the allocation
+# group, which configures Eigen (its malloc check, its assert) before including it.
 function(uavkf_test_pch name)
   add_library(${name} OBJECT support/pch.cpp)
   target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest)
-  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <uavkf/uavkf.hpp>)
+  target_precompile_headers(${name} PRIVATE <gtest/gtest.h> <Eigen/Dense> <Eigen/Geometry> <uavkf/core.hpp>)
 endfunction()
 uavkf_test_pch(uavkf_test_pch)
 if(UAVKF_SANITIZE)
@@ -35,84 +42,89 @@ if(UAVKF_SANITIZE)
   target_compile_options(uavkf_test_pch_o1 PRIVATE -O1)
 endif()
 
-# One executable per test file; tests are discovered when ctest runs (not at build time).
-function(uavkf_test name)
-  add_executable(${name} ${ARGN})
-  add_dependencies(uavkf_test_programs ${name})
-  target_link_libraries(${name} PRIVATE uavkf::uavkf GTest::gtest GTest::gtest_main)
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
-    target_compile_options(${name} PRIVATE -O1)
+# uavkf_test_group(NAME [OPTIMISED] [NO_PCH] SOURCES ...): one executable, test_NAME; its
+# tests are discovered when ctest runs (not at build time).
+function(uavkf_test_group name)
+  cmake_parse_arguments(G "OPTIMISED;NO_PCH" "" "SOURCES" ${ARGN})
+  set(target test_${name})
+  add_executable(${target} ${G_SOURCES})
+  add_dependencies(uavkf_test_programs ${target})
+  target_link_libraries(${target} PRIVATE uavkf::uavkf GTest::gtest GTest::gtest_main)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${target} PRIVATE ${UAVKF_TEST_DEFINITIONS})
+  set(pch uavkf_test_pch)
+  if(UAVKF_SANITIZE AND G_OPTIMISED)
+    target_compile_options(${target} PRIVATE -O1)
+    set(pch uavkf_test_pch_o1)
   endif()
-  if(NOT name IN_LIST UAVKF_NO_PCH_TESTS)
-    if(UAVKF_SANITIZE AND name IN_LIST UAVKF_O1_TESTS)
-      target_precompile_headers(${name} REUSE_FROM uavkf_test_pch_o1)
-    else()
-      target_precompile_headers(${name} REUSE_FROM uavkf_test_pch)
-    endif()
+  if(NOT G_NO_PCH)
+    target_precompile_headers(${target} REUSE_FROM ${pch})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
+  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST)
 endfunction()
 
-uavkf_test(test_manifold core/test_manifold.cpp)
-uavkf_test(test_numerics core/test_numerics.cpp)
-uavkf_test(test_jacobian core/test_jacobian.cpp)
-uavkf_test(test_filter_equivalence filters/test_filter_equivalence.cpp)
-uavkf_test(test_filter_properties filters/test_filter_properties.cpp)
-uavkf_test(test_riccati filters/test_riccati.cpp)
-uavkf_test(test_smoothers filters/test_smoothers.cpp)
-uavkf_test(test_consistency filters/test_consistency.cpp)
-uavkf_test(test_bad_input filters/test_bad_input.cpp)
-uavkf_test(test_manifold_filters filters/test_manifold_filters.cpp)
-uavkf_test(test_guaranteed_cost_kf filters/test_guaranteed_cost_kf.cpp)
-uavkf_test(test_robust_policies filters/test_robust_policies.cpp)
-uavkf_test(test_adaptive_noise filters/test_adaptive_noise.cpp)
-uavkf_test(test_quadrotor sim/test_quadrotor.cpp)
-uavkf_test(test_flight_controller sim/test_flight_controller.cpp)
-uavkf_test(test_imu sim/test_imu.cpp)
-uavkf_test(test_simulator sim/test_simulator.cpp)
-uavkf_test(test_faults sim/test_faults.cpp)
-uavkf_test(test_aiding_sensors sim/test_aiding_sensors.cpp)
-uavkf_test(test_battery sim/test_battery.cpp)
-uavkf_test(test_wind sim/test_wind.cpp)
-uavkf_test(test_kalman_ahrs nav/test_kalman_ahrs.cpp)
-uavkf_test(test_ins_ekf nav/test_ins_ekf.cpp)
-uavkf_test(test_ins_mag_wind nav/test_ins_mag_wind.cpp)
-uavkf_test(test_heading_alignment nav/test_heading_alignment.cpp)
-uavkf_test(test_fusion_horizon nav/test_fusion_horizon.cpp)
-uavkf_test(test_altitude_kf nav/test_altitude_kf.cpp)
-uavkf_test(test_flight_log_csv io/test_flight_log_csv.cpp)
-# PX4 logs beside the project, in ../shared/data (pyulog's test logs, PX4 ecl's replay CSV);
-# the tests that need them skip without them.
-uavkf_test(test_ulog io/test_ulog.cpp)
-target_compile_definitions(test_ulog PRIVATE UAVKF_PX4_ULOG_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_ulog")
-uavkf_test(test_px4_replay_csv io/test_px4_replay_csv.cpp)
-uavkf_test(test_ins_replay nav/test_ins_replay.cpp)
-foreach(t test_px4_replay_csv test_ins_replay test_altitude_kf)
-  target_compile_definitions(${t} PRIVATE
-    UAVKF_PX4_REPLAY_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_replay_optical_flow")
-endforeach()
-uavkf_test(test_scenario scenario/test_scenario.cpp)
+uavkf_test_group(core SOURCES
+  core/test_manifold.cpp
+  core/test_numerics.cpp
+  core/test_jacobian.cpp)
+target_link_libraries(test_core PRIVATE Boost::headers)
+uavkf_test_group(filters SOURCES
+  filters/test_filter_equivalence.cpp
+  filters/test_filter_properties.cpp
+  filters/test_smoothers.cpp
+  filters/test_bad_input.cpp
+  filters/test_manifold_filters.cpp)
+uavkf_test_group(sim SOURCES
+  sim/test_quadrotor.cpp)
+uavkf_test_group(nav SOURCES
+  nav/test_ins_mag_wind.cpp
+  nav/test_ins_replay.cpp)
+uavkf_test_group(io SOURCES
+  io/test_flight_log_csv.cpp
+  io/test_ulog.cpp
+  io/test_px4_replay_csv.cpp
+  io/test_broad_reader.cpp)
+target_link_libraries(test_io PRIVATE HDF5::HDF5)  # the BROAD reader's test writes its own small files
+uavkf_test_group(eval SOURCES
+  eval/test_attitude_error.cpp)
+uavkf_test_group(scenario SOURCES
+  scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
-target_compile_definitions(test_scenario PRIVATE UAVKF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
-uavkf_test(test_imm filters/test_imm.cpp)
+uavkf_test_group(integration OPTIMISED SOURCES
+  filters/test_adaptive_noise.cpp
+  filters/test_robust_policies.cpp
+  filters/test_consistency.cpp
+  filters/test_guaranteed_cost_kf.cpp
+  filters/test_imm.cpp
+  filters/test_riccati.cpp
+  sim/test_imu.cpp
+  sim/test_simulator.cpp
+  sim/test_faults.cpp
+  sim/test_flight_controller.cpp
+  sim/test_aiding_sensors.cpp
+  sim/test_wind.cpp
+  sim/test_battery.cpp
+  nav/test_kalman_ahrs.cpp
+  nav/test_altitude_kf.cpp
+  nav/test_broad_baselines.cpp
+  nav/test_ins_ekf.cpp
+  nav/test_heading_alignment.cpp)
+target_link_libraries(test_integration PRIVATE nlohmann_json::nlohmann_json)
+uavkf_test_group(allocation NO_PCH SOURCES
+  support/counting_allocator.cpp
+  filters/test_no_allocation.cpp
+  nav/test_complementary_filters.cpp
+  nav/test_fusion_horizon.cpp)
+if(UAVKF_SANITIZE)
+  # Its flights are the longest of the suite.
+  set_source_files_properties(nav/test_fusion_horizon.cpp PROPERTIES COMPILE_OPTIONS -O1)
+endif()
 
-# Its own binary: it replaces the global operator new to count allocations.
-uavkf_test(test_no_allocation filters/test_no_allocation.cpp)
-
-# Attitude baselines and the BROAD dataset. The data sits beside the project, in
-# ../shared/data/broad (github.com/dlaidig/broad); the tests that need it skip without it.
-# test_complementary_filters replaces the global operator new (its own binary).
-find_package(nlohmann_json 3 REQUIRED)
-uavkf_test(test_attitude_error eval/test_attitude_error.cpp)
-uavkf_test(test_complementary_filters nav/test_complementary_filters.cpp)
-uavkf_test(test_broad_reader io/test_broad_reader.cpp)
-target_link_libraries(test_broad_reader PRIVATE HDF5::HDF5)  # writes its own small files
-uavkf_test(test_broad_baselines nav/test_broad_baselines.cpp)
-target_link_libraries(test_broad_baselines PRIVATE nlohmann_json::nlohmann_json)
-foreach(t test_broad_reader test_broad_baselines)
-  target_compile_definitions(${t} PRIVATE UAVKF_BROAD_DIR="${PROJECT_SOURCE_DIR}/../shared/data/broad")
-endforeach()
+# The sources follow .clang-format.
+find_program(UAVKF_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
+add_test(NAME format_check
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DCLANG_FORMAT=${UAVKF_CLANG_FORMAT}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/format/check_format.cmake)
 
 # A downstream project builds against an install tree through find_package(uavkf).
 set(UAVKF_CONSUMER_FLAGS "")
@@ -124,7 +136,7 @@ add_test(NAME install_and_find_package
                  -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
-                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install/consumer
+                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install
                  "-DCONSUMER_FLAGS=${UAVKF_CONSUMER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)

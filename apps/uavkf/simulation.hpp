@@ -10,7 +10,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf::app {
 

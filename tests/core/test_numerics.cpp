@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/chi_squared.hpp>
+
 #include "test_support.hpp"
+
 #include "uavkf/core/chi_square.hpp"
 #include "uavkf/core/numerics.hpp"
 
@@ -96,6 +99,27 @@ TEST(ChiSquare, AverageIntervalMatchesWilsonHilferty) {
   EXPECT_NEAR(i.upper, wh(200, 1.959964) / 100, 2e-3);
   EXPECT_NEAR(i.lower, 1.627, 1e-3);
   EXPECT_NEAR(i.upper, 2.411, 1e-3);
+}
+
+// The header-only functions against Boost.Math's (an independent implementation, test-only):
+// relative 1e-12 — the series and fraction converge to 1e-16 per term, lgamma and the
+// logarithms add a few ulp, and the quantile's Newton iteration stops at 4 ulp of x.
+TEST(ChiSquare, AgreesWithBoostMath) {
+  for (double dof : {0.5, 1.0, 2.0, 3.0, 7.0, 24.0, 100.0, 2400.0}) {
+    const boost::math::chi_squared_distribution<double> chi2(dof);
+    for (double p : {1e-300, 1e-23, 1e-9, 0.001, 0.025, 0.3, 0.5, 0.7, 0.975, 0.999999}) {
+      const double x = boost::math::quantile(chi2, p);  // 0 where it underflows (p = 1e-300, dof 1)
+      EXPECT_NEAR(chi_square_quantile(p, dof), x, 1e-12 * x) << "p " << p << " dof " << dof;
+      if (x == 0.0) continue;
+      const double xu = boost::math::quantile(boost::math::complement(chi2, p));
+      EXPECT_NEAR(chi_square_upper_quantile(p, dof), xu, 1e-12 * xu) << "q " << p << " dof " << dof;
+      const double cdf = boost::math::cdf(chi2, x);
+      EXPECT_NEAR(chi_square_cdf(x, dof), cdf, 1e-12 * cdf) << "x " << x << " dof " << dof;
+      const double tail = boost::math::cdf(boost::math::complement(chi2, xu));
+      EXPECT_NEAR(chi_square_upper_tail(xu, dof), tail, 1e-12 * tail) << "x " << xu << " dof " << dof;
+    }
+  }
+  EXPECT_NEAR(chi_square_upper_tail(100.0, 1.0), 1.523971e-23, 1e-28);
 }
 
 TEST(ChiSquare, InvalidArgumentsThrow) {

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf::test {
 

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {

@@ -6,7 +6,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {

@@ -3,7 +3,7 @@
 #include <numbers>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {

@@ -1,65 +1,14 @@
-// A fixed-size predict + update performs no heap allocation. Two counters: the global
-// operator new is replaced by a counting one (std:: containers, anything C++), and Eigen,
-// which allocates its dynamic storage with std::malloc directly, runs with
-// EIGEN_RUNTIME_NO_MALLOC: while allocation is forbidden every Eigen allocation fails an
-// eigen_assert, which this file routes to a counter in every build type (also under NDEBUG).
-#include <atomic>
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<long> g_eigen_allocations{0};
-}  // namespace
-
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                      \
-  do {                                       \
-    if (!(x)) ++g_eigen_allocations;         \
-  } while (false)
-
-#include <cstdlib>
-#include <new>
+// A fixed-size predict + update performs no heap allocation, counted by operator new and by
+// Eigen (tests/support/counting_allocator.hpp).
+#include "support/counting_allocator.hpp"
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
-
-// These replacements pair malloc/aligned_alloc with free by design; GCC cannot see that the
-// operator new it pairs them with is this file's own.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {
 
-// Runs `step` 100 times and returns the allocations it made, by operator new or by Eigen.
-// (Any other failed Eigen assertion would count too: also a defect.)
-template <class Step> long allocations_during(Step&& step) {
-  const long before = g_allocations.load() + g_eigen_allocations.load();
-  Eigen::internal::set_is_malloc_allowed(false);
-  for (int k = 0; k < 100; ++k) step(k);
-  Eigen::internal::set_is_malloc_allowed(true);
-  return g_allocations.load() + g_eigen_allocations.load() - before;
-}
+using test::allocations_during;
 
 const ConstantVelocity<2> cv{.q = 0.5};
 const Mat<2, 2> R = 0.2 * Mat<2, 2>::Identity();

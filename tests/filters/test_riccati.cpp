@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {

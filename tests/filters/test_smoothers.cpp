@@ -3,7 +3,7 @@
 // transition x_k+1 − F x_k ~ N(0, Q) and every measurement z_k − H x_k ~ N(0, R). The
 // smoothed means are Λ⁻¹η and the covariances the diagonal blocks of Λ⁻¹ (Bierman 1977).
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf {
 namespace {

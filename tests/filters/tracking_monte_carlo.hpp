@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "test_support.hpp"
-#include "uavkf/uavkf.hpp"
+#include "uavkf/core.hpp"
 
 namespace uavkf::test {
 

@@ -1,5 +1,7 @@
-# Installs the already-built library into a fresh prefix, then configures, builds and runs a
-# tiny consumer that uses find_package(uavkf) and #include <uavkf/uavkf.hpp>.
+# Installs the already-built library into a fresh prefix, then configures, builds and runs two
+# downstream projects against it: core_consumer (find_package(uavkf COMPONENTS core),
+# uavkf::core, <uavkf/core.hpp>: must neither find nor link HDF5) and full_consumer
+# (find_package(uavkf), uavkf::uavkf, <uavkf/uavkf.hpp>).
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
 
@@ -11,12 +13,26 @@ function(run)
 endfunction()
 
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
-if(NOT EXISTS ${prefix}/include/uavkf/uavkf.hpp)
-  message(FATAL_ERROR "headers were not installed under ${prefix}/include")
+foreach(h uavkf/core.hpp uavkf/uavkf.hpp)
+  if(NOT EXISTS ${prefix}/include/${h})
+    message(FATAL_ERROR "${h} was not installed under ${prefix}/include")
+  endif()
+endforeach()
+foreach(consumer core_consumer full_consumer)
+  set(build ${WORK_DIR}/${consumer}-build)
+  run(${CMAKE_COMMAND} -S ${CONSUMER_DIR}/${consumer} -B ${build} -G Ninja
+      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS=${CONSUMER_FLAGS}")
+  run(${CMAKE_COMMAND} --build ${build} -v)
+  run(${build}/consumer ${build}/log)
+endforeach()
+# The core consumer's link line and binary: no HDF5.
+file(READ ${WORK_DIR}/core_consumer-build/build.ninja core_ninja)
+string(FIND "${core_ninja}" "hdf5" at)
+if(NOT at EQUAL -1)
+  message(FATAL_ERROR "the uavkf::core consumer links HDF5:\n${core_ninja}")
 endif()
-run(${CMAKE_COMMAND} -S ${CONSUMER_DIR} -B ${WORK_DIR}/consumer-build
-    -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
-    "-DCMAKE_CXX_FLAGS=${CONSUMER_FLAGS}")
-run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer-build)
-run(${WORK_DIR}/consumer-build/consumer)
-message(STATUS "consumer built against ${prefix} and ran")
+execute_process(COMMAND ldd ${WORK_DIR}/core_consumer-build/consumer OUTPUT_VARIABLE libs)
+if(libs MATCHES "hdf5")
+  message(FATAL_ERROR "the uavkf::core consumer loads HDF5:\n${libs}")
+endif()
+message(STATUS "core and full consumers built against ${prefix} and ran; the core one without HDF5")

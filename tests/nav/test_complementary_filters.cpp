@@ -1,14 +1,13 @@
 // Madgwick (both magnetic references) and Mahony on synthetic data with exact truth: the
 // Madgwick gradient against numerical differentiation, convergence to the true NED attitude
 // with irregular sample times, Mahony's bias estimate, gyro-only propagation, and bad input
-// (NaN, zero vectors, negative dt) that never reaches the state. Its own binary: it replaces
-// the global operator new to show that an update does not allocate.
+// (NaN, zero vectors, negative dt) that never reaches the state. In the allocation binary: the
+// counting operator new (tests/support/counting_allocator.hpp) shows that an update does not allocate.
+#include "support/counting_allocator.hpp"
+
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
-#include <new>
 #include <numbers>
 #include <random>
 #include <type_traits>
@@ -18,29 +17,6 @@
 #include "uavkf/core/so3.hpp"
 #include "uavkf/nav/madgwick.hpp"
 #include "uavkf/nav/mahony.hpp"
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-// These replacements pair malloc/aligned_alloc with free by design (as test_no_allocation).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace uavkf::nav {
 namespace {
@@ -202,14 +178,14 @@ TEST(ComplementaryFilters, AnUpdateDoesNotAllocate) {
   Madgwick m({.beta = 0.1, .mag_reference = MadgwickMagReference::HalvedAsOriginalC});
   Mahony h({.kp = 0.5, .ki = 0.01});
   const Vec<3> w(0.1, -0.2, 0.3), a(0.5, 0.2, -9.7), b(0.1, 0.3, 0.4);
-  const long before = g_allocations.load();
+  const long before = test::g_allocations.load();
   for (int k = 0; k < 100; ++k) {
     m.update(w, a, b, 0.01);
     m.update(w, a, 0.01);
     h.update(w, a, b, 0.01);
     h.update(w, a, 0.01);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::g_allocations.load() - before, 0);
 }
 
 }  // namespace

@@ -4,27 +4,13 @@
 // against fusing each sample on arrival, out-of-order arrival, too-late samples, full
 // buffers, a new sample type by one overload, and no heap allocation in push / push_imu.
 //
-// This binary replaces the global operator new to count allocations (as
-// tests/filters/test_no_allocation.cpp does), and runs Eigen with EIGEN_RUNTIME_NO_MALLOC,
-// its failed assertions routed to a counter in every build type.
-#include <atomic>
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<long> g_eigen_allocations{0};
-}  // namespace
-
-#define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)              \
-  do {                               \
-    if (!(x)) ++g_eigen_allocations; \
-  } while (false)
+// In the allocation binary: allocations are counted by operator new and by Eigen
+// (tests/support/counting_allocator.hpp).
+#include "support/counting_allocator.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <new>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -35,49 +21,6 @@ std::atomic<long> g_eigen_allocations{0};
 #include "uavkf/nav/fusion_horizon.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
 #include "uavkf/sim/simulator.hpp"
-
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void* operator new(std::size_t size, std::align_val_t align) {
-  ++g_allocations;
-  const auto a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
-// The nothrow forms too (std::stable_sort's temporary buffer uses them): every new here pairs
-// with the free() of the deletes below (ASan checks the pairing).
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t& t) noexcept { return operator new(size, t); }
-void* operator new(std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
-  ++g_allocations;
-  const auto a = static_cast<std::size_t>(align);
-  return std::aligned_alloc(a, (size + a - 1) / a * a);
-}
-void* operator new[](std::size_t size, std::align_val_t align, const std::nothrow_t& t) noexcept {
-  return operator new(size, align, t);
-}
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace uavkf::nav {
 
@@ -683,13 +626,13 @@ TEST(FusionHorizon, PushAndUpdateDoNotAllocate) {
     ++k;
   };
   while (log.imu[k].t_s < 3.0) step();
-  const long before = g_allocations.load() + g_eigen_allocations.load();
+  const long before = test::allocations();
   Eigen::internal::set_is_malloc_allowed(false);
   while (k < log.imu.size()) step();
   Eigen::internal::set_is_malloc_allowed(true);
-  const long during = g_allocations.load() + g_eigen_allocations.load() - before;
+  const long during = test::allocations() - before;
   ::operator delete(::operator new(16));
-  EXPECT_EQ(g_allocations.load() + g_eigen_allocations.load() - before, during + 1);
+  EXPECT_EQ(test::allocations() - before, during + 1);
   EXPECT_EQ(during, 0);
   EXPECT_GT(h.counters<GnssSample>().fused, 30u);
   std::printf("sizeof(FusionHorizon<InsEkf>) = %zu bytes\n", sizeof(h));

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(uavkf_consumer LANGUAGES CXX)
+project(uavkf_full_consumer LANGUAGES CXX)
 find_package(uavkf REQUIRED)
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE uavkf::uavkf)

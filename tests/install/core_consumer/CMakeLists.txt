@@ -1,0 +1,11 @@
+cmake_minimum_required(VERSION 3.25)
+project(uavkf_core_consumer LANGUAGES CXX)
+find_package(uavkf REQUIRED COMPONENTS core)
+# The core is Eigen alone: asking for it must not bring HDF5 (nor any other layer) along.
+foreach(t uavkf::io uavkf::nav uavkf::sim uavkf::uavkf HDF5::HDF5 hdf5::hdf5)
+  if(TARGET ${t})
+    message(FATAL_ERROR "find_package(uavkf COMPONENTS core) defined ${t}")
+  endif()
+endforeach()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE uavkf::core)
