@@ -51,6 +51,7 @@ add_library(uavkf
   src/nav/ins_filter_mag_wind_ukf.cpp
   src/nav/ins_filter_ukf.cpp
   src/nav/ins_replay.cpp
+  src/nav/ins_smoother.cpp
   src/sim/battery.cpp
   src/sim/faults.cpp
   src/sim/flight_controller.cpp

@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
   replay_cmd->add_flag("--no-range", no_range, "Do not fuse the range finder (and no flow, which needs it)");
   replay_cmd->add_flag("--mag-wind", replay_options.mag_wind,
                        "The 24-state INS: three-axis magnetometer with field states, wind from the multirotor's drag");
+  replay_cmd->add_flag("--smooth", replay_options.smooth,
+                       "Also smooth the track (fixed-interval RTS) and compare it with the filtered one");
   replay_cmd->add_option("--declination", replay_options.declination_deg,
                          "Magnetic declination at the flight, degrees east of true north (default: the log's EKF2_MAG_DECL, else unknown)");
 

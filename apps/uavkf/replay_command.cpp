@@ -62,14 +62,16 @@ struct Agreement {
   int attitude_samples = 0, velocity_samples = 0;
 };
 
-Agreement agreement(const nav::InsReplayResult& r, const io::Px4Estimate& px4) {
+// The track point at or last before t; nullptr before the track.
+const nav::InsTrackPoint* at_or_before(const std::vector<nav::InsTrackPoint>& track, double t) {
+  auto it = std::upper_bound(track.begin(), track.end(), t, [](double v, const nav::InsTrackPoint& p) { return v < p.t_s; });
+  if (it == track.begin()) return nullptr;
+  return &*(it - 1);
+}
+
+Agreement agreement(const std::vector<nav::InsTrackPoint>& track, const io::Px4Estimate& px4) {
   Agreement a;
-  auto at = [&](double t) -> const nav::InsTrackPoint* {
-    auto it = std::upper_bound(r.track.begin(), r.track.end(), t,
-                               [](double v, const nav::InsTrackPoint& p) { return v < p.t_s; });
-    if (it == r.track.begin()) return nullptr;
-    return &*(it - 1);
-  };
+  auto at = [&](double t) { return at_or_before(track, t); };
   double sq = 0.0;
   for (const io::Px4AttitudeSample& s : px4.attitude) {
     const nav::InsTrackPoint* p = at(s.t_s);
@@ -88,6 +90,61 @@ Agreement agreement(const nav::InsReplayResult& r, const io::Px4Estimate& px4) {
   }
   if (a.velocity_samples) a.velocity_mps = std::sqrt(sq / a.velocity_samples);
   return a;
+}
+
+nlohmann::json agreement_json(const Agreement& a) {
+  return {{"attitude_rms_deg", a.attitude_deg},
+          {"attitude_samples", a.attitude_samples},
+          {"velocity_rms_mps", a.velocity_mps},
+          {"velocity_samples", a.velocity_samples}};
+}
+
+// The GNSS fixes the replay used after its first (which only placed the position) against a
+// track, each at the track point at or before its time: RMS of the horizontal position and of
+// the velocity difference. The reference a log without PX4's estimate has.
+struct GnssResiduals {
+  double horizontal_position_m = NAN, velocity_mps = NAN;
+  int fixes = 0;
+};
+
+GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const FlightLog& log,
+                             const nav::InsReplayResult& r, const nav::InsReplayOptions& o) {
+  GnssResiduals g;
+  if (r.first_gnss_fix_s < 0.0) return g;
+  double sp = 0.0, sv = 0.0;
+  for (const GnssSample& fix : log.gnss) {
+    if (fix.t_s <= r.first_gnss_fix_s || !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) ||
+        !fix.p_n.allFinite() || !fix.v_n.allFinite())
+      continue;
+    if (std::any_of(o.gnss_outages.begin(), o.gnss_outages.end(),
+                    [&](const nav::TimeWindow& w) { return fix.t_s >= w.start_s && fix.t_s < w.end_s; }))
+      continue;
+    const nav::InsTrackPoint* p = at_or_before(track, fix.t_s);
+    if (!p) continue;
+    sp += (p->p_n - fix.p_n).head<2>().squaredNorm();
+    sv += (p->v_n - fix.v_n).squaredNorm();
+    ++g.fixes;
+  }
+  if (g.fixes) {
+    g.horizontal_position_m = std::sqrt(sp / g.fixes);
+    g.velocity_mps = std::sqrt(sv / g.fixes);
+  }
+  return g;
+}
+
+nlohmann::json residuals_json(const GnssResiduals& g) {
+  return {{"horizontal_position_rms_m", g.horizontal_position_m}, {"velocity_rms_mps", g.velocity_mps}, {"fixes", g.fixes}};
+}
+
+// The filtered track at the smoothed track's epochs (each a time of the filtered track): the
+// two are compared at the same times.
+std::vector<nav::InsTrackPoint> at_epochs(const std::vector<nav::InsTrackPoint>& track,
+                                          const std::vector<nav::InsTrackPoint>& epochs) {
+  std::vector<nav::InsTrackPoint> out;
+  out.reserve(epochs.size());
+  for (const nav::InsTrackPoint& e : epochs)
+    if (const nav::InsTrackPoint* p = at_or_before(track, e.t_s)) out.push_back(*p);
+  return out;
 }
 
 // The outage run against the run with every fix, at the fix that ends each outage: how far
@@ -144,6 +201,7 @@ void replay_command(const ReplayOptions& options) {
   ro.use_flow = options.use_flow;
   ro.use_range = options.use_range;
   ro.mag_wind_states = options.mag_wind;
+  ro.smooth = options.smooth;
   if (std::isinf(options.declination_deg) || std::abs(options.declination_deg) > 180.0)
     throw std::invalid_argument(fmt::format("--declination {}: expected degrees in [-180, 180]", options.declination_deg));
   const double declination_deg = std::isfinite(options.declination_deg) ? options.declination_deg : l.mag_declination_deg;
@@ -165,7 +223,12 @@ void replay_command(const ReplayOptions& options) {
     full.gnss_outages.clear();
     drift = outage_drift(r, nav::replay_ins(l.log, full));
   }
-  const Agreement a = agreement(r, l.estimate);
+  const Agreement a = agreement(r.track, l.estimate);
+  // The smoothed track and the filtered one at the same epochs, against the same references.
+  const std::vector<nav::InsTrackPoint> filtered_at_epochs = at_epochs(r.track, r.smoothed_track);
+  const Agreement a_filtered = agreement(filtered_at_epochs, l.estimate), a_smoothed = agreement(r.smoothed_track, l.estimate);
+  const GnssResiduals g_filtered = gnss_residuals(filtered_at_epochs, l.log, r, ro),
+                      g_smoothed = gnss_residuals(r.smoothed_track, l.log, r, ro);
   const double duration = l.log.imu.back().t_s - l.log.imu.front().t_s;
   if (options.json) {  // NaN (nothing to report) is written as null
     nlohmann::json j;
@@ -197,10 +260,15 @@ void replay_command(const ReplayOptions& options) {
       j["wind_ne_mps"] = wind_summary(r);
       j["learned_declination_deg"] = learned_declination_deg(r);
     }
-    j["px4_agreement"] = {{"attitude_rms_deg", a.attitude_deg},
-                          {"attitude_samples", a.attitude_samples},
-                          {"velocity_rms_mps", a.velocity_mps},
-                          {"velocity_samples", a.velocity_samples}};
+    j["px4_agreement"] = agreement_json(a);
+    if (options.smooth) {
+      j["filtered_at_smoothed_epochs"] = {{"px4_agreement", agreement_json(a_filtered)},
+                                          {"gnss_residuals", residuals_json(g_filtered)}};
+      j["smoothed"] = {{"epochs", r.smoothed_track.size()},
+                       {"segments", r.smoothing_segments},
+                       {"px4_agreement", agreement_json(a_smoothed)},
+                       {"gnss_residuals", residuals_json(g_smoothed)}};
+    }
     fmt::print("{}\n", j.dump(2));
     return;
   }
@@ -238,6 +306,19 @@ void replay_command(const ReplayOptions& options) {
                num(a.attitude_deg, "{:.2f}"), a.attitude_samples, num(a.velocity_mps, "{:.3f}"), a.velocity_samples);
   else
     fmt::print("\n  the log has no onboard estimate to compare with\n");
+  if (options.smooth) {
+    fmt::print("\n  RTS-smoothed track ({} epochs, {} segments) and the filtered one at the same epochs:\n",
+               r.smoothed_track.size(), r.smoothing_segments);
+    fmt::print("  {:<44} {:>10} {:>10}\n", "", "filtered", "smoothed");
+    auto row = [&](const char* what, double filtered, double smoothed, const char* format) {
+      fmt::print("  {:<44} {:>10} {:>10}\n", what, num(filtered, format), num(smoothed, format));
+    };
+    row("PX4 estimate: attitude RMS (deg)", a_filtered.attitude_deg, a_smoothed.attitude_deg, "{:.2f}");
+    row("PX4 estimate: velocity RMS (m/s)", a_filtered.velocity_mps, a_smoothed.velocity_mps, "{:.3f}");
+    row(fmt::format("GNSS ({} fixes): horizontal position RMS (m)", g_smoothed.fixes).c_str(),
+        g_filtered.horizontal_position_m, g_smoothed.horizontal_position_m, "{:.3f}");
+    row("GNSS: velocity RMS (m/s)", g_filtered.velocity_mps, g_smoothed.velocity_mps, "{:.3f}");
+  }
   fmt::print("  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
              "   RMS is 1 for a consistent filter; test ratio = innovation² / (gate² S) per scalar)\n");
 }

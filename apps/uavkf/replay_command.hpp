@@ -1,7 +1,8 @@
 #pragma once
 // `uavkf replay LOG [--json]`: the INS over a real log — a PX4 ULog file or the PX4 replay
 // CSV directory — with per-sensor innovation statistics and, where the log has PX4's own
-// estimate, the agreement with it. GNSS outages can be cut into the log: the drift when the
+// estimate, the agreement with it; with --smooth the RTS-smoothed track beside the filtered
+// one. GNSS outages can be cut into the log: the drift when the
 // fixes return is measured against the same replay with every fix.
 #include <filesystem>
 #include <limits>
@@ -15,6 +16,7 @@ struct ReplayOptions {
   bool json = false;
   bool use_flow = true, use_range = true;
   bool mag_wind = false;          ///< the 24-state INS: three-axis magnetometer, wind from drag
+  bool smooth = false;            ///< also the RTS-smoothed track, against the same references
   /// Magnetic declination, degrees east of true north; NaN: the log's (EKF2_MAG_DECL), else 0.
   double declination_deg = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<double, double>> gnss_outages;  ///< (start s, duration s)

@@ -6,6 +6,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "uavkf/nav/ins_smoother.hpp"
+
 namespace uavkf::nav {
 namespace {
 
@@ -44,6 +46,21 @@ bool in_outage(const std::vector<TimeWindow>& outages, double t) {
 // Fuses every sample of `stream` valid up to t through `fuse`, in order.
 template <class Sample, class Fuse> void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
   for (; next < stream.size() && stream[next].t_s <= t + 1e-9; ++next) fuse(stream[next]);
+}
+
+template <InsStateLayout S> std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
+  std::vector<SmoothedEpoch<S>> epochs;
+  if (smoother.smooth(epochs) != Status::Accepted)
+    throw std::runtime_error("replay: the RTS smoother failed (a predicted covariance not positive definite)");
+  std::vector<InsTrackPoint> track;
+  track.reserve(epochs.size());
+  for (const SmoothedEpoch<S>& e : epochs) {
+    const S& x = e.belief.mean;
+    track.push_back({e.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
+    if constexpr (kHasMagWind<S>) track.back().wind_ne = x.template get<kWind>();
+    track.back().cov_pva = e.belief.cov.template topLeftCorner<9, 9>();  // NaN unless kept
+  }
+  return track;
 }
 
 }  // namespace
@@ -88,6 +105,11 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
   const double baro0 = log.baro.empty() ? 0.0 : log.baro.front().altitude_m;
   if (ins.initialise(log.imu.front(), mag0, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted)
     throw std::invalid_argument("replay: the first IMU sample cannot level the filter");
+  std::optional<InsRtsSmoother<typename Ins::State>> smoother;
+  if (o.smooth) {
+    smoother.emplace(o.ins.gravity_mps2, o.track_covariance);
+    smoother->start(ins.belief(), log.imu.front().t_s);
+  }
   const Mat<2, 2> R_unaided = Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
   RestDetector rest(o.rest);
   std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
@@ -100,12 +122,14 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
     if (ins.predict(s) != Status::Accepted) continue;
+    if (smoother) smoother->predicted(s, ins.belief());
     fuse_until(log.gnss, g, s.t_s, [&](const GnssSample& fix) {
       if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return;
       if (in_outage(o.gnss_outages, fix.t_s)) return;
       if (result.first_gnss_fix_s < 0.0) {  // the first fix sets the position, and only that
         result.first_gnss_fix_s = fix.t_s;
         ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m, o.ins.gnss_height);
+        if (smoother) smoother->restart(ins.belief(), s.t_s);
         return;
       }
       for (OutageReturn& r : result.outage_returns)
@@ -168,12 +192,17 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
       ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
       last_unaided_s = s.t_s;
     }
+    if (smoother) smoother->filtered(ins.belief(), s.t_s);
     const auto& x = ins.belief().mean;
     result.track.push_back({s.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
     if (o.track_covariance) result.track.back().cov_pva = ins.belief().cov.template topLeftCorner<9, 9>();
     if constexpr (kMagWind) result.track.back().wind_ne = x.template get<kWind>();
   }
   if constexpr (kMagWind) result.earth_field_n = ins.belief().mean.template get<kEarthField>();
+  if (smoother) {
+    result.smoothed_track = smoothed_track(*smoother);
+    result.smoothing_segments = smoother->segments();
+  }
   return result;
 }
 

@@ -61,6 +61,8 @@ struct InsReplayOptions {
   /// Keep the covariance of position, velocity and attitude at every track point (648 bytes
   /// per IMU sample: for scoring against a simulated flight's truth).
   bool track_covariance = false;
+  /// Also smooth the track (nav/ins_smoother.hpp): InsReplayResult::smoothed_track.
+  bool smooth = false;
 };
 
 /// Innovation statistics of one sensor.
@@ -101,6 +103,11 @@ struct InsReplayResult {
   /// "drag", "range", "flow", "uwb", "zero velocity"
   std::vector<InnovationStats> sensors;
   std::vector<InsTrackPoint> track;        ///< one per IMU sample
+  /// With options.smooth: the RTS-smoothed track at the smoother's epochs (the IMU samples
+  /// whose updates changed the belief; their times are those of track points), in
+  /// `smoothing_segments` segments (a position reset starts one); cov_pva as for `track`.
+  std::vector<InsTrackPoint> smoothed_track;
+  int smoothing_segments = 0;
   double first_gnss_fix_s = -1.0;          ///< -1: none used
   std::vector<OutageReturn> outage_returns;  ///< one per options.gnss_outages
   Vec<3> earth_field_n = Vec<3>::Constant(NAN);  ///< gauss, at the end; with the 24-state INS only
