@@ -48,10 +48,11 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
                cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, verdict(e, app.nees_dof));
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label, s.estimators.empty() ? 0 : s.estimators.front().seeds);
 
-  // In words.
-  std::vector<const EstimatorSummary*> by_rmse;
+  // In words. The smoothers use every measurement of the run, so the filters are ranked
+  // without them; the best smoother is named after.
+  std::vector<const EstimatorSummary*> by_rmse, smoothers;
   for (const EstimatorSummary& e : s.estimators)
-    if (std::isfinite(e.rmse)) by_rmse.push_back(&e);
+    if (std::isfinite(e.rmse)) (e.family == "smoother" ? smoothers : by_rmse).push_back(&e);
   if (by_rmse.empty()) return;
   std::sort(by_rmse.begin(), by_rmse.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
   const EstimatorSummary& best = *by_rmse.front();
@@ -59,6 +60,11 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   std::string words = fmt::format("Most accurate: {} ({})", best.estimator, cell(best.rmse));
   if (by_rmse.size() > 1)
     words += fmt::format("; least: {} ({}, {:.1f}x)", worst.estimator, cell(worst.rmse), worst.rmse / best.rmse);
+  if (!smoothers.empty()) {
+    const EstimatorSummary& smoothed =
+        **std::min_element(smoothers.begin(), smoothers.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
+    words += fmt::format(" (smoothed over the whole run: {} {})", smoothed.estimator, cell(smoothed.rmse));
+  }
   std::vector<std::string> consistent, over;
   for (const EstimatorSummary& e : s.estimators) {
     const std::string v = verdict(e, app.nees_dof);

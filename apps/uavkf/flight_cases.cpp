@@ -9,6 +9,7 @@
 #include "uavkf/core/chi_square.hpp"
 #include "uavkf/core/so3.hpp"
 #include "uavkf/eval/attitude_error.hpp"
+#include "uavkf/nav/heading_alignment.hpp"
 #include "uavkf/nav/ins_replay.hpp"
 
 namespace uavkf::app {
@@ -151,7 +152,8 @@ struct InsVariant {
 };
 
 // The variants differ in one thing each: the gates (robustness to outliers), the receiver
-// accuracy adaptation (unknown noise), the optional states.
+// accuracy adaptation (unknown noise), the optional states, the RTS smoother over the
+// whole flight (nav/ins_smoother.hpp: not causal, every estimate uses every measurement).
 const std::vector<InsVariant>& ins_variants() {
   static const std::vector<InsVariant> v = {
       {"EKF", "EKF",
@@ -165,39 +167,32 @@ const std::vector<InsVariant>& ins_variants() {
       {"Gated-EKF", "robust", [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
       {"Gated-Adaptive-EKF", "robust adaptive", [](nav::InsReplayOptions&) {}},
       {"EKF-24", "robust adaptive", [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
+      {"RTS-Gated-Adaptive-EKF", "smoother", [](nav::InsReplayOptions& o) { o.smooth = true; }},
   };
   return v;
 }
 
-RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
-  sim::SimulationConfig config;
-  const FlightLog log = fly(spec, seed, &config);
-  nav::InsReplayOptions options;
-  options.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
-  options.ins.drag_per_s = sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
-  options.track_covariance = true;
-  variant.configure(options);
-  const auto start = std::chrono::steady_clock::now();
-  const nav::InsReplayResult r = nav::replay_ins(log, options);
-  const auto elapsed = std::chrono::steady_clock::now() - start;
-
+// An INS track (with cov_pva) against the flight's truth: RMSE of position, velocity and
+// attitude, NEES of the nine, the time per IMU sample.
+RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track, double first_gnss_fix_s,
+                          std::chrono::nanoseconds elapsed, bool with_trace) {
   RunOutput out;
   std::optional<Trace> trace;
   if (with_trace) trace = empty_trace({"north (m)", "east (m)", "down (m)"});
   NeesScore nees(9);
   double sq_p = 0.0, sq_v = 0.0, sq_att = 0.0;
   int n = 0;
-  TimeCursor cursor(r.track);
+  TimeCursor cursor(track);
   // Scored from 1 s after the first GNSS fix: before it the INS has no position. Its heights
   // are above where the replay began (the barometer's first reading is taken as its bias), so
   // the truth's down axis is counted from its start too.
-  const double from_s = r.first_gnss_fix_s < 0.0 ? INFINITY : r.first_gnss_fix_s + 1.0;
+  const double from_s = first_gnss_fix_s < 0.0 ? INFINITY : first_gnss_fix_s + 1.0;
   const Vec<3> datum(0.0, 0.0, log.truth.empty() ? 0.0 : log.truth.front().p_n.z());
   for (std::size_t i = 0; i < log.truth.size(); ++i) {
     const TruthSample& truth = log.truth[i];
     const auto k = cursor.at(truth.t_s);
     if (!k || truth.t_s < from_s) continue;
-    const nav::InsTrackPoint& p = r.track[*k];
+    const nav::InsTrackPoint& p = track[*k];
     Vec<9> e;
     const Vec<3> p_true = truth.p_n - datum;
     e << p_true - p.p_n, truth.v_n - p.v_n, boxminus(truth.q_nb, p.q_nb);
@@ -224,17 +219,73 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
     out.metrics.extra["attitude_rmse_deg"] = kDeg * std::sqrt(sq_att / n);
   }
   nees.write(out.metrics);
+  out.metrics.steps = static_cast<int>(log.imu.size());
+  out.metrics.ns_per_step = static_cast<double>(elapsed.count()) / log.imu.size();
+  out.trace = std::move(trace);
+  return out;
+}
+
+nav::InsReplayOptions ins_options(const sim::SimulationConfig& config) {
+  nav::InsReplayOptions options;
+  options.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
+  options.ins.drag_per_s = sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
+  options.track_covariance = true;
+  return options;
+}
+
+RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+  sim::SimulationConfig config;
+  const FlightLog log = fly(spec, seed, &config);
+  nav::InsReplayOptions options = ins_options(config);
+  variant.configure(options);
+  const auto start = std::chrono::steady_clock::now();
+  const nav::InsReplayResult r = nav::replay_ins(log, options);
+  const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+  RunOutput out = score_ins_track(log, options.smooth ? r.smoothed_track : r.track, r.first_gnss_fix_s, elapsed,
+                                  with_trace);
   if (const nav::InnovationStats* g = r.find("gnss position"); g && !g->normalised_sq.empty()) {
     double s = 0.0;
     for (double x : g->normalised_sq) s += x;
     out.metrics.nis = s / static_cast<double>(g->normalised_sq.size());
   }
   for (const nav::InnovationStats& s : r.sensors) out.metrics.rejected += s.rejected;
-  out.metrics.steps = static_cast<int>(log.imu.size());
-  out.metrics.ns_per_step =
-      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) / log.imu.size();
-  out.trace = std::move(trace);
   return out;
+}
+
+// The in-flight heading alignment bank (nav/heading_alignment.hpp): six InsEkf hypotheses
+// from an unknown heading — no magnetometer — fusing GNSS and the barometer, started as the
+// replay starts (levelled on the first IMU sample, the origin with a 1 km σ, the barometer's
+// first reading its bias); the track is the best hypothesis's at each IMU sample.
+RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+  sim::SimulationConfig config;
+  const FlightLog log = fly(spec, seed, &config);
+  const nav::InsParams p = ins_options(config).ins;
+  const auto start = std::chrono::steady_clock::now();
+  nav::HeadingAlignment<nav::InsEkf> bank(p);
+  const ImuSample& imu0 = log.imu.front();
+  const std::optional<Eigen::Quaterniond> level =
+      nav::attitude_from_accel_mag(Vec<3>(imu0.delta_velocity_mps / imu0.dt_s), nullptr, 0.0);
+  const double baro0 = log.baro.empty() ? 0.0 : log.baro.front().altitude_m;
+  if (!level || bank.initialise(*level, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted)
+    throw std::invalid_argument(spec.flight_source + ": the first IMU sample cannot level the filter");
+  std::vector<nav::InsTrackPoint> track;
+  track.reserve(log.imu.size());
+  double first_fix_s = -1.0;
+  std::size_t g = 0, b = 0;
+  for (std::size_t k = 1; k < log.imu.size(); ++k) {
+    const ImuSample& s = log.imu[k];
+    if (bank.predict(s) != Status::Accepted) continue;
+    for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g) {
+      (void)bank.fuse_gnss(log.gnss[g]);
+      if (first_fix_s < 0.0) first_fix_s = log.gnss[g].t_s;
+    }
+    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) bank.fuse_baro(log.baro[b]);
+    const nav::InsEkf::Belief& x = bank.best().belief();
+    track.push_back({s.t_s, x.mean.get<nav::kPos>(), x.mean.get<nav::kVel>(), x.mean.get<nav::kAtt>()});
+    track.back().cov_pva = x.cov.topLeftCorner<9, 9>();
+  }
+  const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+  return score_ins_track(log, track, first_fix_s, elapsed, with_trace);
 }
 
 }  // namespace
@@ -254,6 +305,7 @@ std::vector<EstimatorInfo> ins_flight_estimators() {
     out.push_back({v.name, v.family, [&v](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
                      return ins_run(v, spec, seed, trace);
                    }});
+  out.push_back({"HeadingAlignment-EKF", "multiple model", heading_alignment_run});
   return out;
 }
 

@@ -5,8 +5,9 @@
 //   attitude: the Kalman AHRS (MEKF, UKF) and the complementary filters (Madgwick, Mahony)
 //             on the IMU and magnetometer; RMSE of the attitude error angle, NEES of δθ.
 //   ins:      the INS replay (nav/ins_replay.hpp) with and without its innovation gates and
-//             accuracy adaptation, and with PX4's 24 states; RMSE of position, NEES of
-//             position, velocity and attitude, NIS of the GNSS position rows.
+//             accuracy adaptation, with PX4's 24 states and RTS-smoothed; the heading
+//             alignment bank without a magnetometer; RMSE of position, NEES of position,
+//             velocity and attitude, NIS of the GNSS position rows (the replay's).
 #include <vector>
 
 #include "campaign.hpp"

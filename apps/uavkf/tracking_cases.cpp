@@ -102,10 +102,28 @@ class RunScorer {
   std::optional<Trace> trace_;
 };
 
+// What a run scores of a belief: the Gaussian itself, or an IMM's combined estimate.
+template <class Belief> const Belief& estimate_of(const Belief& b) { return b; }
+template <ManifoldState X, int K> Gaussian<X> estimate_of(const ImmBelief<X, K>& b) { return b.combined(); }
+
+// The NIS of an update: an IMM's is the mode-matched ones weighted by the mode probabilities
+// after the update.
+template <int M> double nis_of(const UpdateReport<M>& r, const auto&) { return r.nis; }
+template <int M, int K, ManifoldState X> double nis_of(const ImmUpdateReport<M, K>& r, const ImmBelief<X, K>& b) {
+  double nis = 0.0;
+  for (int j = 0; j < K; ++j) nis += b.probabilities(j) * r.modes[j].nis;
+  return nis;
+}
+
+/// Filtering (causal, the default) or fixed-interval RTS smoothing of the whole run
+/// (filters/rts_smoother.hpp: every estimate then uses every measurement of the run).
+enum class Pass { kFilter, kSmooth };
+
 /// One seeded run of a filter: each step predicts by dt and updates with z_k (no update where
 /// z_k was lost: NaN). Policies with a fading factor (AdaptiveFading) inflate the prior before
-/// each prediction. Only the filter loop is timed; scoring runs afterwards.
-template <class Filter, class Belief, class Hm, class Policy = Standard>
+/// each prediction. Only the filter loop (and the smoother's backward pass) is timed; scoring
+/// runs afterwards.
+template <Pass kPass = Pass::kFilter, class Filter, class Belief, class Hm, class Policy = Standard>
 RunOutput run_filter(const Filter& filter, const Belief& prior, const Hm& h, const Dataset<Hm::kDim>& data,
                      bool with_trace, Policy policy = {}) {
   const Run<Hm::kDim>& run = data.runs.front();
@@ -113,23 +131,42 @@ RunOutput run_filter(const Filter& filter, const Belief& prior, const Hm& h, con
   std::vector<double> nis(data.steps, NAN);
   int rejected = 0;
   Belief b = prior;
+  [[maybe_unused]] RtsSmoother<State> smoother;
+  [[maybe_unused]] Belief prediction;
+  [[maybe_unused]] CovOf<State> C_prev_next;
+  if constexpr (kPass == Pass::kSmooth) smoother.start(prior);
   const auto start = std::chrono::steady_clock::now();
   for (int k = 0; k < data.steps; ++k) {
     if constexpr (requires { policy.factor(); }) apply_fading_memory(b, policy.factor());
-    const Status predicted = filter.predict(b, data.dt);
+    Status predicted;
+    if constexpr (kPass == Pass::kSmooth) {
+      predicted = filter.predict(b, data.dt, &C_prev_next);
+      prediction = b;
+    } else {
+      predicted = filter.predict(b, data.dt);
+    }
     rejected += predicted != Status::Accepted;
     if (all_finite(run.z[k])) {
       const auto report = filter.update(b, h, run.z[k], data.R, policy);
       rejected += report.status != Status::Accepted;
-      nis[k] = report.nis;
+      nis[k] = nis_of(report, b);
     }
+    if constexpr (kPass == Pass::kSmooth) smoother.add(prediction, C_prev_next, b);
     posteriors[k] = b;
+  }
+  if constexpr (kPass == Pass::kSmooth) {
+    std::vector<Belief> smoothed;  // x_0 .. x_T
+    if (smoother.smooth(smoothed) == Status::Accepted)
+      std::copy(smoothed.begin() + 1, smoothed.end(), posteriors.begin());
+    else
+      ++rejected;  // the filtered estimates are scored
   }
   const auto elapsed = std::chrono::steady_clock::now() - start;
   RunScorer scorer(data.steps, with_trace);
   for (int k = 0; k < data.steps; ++k) {
     const Vec<2> z = run.z[k].template head<2>();
-    scorer.add((k + 1) * data.dt, run.truth[k], posteriors[k].mean, posteriors[k].covariance(), nis[k], z);
+    const auto e = estimate_of(posteriors[k]);
+    scorer.add((k + 1) * data.dt, run.truth[k], e.mean, e.covariance(), nis[k], z);
   }
   return std::move(scorer).result(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed), rejected);
 }
@@ -154,11 +191,17 @@ TrackingCase constant_velocity() {
   auto with = [s, h](auto filter, auto prior) {
     return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, position_data(s, seed), trace); };
   };
+  auto smoothed = [s, h](auto filter) {
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter<Pass::kSmooth>(filter, s.prior, h, position_data(s, seed), trace);
+    };
+  };
   return {"constant-velocity",
           {{"KF", with(Kf{m}, s.prior)},
            {"EKF", with(Ekf{m}, s.prior)},
            {"UKF", with(Ukf{m}, s.prior)},
-           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))},
+           {"RTS-KF", smoothed(Kf{m})}}};
 }
 
 // Nonlinear: range and bearing from a sensor at the origin (EKF linearisation vs sigma points).
@@ -171,11 +214,18 @@ TrackingCase range_bearing() {
   auto with = [s, h, R](auto filter, auto prior) {
     return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, simulate(s, h, R, 1, seed), trace); };
   };
+  auto smoothed = [s, h, R](auto filter) {
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter<Pass::kSmooth>(filter, s.prior, h, simulate(s, h, R, 1, seed), trace);
+    };
+  };
   return {"range-bearing",
           {{"EKF", with(Ekf{m}, s.prior)},
            {"IEKF", with(Ekf{m, EkfOptions{.iterations = 5}}, s.prior)},
            {"UKF", with(Ukf{m}, s.prior)},
-           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))},
+           {"RTS-EKF", smoothed(Ekf{m})},
+           {"URTS-UKF", smoothed(Ukf{m})}}};
 }
 
 // 10% of the fixes replaced by 20σ outliers; the filters start at the sensor's accuracy, so an
@@ -239,15 +289,20 @@ TrackingCase data_loss() {
   const Scenario s = tracking_scenario();
   const Model m = s.truth;
   const PositionMeasurement<kAxes> h;
-  auto with = [s, h](auto filter, auto prior, auto policy) {
-    return [=](std::uint64_t seed, bool trace) {
-      Dataset<2> data = position_data(s, seed);
-      std::mt19937_64 rng(seed ^ 0xbf58476d1ce4e5b9ULL);
-      std::uniform_real_distribution<double> u(0.0, 1.0);
-      for (int k = 0; k < s.steps; ++k)
-        if (u(rng) < 0.3 || (k >= 100 && k < 140)) data.runs.front().z[k].setConstant(NAN);
-      return run_filter(filter, prior, h, data, trace, policy);
-    };
+  auto data_of = [s](std::uint64_t seed) {
+    Dataset<2> data = position_data(s, seed);
+    std::mt19937_64 rng(seed ^ 0xbf58476d1ce4e5b9ULL);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int k = 0; k < s.steps; ++k)
+      if (u(rng) < 0.3 || (k >= 100 && k < 140)) data.runs.front().z[k].setConstant(NAN);
+    return data;
+  };
+  auto with = [=](auto filter, auto prior, auto policy) {
+    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, data_of(seed), trace, policy); };
+  };
+  // The smoother bridges the outage from both ends.
+  auto smoothed = [=](auto filter) {
+    return [=](std::uint64_t seed, bool trace) { return run_filter<Pass::kSmooth>(filter, s.prior, h, data_of(seed), trace); };
   };
   return {"data-loss",
           {{"KF", with(Kf{m}, s.prior, Standard{})},
@@ -255,11 +310,14 @@ TrackingCase data_loss() {
            {"UKF", with(Ukf{m}, s.prior, Standard{})},
            {"SR-UKF", with(SrUkf{m}, square_root(s.prior), Standard{})},
            {"Gated-KF", with(Kf{m}, s.prior, ChiSquareGate{})},
-           {"SageHusa-KF", with(Kf{m}, s.prior, SageHusaNoise<2>{})}}};
+           {"SageHusa-KF", with(Kf{m}, s.prior, SageHusaNoise<2>{})},
+           {"RTS-KF", smoothed(Kf{m})}}};
 }
 
 // An unmodelled manoeuvre: the truth's process noise is 100x what the filters are told (the
-// survey's model error). Fading memory discounts the model; "KF (true q)" is the reference.
+// survey's model error). Fading memory discounts the model; the IMM runs a quiet (the told q)
+// and a manoeuvring mode (the true q) and weighs them by their innovations, switching with
+// probability 0.05 per step; "KF (true q)" is the reference.
 TrackingCase model_mismatch() {
   Scenario s = tracking_scenario();
   s.truth.q = 50.0;
@@ -277,6 +335,10 @@ TrackingCase model_mismatch() {
            {"Fading-KF", with(Kf{told}, AdaptiveFading<2>{})},
            {"Fading-UKF", with(Ukf{told}, AdaptiveFading<2>{})},
            {"Huber-KF", with(Kf{told}, HuberWeighting{})},
+           {"IMM-KF", [=](std::uint64_t seed, bool trace) {
+              const Imm<Kf<Model>, 2> imm({Kf{told}, Kf{s.truth}}, Mat<2, 2>{{0.95, 0.05}, {0.05, 0.95}});
+              return run_filter(imm, imm.initial_belief(s.prior, Vec<2>(0.5, 0.5)), h, position_data(s, seed), trace);
+            }},
            {"KF (true q)", with(Kf{s.truth}, Standard{})}}};
 }
 
@@ -356,8 +418,10 @@ std::string family_of(const std::string& estimator) {
   static const std::map<std::string, std::string> families = {
       {"KF", "KF"}, {"KF (true R)", "KF"}, {"KF (true q)", "KF"}, {"EKF", "EKF"}, {"IEKF", "EKF"},
       {"UKF", "UKF"}, {"SR-UKF", "UKF"}, {"AUKF", "adaptive UKF"}, {"Huber-SageHusa-KF", "robust adaptive"},
-      {"GuaranteedCost-KF", "robust (parameters)"}};
+      {"GuaranteedCost-KF", "robust (parameters)"}, {"IMM-KF", "multiple model"}};
   if (const auto it = families.find(estimator); it != families.end()) return it->second;
+  for (const char* p : {"RTS", "URTS"})
+    if (estimator.rfind(p, 0) == 0) return "smoother";
   for (const char* p : {"Gated", "Huber", "StudentT", "HajiyevSoken"})
     if (estimator.rfind(p, 0) == 0) return "robust";
   return "adaptive";  // SageHusa, CovMatch, VB-AKF, Fading
