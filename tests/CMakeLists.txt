@@ -18,7 +18,7 @@ endif()
 set(UAVKF_O1_TESTS test_adaptive_noise test_robust_policies test_consistency test_guaranteed_cost_kf
     test_imm test_imu test_simulator test_faults test_flight_controller test_riccati test_aiding_sensors
     test_kalman_ahrs test_wind test_battery test_altitude_kf test_broad_baselines test_ins_ekf
-    test_heading_alignment test_fusion_horizon)
+    test_heading_alignment test_fusion_horizon test_ins_smoother)
 
 # Every test parses the same headers (GoogleTest, Eigen, the library): they are precompiled
 # once per set of compile flags and reused by every test of that set — except by the tests
@@ -88,6 +88,7 @@ uavkf_test(test_ulog io/test_ulog.cpp)
 target_compile_definitions(test_ulog PRIVATE UAVKF_PX4_ULOG_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_ulog")
 uavkf_test(test_px4_replay_csv io/test_px4_replay_csv.cpp)
 uavkf_test(test_ins_replay nav/test_ins_replay.cpp)
+uavkf_test(test_ins_smoother nav/test_ins_smoother.cpp)
 foreach(t test_px4_replay_csv test_ins_replay test_altitude_kf)
   target_compile_definitions(${t} PRIVATE
     UAVKF_PX4_REPLAY_DIR="${PROJECT_SOURCE_DIR}/../shared/data/px4_replay_optical_flow")
@@ -178,6 +179,9 @@ if(TARGET uavkf_cli)
                    replay ${UAVKF_PX4_DATA}/px4_ulog/sample.ulg)
     uavkf_cli_test(cli_replay_csv_json 0 "\"first_gnss_fix_s\": 20[0-9].*\"gnss position\": \\{[^}]*\"accepted\": [1-9]"
                    replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --json)
+    uavkf_cli_test(cli_replay_csv_smoothed_json 0
+                   "\"filtered_at_smoothed_epochs\": \\{.*\"gnss_residuals\": \\{[^}]*\"fixes\": [1-9].*\"smoothed\": \\{[^}]*\"epochs\": [1-9][0-9]*,.*\"horizontal_position_rms_m\": [0-9]"
+                   replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --smooth --json)
   else()
     message(STATUS "PX4 logs not in ${UAVKF_PX4_DATA}: the replay data tests are skipped")
   endif()
