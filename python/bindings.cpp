@@ -128,6 +128,9 @@ UpdateReport<Dynamic> update_with(const Filter& filter, Belief& b, const Hm& h, 
   throw py::value_error("policy: expected 'standard', 'gate', 'huber' or 'student-t', got '" + policy + "'");
 }
 
+constexpr const char* kCrossCovarianceDoc =
+    "predict(), and C = cov(x_k, x_k+1) for RtsSmoother.add: returns (status, C)";
+
 // The measurement size is z's; h(x), its Jacobian and R must match it (ValueError).
 template <class Filter> void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
   py::class_<Filter>(m, name, doc)
@@ -142,6 +145,14 @@ template <class Filter> void bind_nonlinear(py::module_& m, const char* name, co
              return filter.predict(b, dt);
            },
            py::arg("belief"), py::arg("dt"))
+      .def("predict_with_cross_covariance",
+           [](const Filter& filter, Belief& b, double dt) {
+             checked(b);
+             MatX C;
+             const Status s = filter.predict(b, dt, &C);
+             return std::make_pair(s, C);
+           },
+           py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
       .def(
           "update",
           [](const Filter& filter, Belief& b, py::function h, const VecX& z, const MatX& R,
@@ -215,34 +226,39 @@ template <class Sample> py::dict stream(const std::vector<Sample>& samples) {
   return d;
 }
 
+py::dict track_dict(const std::vector<nav::InsTrackPoint>& track) {
+  std::vector<double> t;
+  std::vector<Vec<3>> p, v;
+  std::vector<Eigen::Quaterniond> q;
+  for (const nav::InsTrackPoint& k : track) {
+    t.push_back(k.t_s);
+    p.push_back(k.p_n);
+    v.push_back(k.v_n);
+    q.push_back(k.q_nb);
+  }
+  py::dict d;
+  d["t_s"] = py::array_t<double>(static_cast<py::ssize_t>(t.size()), t.data());
+  d["p_n"] = rows(p);
+  d["v_n"] = rows(v);
+  d["q_nb"] = quaternion_rows(q);
+  return d;
+}
+
 py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_range,
-                const std::vector<std::pair<double, double>>& gnss_outages, double declination_deg) {
+                const std::vector<std::pair<double, double>>& gnss_outages, double declination_deg, bool smooth) {
   if (log.imu.empty()) throw py::value_error("replay_ins: the log has no IMU samples");
   nav::InsReplayOptions o;
   o.ins.declination_rad = declination_deg * std::numbers::pi / 180.0;
   o.mag_wind_states = mag_wind;
   o.use_flow = use_flow;
   o.use_range = use_range;
+  o.smooth = smooth;
   for (const auto& [start, length] : gnss_outages) o.gnss_outages.push_back({start, start + length});
   nav::InsReplayResult r;
   {
     py::gil_scoped_release release;  // pure C++ from here on
     r = nav::replay_ins(log, o);
   }
-  std::vector<double> t;
-  std::vector<Vec<3>> p, v;
-  std::vector<Eigen::Quaterniond> q;
-  for (const nav::InsTrackPoint& k : r.track) {
-    t.push_back(k.t_s);
-    p.push_back(k.p_n);
-    v.push_back(k.v_n);
-    q.push_back(k.q_nb);
-  }
-  py::dict track;
-  track["t_s"] = py::array_t<double>(static_cast<py::ssize_t>(t.size()), t.data());
-  track["p_n"] = rows(p);
-  track["v_n"] = rows(v);
-  track["q_nb"] = quaternion_rows(q);
   py::dict sensors;
   for (const nav::InnovationStats& s : r.sensors) {
     py::dict d;
@@ -255,7 +271,8 @@ py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_ran
     sensors[py::str(s.sensor)] = d;
   }
   py::dict out;
-  out["track"] = track;
+  out["track"] = track_dict(r.track);
+  if (smooth) out["smoothed_track"] = track_dict(r.smoothed_track);
   out["sensors"] = sensors;
   out["first_gnss_fix_s"] = r.first_gnss_fix_s;
   py::list outages;
@@ -317,12 +334,92 @@ PYBIND11_MODULE(_uavkf, m) {
              return kf.predict(b, dt);
            },
            py::arg("belief"), py::arg("dt"))
+      .def("predict_with_cross_covariance",
+           [](const PyKf& kf, Belief& b, double dt) {
+             kf.model.n = checked(b).mean.size();
+             MatX C;
+             const Status s = kf.predict(b, dt, &C);
+             return std::make_pair(s, C);
+           },
+           py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
       .def(
           "update",
           [](const PyKf& kf, Belief& b, const MatX& H, const VecX& z, const MatX& R, const std::string& policy) {
             return update_with(kf, b, PyLinearMeasurement{expect_shape(H, z.size(), b.mean.size(), "H")}, z, R, policy);
           },
           py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), py::arg("policy") = "standard");
+
+  using PyRts = RtsSmoother<VecX>;
+  py::class_<PyRts>(m, "RtsSmoother",
+                    "Fixed-interval Rauch-Tung-Striebel smoother over a Kf/Ekf/Ukf track: start(filtered_0), then "
+                    "per step add(predicted, C, filtered) with C from predict_with_cross_covariance; smooth()")
+      .def(py::init<>())
+      .def("start", [](PyRts& s, const Belief& filtered) { s.start(checked(filtered)); }, py::arg("filtered"))
+      .def(
+          "add",
+          [](PyRts& s, const Belief& predicted, const MatX& C, const Belief& filtered) {
+            const Eigen::Index n = checked(predicted).mean.size();
+            expect_shape(checked(filtered).cov, n, n, "filtered");
+            s.add(predicted, expect_shape(C, n, n, "C"), filtered);
+          },
+          py::arg("predicted"), py::arg("C"), py::arg("filtered"))
+      .def("__len__", &PyRts::size)
+      .def(
+          "smooth",
+          [](const PyRts& s) {
+            std::vector<Belief> out;
+            if (const Status status = s.smooth(out); status != Status::Accepted)
+              throw py::value_error(status == Status::InvalidInput ? "RtsSmoother: nothing to smooth (start() first)"
+                                                                   : "RtsSmoother: a predicted covariance is not positive definite");
+            return out;
+          },
+          "The smoothed beliefs, oldest first (the start's included)");
+
+  // IMM over two Kf modes (e.g. a quiet and a manoeuvring process noise).
+  using PyImm = Imm<PyKf, 2>;
+  using PyImmBelief = PyImm::Belief;
+  py::class_<PyImmBelief>(m, "ImmBelief", "The IMM's mode-conditioned beliefs and mode probabilities")
+      .def_readonly("modes", &PyImmBelief::modes)
+      .def_readonly("probabilities", &PyImmBelief::probabilities)
+      .def("combined", &PyImmBelief::combined, "The moment-matched Gaussian of the mixture");
+  // The Kf models read the belief's size before each predict (PyLinearProcess::n).
+  auto sized = [](const PyImm& imm, const PyImmBelief& b) {
+    for (const PyKf& f : imm.mode_filters()) f.model.n = checked(b.modes[0]).mean.size();
+  };
+  py::class_<PyImm>(m, "ImmKf", "Interacting multiple model estimator over two Kf modes (filters/imm.hpp)")
+      .def(py::init([](const PyKf& mode0, const PyKf& mode1, const Mat<2, 2>& transition) {
+             try {
+               return PyImm({mode0, mode1}, transition);
+             } catch (const std::invalid_argument& e) {
+               throw py::value_error(e.what());
+             }
+           }),
+           py::arg("mode0"), py::arg("mode1"), py::arg("transition"),
+           "transition[i, j] = P(mode j next | mode i now), rows summing to 1")
+      .def(
+          "initial_belief",
+          [](const PyImm& imm, const Belief& prior, const Vec<2>& probabilities) {
+            try {
+              return imm.initial_belief(checked(prior), probabilities);
+            } catch (const std::invalid_argument& e) {
+              throw py::value_error(e.what());
+            }
+          },
+          py::arg("prior"), py::arg("probabilities"))
+      .def("predict",
+           [sized](const PyImm& imm, PyImmBelief& b, double dt) {
+             sized(imm, b);
+             return imm.predict(b, dt);
+           },
+           py::arg("belief"), py::arg("dt"))
+      .def(
+          "update",
+          [](const PyImm& imm, PyImmBelief& b, const MatX& H, const VecX& z, const MatX& R) {
+            const Eigen::Index n = checked(b.modes[0]).mean.size();
+            expect_shape(R, z.size(), z.size(), "R");
+            return imm.update(b, PyLinearMeasurement{expect_shape(H, z.size(), n, "H")}, z, R).status;
+          },
+          py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), "Mode-matched update; returns its status");
   bind_nonlinear<Ekf<PyProcess>>(m, "Ekf", "The extended Kalman filter, models as Python callables");
   bind_nonlinear<Ukf<PyProcess>>(m, "Ukf", "The unscented Kalman filter (Merwe's scaled sigma points)");
 
@@ -362,8 +459,9 @@ PYBIND11_MODULE(_uavkf, m) {
         py::arg("file"), "A BROAD trial (HDF5) as a FlightLog");
   m.def("replay_ins", &replay, py::arg("log"), py::arg("mag_wind") = false, py::arg("use_flow") = true,
         py::arg("use_range") = true, py::arg("gnss_outages") = std::vector<std::pair<double, double>>{},
-        py::arg("declination_deg") = 0.0,
-        "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, length) s");
+        py::arg("declination_deg") = 0.0, py::arg("smooth") = false,
+        "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, length) s; "
+        "with smooth, also the RTS-smoothed track (smoothed_track, at the smoother's epochs)");
 
   py::class_<nav::AttitudeMekf>(m, "AttitudeMekf", "The multiplicative EKF AHRS (gyro bias states)")
       .def(py::init<>())

@@ -160,3 +160,60 @@ def test_wrong_shapes_raise_value_error_and_leave_the_belief():
         ekf.update(b, lambda x: x[:2], np.zeros(2), np.eye(2), jacobian=lambda x: np.eye(2))
     np.testing.assert_array_equal(b.mean, PRIOR_MEAN)
     np.testing.assert_array_equal(b.cov, PRIOR_COV)
+
+
+def numpy_rts(filtered, predicted, F):
+    """The textbook RTS backward pass (G = P F' P_pred^-1), written here independently."""
+    smoothed = [filtered[-1]]
+    for k in range(len(filtered) - 2, -1, -1):
+        (m, P), (mp, Pp), (ms, Ps) = filtered[k], predicted[k + 1], smoothed[0]
+        G = P @ F.T @ np.linalg.inv(Pp)
+        smoothed.insert(0, (m + G @ (ms - mp), P + G @ (Ps - Pp) @ G.T))
+    return smoothed
+
+
+def test_rts_smoother_equals_the_textbook_smoother():
+    """Tolerance 1e-9: both exact algebra on the same filtered track, rounding only."""
+    F, Q, H = cv_model()
+    R = np.eye(2)
+    kf, smoother = uavkf.Kf(F, Q), uavkf.RtsSmoother()
+    b = uavkf.Gaussian(PRIOR_MEAN, PRIOR_COV)
+    smoother.start(b)
+    filtered, predicted = [(b.mean.copy(), b.cov.copy())], [None]
+    for z in measurements():
+        status, C = kf.predict_with_cross_covariance(b, DT)
+        assert status == uavkf.Status.Accepted
+        prediction = uavkf.Gaussian(b.mean.copy(), b.cov.copy())
+        predicted.append((b.mean.copy(), b.cov.copy()))
+        kf.update(b, H, z, R)
+        filtered.append((b.mean.copy(), b.cov.copy()))
+        smoother.add(prediction, C, b)
+    assert len(smoother) == len(filtered)
+    got = [(s.mean, s.cov) for s in smoother.smooth()]
+    assert_same(got, numpy_rts(filtered, predicted, F), 1e-9)
+    # the smoothed covariance is never above the filtered one
+    assert all(np.trace(s[1]) <= np.trace(f[1]) + 1e-12 for s, f in zip(got, filtered))
+    with pytest.raises(ValueError):
+        uavkf.RtsSmoother().smooth()
+
+
+def test_imm_of_two_identical_modes_is_the_kf():
+    """Two modes with the same model: mixing and combination are identities, so the IMM's
+    combined estimate equals the KF's (1e-9, rounding only) and the probabilities stay 0.5."""
+    F, Q, H = cv_model()
+    R = np.eye(2)
+    zs = measurements()
+    kf = uavkf.Kf(F, Q)
+    reference = run(lambda b, z: (kf.predict(b, DT), kf.update(b, H, z, R)), zs)
+    imm = uavkf.ImmKf(uavkf.Kf(F, Q), uavkf.Kf(F, Q), np.array([[0.9, 0.1], [0.1, 0.9]]))
+    b = imm.initial_belief(uavkf.Gaussian(PRIOR_MEAN, PRIOR_COV), np.array([0.5, 0.5]))
+    got = []
+    for z in zs:
+        assert imm.predict(b, DT) == uavkf.Status.Accepted
+        assert imm.update(b, H, z, R) == uavkf.Status.Accepted
+        c = b.combined()
+        got.append((c.mean, c.cov))
+    assert_same(got, reference, 1e-9)
+    np.testing.assert_allclose(b.probabilities, [0.5, 0.5], atol=1e-12)
+    with pytest.raises(ValueError):
+        uavkf.ImmKf(uavkf.Kf(F, Q), uavkf.Kf(F, Q), np.array([[0.9, 0.2], [0.1, 0.9]]))

@@ -59,6 +59,24 @@ def test_ins_replay_follows_the_truth():
     assert r["sensors"]["gnss position"]["accepted"] > 50
 
 
+def test_smoothed_replay_is_at_track_times_and_follows_the_truth():
+    """The smoothed track comes back at a subset of the filtered track's times; its attitude
+    error is below the filtered one's there (the C++ test bounds it; here the binding's
+    frames and quaternion order are checked)."""
+    log = uavkf.simulate(CIRCLE)
+    r = uavkf.replay_ins(log, declination_deg=np.degrees(0.05), smooth=True)
+    track, smoothed, truth = r["track"], r["smoothed_track"], log.truth
+    assert 0 < len(smoothed["t_s"]) < len(track["t_s"])
+    assert np.all(np.isin(smoothed["t_s"][1:], track["t_s"]))  # the first is the start
+    keep = truth["t_s"] > r["first_gnss_fix_s"] + 2
+    t = truth["t_s"][keep]
+    q_smoothed = at(smoothed["t_s"], smoothed["q_nb"], t)
+    q_filtered = at(smoothed["t_s"], at(track["t_s"], track["q_nb"], smoothed["t_s"]), t)
+    smoothed_deg = np.sqrt(np.mean(angle_deg(q_smoothed, truth["q_nb"][keep]) ** 2))
+    filtered_deg = np.sqrt(np.mean(angle_deg(q_filtered, truth["q_nb"][keep]) ** 2))
+    assert smoothed_deg < filtered_deg, (smoothed_deg, filtered_deg)
+
+
 def test_attitude_estimators_follow_the_truth():
     log = uavkf.simulate(CIRCLE)
     imu, mag, truth = log.imu, log.mag, log.truth

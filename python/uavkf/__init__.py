@@ -4,8 +4,10 @@ The C++ core through pybind11, numpy arrays in and out:
 
 - filters at dynamic sizes with models as Python callables: ``Kf``, ``Ekf``, ``Ukf`` on a
   ``Gaussian`` belief, corrections ``policy="standard" | "gate" | "huber" | "student-t"``;
+  ``RtsSmoother`` over their tracks (``predict_with_cross_covariance``), ``ImmKf`` over two
+  ``Kf`` modes;
 - the quadrotor simulator: ``simulate(scenario_toml, seed=None, duration_s=None)``;
-- navigation: ``replay_ins(log)``, ``AttitudeMekf``, ``Madgwick``, ``Mahony``;
+- navigation: ``replay_ins(log, smooth=False)``, ``AttitudeMekf``, ``Madgwick``, ``Mahony``;
 - readers: ``read_flight_log``, ``read_ulog``, ``read_px4_replay_csv``, ``read_broad_trial``;
 - ``uavkf.report``: the HTML report of a ``uavkf compare`` run (matplotlib).
 
@@ -16,9 +18,12 @@ from ._uavkf import (  # noqa: F401
     Ekf,
     FlightLog,
     Gaussian,
+    ImmBelief,
+    ImmKf,
     Kf,
     Madgwick,
     Mahony,
+    RtsSmoother,
     Status,
     Ukf,
     UpdateReport,
