@@ -99,11 +99,13 @@ nlohmann::json agreement_json(const Agreement& a) {
           {"velocity_samples", a.velocity_samples}};
 }
 
-// The GNSS fixes the replay used after its first (which only placed the position) against a
+// The GNSS fixes the replay fused after its first (which only placed the position) against a
 // track, each at the track point at or before its time: RMS of the horizontal position and of
-// the velocity difference. The reference a log without PX4's estimate has.
+// the velocity difference, and of the horizontal position per axis in the receiver's reported
+// accuracy (a receiver's first fixes can wander tens of metres, reported as such). The
+// reference a log without PX4's estimate has.
 struct GnssResiduals {
-  double horizontal_position_m = NAN, velocity_mps = NAN;
+  double horizontal_position_m = NAN, velocity_mps = NAN, horizontal_position_normalised = NAN;
   int fixes = 0;
 };
 
@@ -111,9 +113,10 @@ GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const
                              const nav::InsReplayResult& r, const nav::InsReplayOptions& o) {
   GnssResiduals g;
   if (r.first_gnss_fix_s < 0.0) return g;
-  double sp = 0.0, sv = 0.0;
+  double sp = 0.0, sv = 0.0, sn = 0.0;
   for (const GnssSample& fix : log.gnss) {
-    if (fix.t_s <= r.first_gnss_fix_s || !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) ||
+    if (fix.t_s <= r.first_gnss_fix_s || !(fix.horizontal_accuracy_m > 0.0) ||
+        !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) ||
         !fix.p_n.allFinite() || !fix.v_n.allFinite())
       continue;
     if (std::any_of(o.gnss_outages.begin(), o.gnss_outages.end(),
@@ -122,18 +125,23 @@ GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const
     const nav::InsTrackPoint* p = at_or_before(track, fix.t_s);
     if (!p) continue;
     sp += (p->p_n - fix.p_n).head<2>().squaredNorm();
+    sn += (p->p_n - fix.p_n).head<2>().squaredNorm() / (2.0 * fix.horizontal_accuracy_m * fix.horizontal_accuracy_m);
     sv += (p->v_n - fix.v_n).squaredNorm();
     ++g.fixes;
   }
   if (g.fixes) {
     g.horizontal_position_m = std::sqrt(sp / g.fixes);
     g.velocity_mps = std::sqrt(sv / g.fixes);
+    g.horizontal_position_normalised = std::sqrt(sn / g.fixes);
   }
   return g;
 }
 
 nlohmann::json residuals_json(const GnssResiduals& g) {
-  return {{"horizontal_position_rms_m", g.horizontal_position_m}, {"velocity_rms_mps", g.velocity_mps}, {"fixes", g.fixes}};
+  return {{"horizontal_position_rms_m", g.horizontal_position_m},
+          {"horizontal_position_rms_per_reported_accuracy", g.horizontal_position_normalised},
+          {"velocity_rms_mps", g.velocity_mps},
+          {"fixes", g.fixes}};
 }
 
 // The filtered track at the smoothed track's epochs (each a time of the filtered track): the
@@ -317,6 +325,8 @@ void replay_command(const ReplayOptions& options) {
     row("PX4 estimate: velocity RMS (m/s)", a_filtered.velocity_mps, a_smoothed.velocity_mps, "{:.3f}");
     row(fmt::format("GNSS ({} fixes): horizontal position RMS (m)", g_smoothed.fixes).c_str(),
         g_filtered.horizontal_position_m, g_smoothed.horizontal_position_m, "{:.3f}");
+    row("GNSS: the same in its reported accuracy", g_filtered.horizontal_position_normalised,
+        g_smoothed.horizontal_position_normalised, "{:.3f}");
     row("GNSS: velocity RMS (m/s)", g_filtered.velocity_mps, g_smoothed.velocity_mps, "{:.3f}");
   }
   fmt::print("  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
