@@ -197,6 +197,8 @@ const std::vector<ApplicationInfo>& applications() {
        "attitude RMSE (deg)", 3, 3, attitude_flight_estimators()},
       {"ins", "the INS (IMU, GNSS, baro, mag, range, flow) on a simulated flight", "position RMSE (m)", 9, 1,
        ins_flight_estimators()},
+      {"altitude", "height above ground from the range finder (and barometer) and the accelerometer: the altitude KF",
+       "height RMSE (m)", 2, 1, altitude_flight_estimators()},
   };
   return all;
 }

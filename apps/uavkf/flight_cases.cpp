@@ -9,6 +9,7 @@
 #include "uavkf/core/chi_square.hpp"
 #include "uavkf/core/so3.hpp"
 #include "uavkf/eval/attitude_error.hpp"
+#include "uavkf/nav/altitude_kf.hpp"
 #include "uavkf/nav/heading_alignment.hpp"
 #include "uavkf/nav/ins_replay.hpp"
 
@@ -288,7 +289,83 @@ RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bo
   return score_ins_track(log, track, first_fix_s, elapsed, with_trace);
 }
 
+// The altitude KF (nav/altitude_kf.hpp) on the range finder, with or without the barometer,
+// its attitude from the MEKF AHRS run over the same log (as a flight controller would give
+// it); scored against the truth's height above the simulator's ground plane (z_n = 0), its
+// NEES over height and climb rate, its NIS over the range rows.
+RunOutput altitude_run(bool with_baro, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+  const FlightLog log = fly(spec, seed);
+  const AttitudeTrack attitude = attitude_estimators().front().run(log, true);  // mekf
+  const auto start = std::chrono::steady_clock::now();
+  nav::RangeAltitudeKf kf({}, log.range.empty() ? 0.0 : log.range.front().range_m);
+  std::vector<nav::RangeAltitudeKf::Belief> track;
+  track.reserve(log.imu.size());
+  double nis_sum = 0.0;
+  int nis_n = 0, rejected = 0;
+  std::size_t r = 0, b = 0;
+  for (std::size_t k = 0; k < log.imu.size(); ++k) {
+    const ImuSample& s = log.imu[k];
+    const Eigen::Quaterniond& q = attitude.q_nb[k];
+    if (k > 0) rejected += kf.predict(s, q) != Status::Accepted;
+    for (; r < log.range.size() && log.range[r].t_s <= s.t_s + 1e-9; ++r) {
+      const nav::HeightFusion f = kf.fuse_range(log.range[r], q);
+      rejected += f.status == Status::GatedOut;
+      if (f.status == Status::Accepted || f.status == Status::GatedOut) {
+        nis_sum += f.report.nis;
+        ++nis_n;
+      }
+    }
+    if (with_baro)
+      for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b)
+        rejected += kf.fuse_baro(log.baro[b].altitude_m).status == Status::GatedOut;
+    track.push_back(kf.belief());
+  }
+  const auto elapsed = std::chrono::steady_clock::now() - start;
+
+  RunOutput out;
+  std::optional<Trace> trace;
+  if (with_trace) trace = empty_trace({"height (m)"});
+  NeesScore nees(2);
+  double sq = 0.0;
+  int n = 0;
+  TimeCursor cursor(log.imu);
+  for (std::size_t i = 0; i < log.truth.size(); ++i) {
+    const auto k = cursor.at(log.truth[i].t_s);
+    if (!k) continue;
+    const nav::RangeAltitudeKf::Belief& x = track[*k];
+    const Vec<2> e(-log.truth[i].p_n.z() - x.mean(0), -log.truth[i].v_n.z() - x.mean(1));
+    sq += e(0) * e(0);
+    ++n;
+    const double nees_k = nees_of<2>(e, x.cov.topLeftCorner<2, 2>());
+    nees.add(nees_k);
+    if (trace && i % kTraceEvery == 0) {
+      trace->t_s.push_back(log.truth[i].t_s);
+      trace->truth[0].push_back(-log.truth[i].p_n.z());
+      trace->estimate[0].push_back(x.mean(0));
+      trace->sigma[0].push_back(std::sqrt(x.cov(0, 0)));
+      trace->nees.push_back(nees_k);
+      trace->nis.push_back(NAN);
+    }
+  }
+  if (n > 0) out.metrics.rmse = std::sqrt(sq / n);
+  nees.write(out.metrics);
+  out.metrics.nis = nis_n ? nis_sum / nis_n : NAN;
+  out.metrics.rejected = rejected;
+  out.metrics.steps = static_cast<int>(log.imu.size());
+  out.metrics.ns_per_step =
+      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) / log.imu.size();
+  out.trace = std::move(trace);
+  return out;
+}
+
 }  // namespace
+
+std::vector<EstimatorInfo> altitude_flight_estimators() {
+  return {{"AltitudeKF", "KF",
+           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) { return altitude_run(false, spec, seed, trace); }},
+          {"AltitudeKF-baro", "KF",
+           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) { return altitude_run(true, spec, seed, trace); }}};
+}
 
 std::vector<EstimatorInfo> attitude_flight_estimators() {
   std::vector<EstimatorInfo> out;

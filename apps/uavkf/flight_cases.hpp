@@ -8,6 +8,9 @@
 //             accuracy adaptation, with PX4's 24 states and RTS-smoothed; the heading
 //             alignment bank without a magnetometer; RMSE of position, NEES of position,
 //             velocity and attitude, NIS of the GNSS position rows (the replay's).
+//   altitude: the altitude KF on the range finder (and barometer) and the accelerometer,
+//             the attitude from the MEKF; RMSE of the height above ground, NEES of height
+//             and climb rate, NIS of the range rows.
 #include <vector>
 
 #include "campaign.hpp"
@@ -16,5 +19,6 @@ namespace uavkf::app {
 
 std::vector<EstimatorInfo> attitude_flight_estimators();
 std::vector<EstimatorInfo> ins_flight_estimators();
+std::vector<EstimatorInfo> altitude_flight_estimators();
 
 }  // namespace uavkf::app

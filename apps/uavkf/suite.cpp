@@ -26,9 +26,9 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   if (!name || !name->is_string()) t.fail(name, "name", "expected the scenario's name (a string)");
   s.name = *name->value<std::string>();
   const toml::node* app = t.get("application");
-  if (!app) t.fail(nullptr, "application", "missing (one of: tracking, attitude, ins)");
+  if (!app) t.fail(nullptr, "application", fmt::format("missing (one of: {})", fmt::join(app_names, ", ")));
   if (!app->is_string() || std::find(app_names.begin(), app_names.end(), *app->value<std::string>()) == app_names.end())
-    t.fail(app, "application", "expected one of: tracking, attitude, ins");
+    t.fail(app, "application", fmt::format("expected one of: {}", fmt::join(app_names, ", ")));
   s.application = *app->value<std::string>();
   const toml::node* condition = t.get("condition");
   if (condition) {
