@@ -229,6 +229,7 @@ void replay_command(const ReplayOptions& options) {
   if (!ro.gnss_outages.empty()) {
     nav::InsReplayOptions full = ro;
     full.gnss_outages.clear();
+    full.smooth = false;  // only its track is compared
     drift = outage_drift(r, nav::replay_ins(l.log, full));
   }
   const Agreement a = agreement(r.track, l.estimate);
