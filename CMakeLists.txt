@@ -71,7 +71,8 @@ uavkf_layer(nav DEPENDS uavkf_data SOURCES
   src/nav/ins_filter_mag_wind_ekf.cpp
   src/nav/ins_filter_mag_wind_ukf.cpp
   src/nav/ins_filter_ukf.cpp
-  src/nav/ins_replay.cpp)
+  src/nav/ins_replay.cpp
+  src/nav/ins_smoother.cpp)
 uavkf_layer(sim DEPENDS uavkf_data SOURCES
   src/sim/battery.cpp
   src/sim/faults.cpp

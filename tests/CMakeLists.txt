@@ -108,7 +108,8 @@ uavkf_test_group(integration OPTIMISED SOURCES
   nav/test_altitude_kf.cpp
   nav/test_broad_baselines.cpp
   nav/test_ins_ekf.cpp
-  nav/test_heading_alignment.cpp)
+  nav/test_heading_alignment.cpp
+  nav/test_ins_smoother.cpp)
 target_link_libraries(test_integration PRIVATE nlohmann_json::nlohmann_json)
 uavkf_test_group(allocation NO_PCH SOURCES
   support/counting_allocator.cpp
@@ -190,6 +191,9 @@ if(TARGET uavkf_cli)
                    replay ${UAVKF_PX4_DATA}/px4_ulog/sample.ulg)
     uavkf_cli_test(cli_replay_csv_json 0 "\"first_gnss_fix_s\": 20[0-9].*\"gnss position\": \\{[^}]*\"accepted\": [1-9]"
                    replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --json)
+    uavkf_cli_test(cli_replay_csv_smoothed_json 0
+                   "\"filtered_at_smoothed_epochs\": \\{.*\"gnss_residuals\": \\{[^}]*\"fixes\": [1-9].*\"smoothed\": \\{[^}]*\"epochs\": [1-9][0-9]*,.*\"horizontal_position_rms_m\": [0-9]"
+                   replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --smooth --json)
   else()
     message(STATUS "PX4 logs not in ${UAVKF_PX4_DATA}: the replay data tests are skipped")
   endif()
