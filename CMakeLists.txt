@@ -41,6 +41,11 @@ add_library(uavkf
   src/core/chi_square.cpp
   src/eval/allan_deviation.cpp
   src/eval/attitude_error.cpp
+  src/eval/estimator_family.cpp
+  src/eval/monte_carlo_average.cpp
+  src/eval/run_aggregates.cpp
+  src/eval/run_consistency.cpp
+  src/eval/verdict.cpp
   src/io/broad.cpp
   src/io/flight_log_csv.cpp
   src/io/px4_log.cpp

@@ -105,6 +105,8 @@ uavkf_test(test_no_allocation filters/test_no_allocation.cpp)
 # test_complementary_filters replaces the global operator new (its own binary).
 find_package(nlohmann_json 3 REQUIRED)
 uavkf_test(test_attitude_error eval/test_attitude_error.cpp)
+uavkf_test(test_consistency_metrics eval/test_consistency_metrics.cpp)
+uavkf_test(test_tracking_monte_carlo eval/test_tracking_monte_carlo.cpp)
 uavkf_test(test_complementary_filters nav/test_complementary_filters.cpp)
 uavkf_test(test_broad_reader io/test_broad_reader.cpp)
 target_link_libraries(test_broad_reader PRIVATE HDF5::HDF5)  # writes its own small files

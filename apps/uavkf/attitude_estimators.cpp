@@ -73,20 +73,20 @@ template <class Ahrs> AttitudeTrack run_kalman(const FlightLog& log, bool nine_d
 
 const std::vector<AttitudeEstimator>& attitude_estimators() {
   static const std::vector<AttitudeEstimator> all = {
-      {"mekf", "EKF", "multiplicative EKF (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeMekf>},
-      {"ukf", "UKF", "quaternion UKF, same models (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeUkf>},
-      {"madgwick", "complementary", "Madgwick, beta 0.12, the paper's magnetic reference",
+      {"mekf", eval::EstimatorFamily::Ekf, "multiplicative EKF (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeMekf>},
+      {"ukf", eval::EstimatorFamily::Ukf, "quaternion UKF, same models (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeUkf>},
+      {"madgwick", eval::EstimatorFamily::Complementary, "Madgwick, beta 0.12, the paper's magnetic reference",
        [](const FlightLog& log, bool nine_d) {
          return run_complementary(nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::Paper}),
                                   log, nine_d);
        }},
-      {"madgwick-c", "complementary",
+      {"madgwick-c", eval::EstimatorFamily::Complementary,
        "Madgwick, beta 0.12, the original C code's halved reference (the published one)",
        [](const FlightLog& log, bool nine_d) {
          return run_complementary(
              nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::HalvedAsOriginalC}), log, nine_d);
        }},
-      {"mahony", "complementary", "Mahony, Kp 0.74, Ki 0.0012 (the published common parameters)",
+      {"mahony", eval::EstimatorFamily::Complementary, "Mahony, Kp 0.74, Ki 0.0012 (the published common parameters)",
        [](const FlightLog& log, bool nine_d) { return run_complementary(nav::Mahony({.kp = 0.74, .ki = 0.0012}), log, nine_d); }},
   };
   return all;

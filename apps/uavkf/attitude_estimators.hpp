@@ -13,6 +13,7 @@
 
 #include "uavkf/core/types.hpp"
 #include "uavkf/data/flight_log.hpp"
+#include "uavkf/eval/estimator_family.hpp"
 
 namespace uavkf::app {
 
@@ -25,7 +26,7 @@ struct AttitudeTrack {
 
 struct AttitudeEstimator {
   std::string name;
-  std::string family;  ///< "EKF", "UKF", "complementary"
+  eval::EstimatorFamily family;  ///< Ekf, Ukf or Complementary
   std::string description;
   std::function<AttitudeTrack(const FlightLog&, bool nine_d)> run;
 };

@@ -14,7 +14,7 @@
 
 #include "flight_cases.hpp"
 #include "tracking_cases.hpp"
-#include "uavkf/core/chi_square.hpp"
+#include "uavkf/eval/run_aggregates.hpp"
 
 namespace uavkf::app {
 namespace fs = std::filesystem;
@@ -142,31 +142,13 @@ class ProgressBar {
   std::mutex mutex_;
 };
 
-double median(std::vector<double> v) {
-  std::erase_if(v, [](double x) { return !std::isfinite(x); });
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// Means over the runs that have the figure (NaN when none has).
-struct Mean {
-  double sum = 0.0;
-  int n = 0;
-  void add(double x) {
-    if (std::isfinite(x)) sum += x, ++n;
-  }
-  double value() const { return n ? sum / n : NAN; }
-};
-
 EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
   EstimatorSummary s;
   s.estimator = e.name;
   s.family = e.family;
   s.seeds = static_cast<int>(runs.size());
-  Mean sq, nees, inside, nis;
-  std::map<std::string, Mean> extra_sq;
+  eval::FiniteMean sq, nees, inside, nis;
+  std::map<std::string, eval::FiniteMean> extra_sq;
   std::vector<double> ns;
   for (const RunMetrics& r : runs) {
     sq.add(r.rmse * r.rmse);
@@ -182,12 +164,24 @@ EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>
   s.nees = nees.value();
   s.nees_inside = inside.value();
   s.nis = nis.value();
-  s.ns_per_step = median(ns);
+  s.ns_per_step = eval::finite_median(ns);
   for (const auto& [k, m] : extra_sq) s.extra[k] = std::sqrt(m.value());
   return s;
 }
 
+ordered_json step_interval_json(int dof) {
+  const ChiSquareInterval i = eval::step_interval_95(dof);
+  return {i.lower, i.upper};
+}
+
 }  // namespace
+
+void record_consistency(const eval::RunConsistency& score, RunMetrics& m) {
+  m.nees = score.mean_nees();
+  m.nees_inside = score.fraction_inside();
+  m.nis = score.mean_nis();
+  m.covariance_failures = score.covariance_failures();
+}
 
 const std::vector<ApplicationInfo>& applications() {
   static const std::vector<ApplicationInfo> all = {
@@ -286,7 +280,7 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
   for (const ScenarioSummary& s : result.scenarios)
     for (const EstimatorSummary& e : s.estimators)
       csv += fmt::format("\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}\n", s.spec.name, s.spec.application,
-                         s.spec.condition, e.estimator, e.family, e.seeds, e.rmse, e.nees,
+                         s.spec.condition, e.estimator, eval::to_string(e.family), e.seeds, e.rmse, e.nees,
                          e.nees_inside, e.nis, e.ns_per_step, e.rejected, e.covariance_failures);
   write_file(dir / "results.csv", csv);
   std::string runs_csv = "scenario,estimator,seed,rmse,nees,nees_inside,nis,ns_per_step,steps,rejected\n";
@@ -314,15 +308,13 @@ ordered_json to_json(const CampaignResult& r) {
                        {"rmse_label", s.app->rmse_label},
                        {"nees_dof", s.app->nees_dof},
                        {"nis_dof", s.app->nis_dof},
-                       {"nees_step_interval", {chi_square_quantile(0.025, s.app->nees_dof),
-                                               chi_square_quantile(0.975, s.app->nees_dof)}},
-                       {"nis_step_interval", {chi_square_quantile(0.025, s.app->nis_dof),
-                                              chi_square_quantile(0.975, s.app->nis_dof)}}};
+                       {"nees_step_interval", step_interval_json(s.app->nees_dof)},
+                       {"nis_step_interval", step_interval_json(s.app->nis_dof)}};
     sj["estimators"] = ordered_json::array();
     for (const EstimatorSummary& e : s.estimators) {
       ordered_json ej = {{"name", e.estimator},
                          {"slug", slug(e.estimator)},
-                         {"family", e.family},
+                         {"family", eval::to_string(e.family)},
                          {"seeds", e.seeds},
                          {"rmse", number(e.rmse)},
                          {"nees", number(e.nees)},

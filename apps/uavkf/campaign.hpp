@@ -17,6 +17,8 @@
 #include <nlohmann/json.hpp>
 
 #include "suite.hpp"
+#include "uavkf/eval/estimator_family.hpp"
+#include "uavkf/eval/run_consistency.hpp"
 
 namespace uavkf::app {
 
@@ -33,6 +35,9 @@ struct RunMetrics {
   int covariance_failures = 0;   ///< scored steps whose covariance was not positive definite
   std::map<std::string, double> extra;  ///< further RMSEs, e.g. "velocity_rmse_mps"
 };
+
+/// A run's NEES and NIS figures (nees, nees_inside, nis, covariance_failures) from its score.
+void record_consistency(const eval::RunConsistency& score, RunMetrics& metrics);
 
 /// The per-step series of one run, for the plots: a few components of the truth and the
 /// estimate with the estimate's σ (NaN without a covariance), NEES and NIS per step.
@@ -54,7 +59,7 @@ struct RunOutput {
 /// One estimator of an application.
 struct EstimatorInfo {
   std::string name;
-  std::string family;  ///< the survey's classes: KF, EKF, UKF, robust, adaptive, adaptive UKF, ...
+  eval::EstimatorFamily family;
   std::function<RunOutput(const ScenarioSpec&, std::uint64_t seed, bool with_trace)> run;
 };
 
@@ -78,7 +83,8 @@ struct CampaignOptions {
 
 /// Aggregates of one scenario × estimator over its seeds.
 struct EstimatorSummary {
-  std::string estimator, family;
+  std::string estimator;
+  eval::EstimatorFamily family;
   int seeds = 0;
   double rmse = NAN;         ///< √(mean of the runs' RMSE²)
   double nees = NAN;         ///< mean over runs and steps (the state dimension for a consistent filter)

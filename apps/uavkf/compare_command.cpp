@@ -7,27 +7,18 @@
 
 #include <fmt/format.h>
 
+#include "uavkf/eval/verdict.hpp"
+
 namespace uavkf::app {
 namespace {
-
-// Consistency verdicts on the fraction of steps whose NEES lies inside the per-step 95%
-// chi-square interval (0.95 for a consistent filter) and the mean NEES over its dimension.
-constexpr double kConsistentInside = 0.85;
-constexpr double kOverconfident = 1.5, kPessimistic = 1.0 / 1.5;
 
 std::string cell(double v, int precision = 3) {
   if (!std::isfinite(v)) return "n/a";
   return fmt::format("{:.{}g}", v, precision);
 }
 
-// The same rules as the report's (python/uavkf/report.py), which reads results.json.
-std::string verdict(const EstimatorSummary& e, int dof) {
-  if (e.covariance_failures > 0) return "diverged";
-  if (!std::isfinite(e.nees)) return "no covariance";
-  const double ratio = e.nees / dof;
-  if (ratio > kOverconfident) return "overconfident";
-  if (ratio < kPessimistic) return "pessimistic";
-  return e.nees_inside >= kConsistentInside ? "consistent" : "inconsistent";
+eval::Verdict verdict(const EstimatorSummary& e, int dof) {
+  return eval::consistency_verdict({e.nees, e.nees_inside, e.covariance_failures}, dof);
 }
 
 std::string duration(double ns) { return ns >= 1e4 ? fmt::format("{:.1f} µs", ns / 1e3) : fmt::format("{:.0f} ns", ns); }
@@ -43,9 +34,9 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
              fmt::format("NEES/{}", app.nees_dof), "in 95%", fmt::format("NIS/{}", app.nis_dof), "ns/step", "rejected",
              "consistency");
   for (const EstimatorSummary& e : s.estimators)
-    fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w, e.family, cell(e.rmse),
+    fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w, eval::to_string(e.family), cell(e.rmse),
                cell(e.nees / app.nees_dof), std::isfinite(e.nees_inside) ? fmt::format("{:.0f}%", 100 * e.nees_inside) : "n/a",
-               cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, verdict(e, app.nees_dof));
+               cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, eval::to_string(verdict(e, app.nees_dof)));
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label, s.estimators.empty() ? 0 : s.estimators.front().seeds);
 
   // In words.
@@ -61,16 +52,15 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
     words += fmt::format("; least: {} ({}, {:.1f}x)", worst.estimator, cell(worst.rmse), worst.rmse / best.rmse);
   std::vector<std::string> consistent, over;
   for (const EstimatorSummary& e : s.estimators) {
-    const std::string v = verdict(e, app.nees_dof);
-    if (v == "consistent") consistent.push_back(e.estimator);
-    if (v == "overconfident") over.push_back(e.estimator);
+    const eval::Verdict v = verdict(e, app.nees_dof);
+    if (v == eval::Verdict::Consistent) consistent.push_back(e.estimator);
+    if (v == eval::Verdict::Overconfident) over.push_back(e.estimator);
   }
   words += fmt::format(". Consistent: {}", consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
   if (!over.empty()) words += fmt::format("; overconfident: {}", fmt::join(over, ", "));
   // What the robust or adaptive filters buy against the plain one of their family.
-  const auto plain = std::find_if(s.estimators.begin(), s.estimators.end(), [](const EstimatorSummary& e) {
-    return e.family == "KF" || e.family == "EKF";
-  });
+  const auto plain = std::find_if(s.estimators.begin(), s.estimators.end(),
+                                  [](const EstimatorSummary& e) { return eval::is_plain(e.family); });
   if (plain != s.estimators.end() && best.estimator != plain->estimator && std::isfinite(plain->rmse))
     words += fmt::format(". Against {}: {} has {:.0f}% of its error", plain->estimator, best.estimator,
                          100.0 * best.rmse / plain->rmse);
@@ -97,7 +87,7 @@ void print_comparison(std::FILE* out, const CampaignResult& result) {
              "whose NEES lies inside chi2(n)'s 95% interval (95% if consistent; 'consistent' from {:.0f}% with "
              "NEES/n within [{:.2f}, {:.2f}]). ns/step: wall time of the estimator's loop while the campaign ran "
              "(for clean figures: `make bench`).\n",
-             100 * kConsistentInside, kPessimistic, kOverconfident);
+             100 * eval::kConsistentInside, eval::kPessimisticRatio, eval::kOverconfidentRatio);
 }
 
 void compare_command(const CompareOptions& options) {

@@ -6,9 +6,11 @@
 
 #include "attitude_estimators.hpp"
 #include "scenario/scenario.hpp"
-#include "uavkf/core/chi_square.hpp"
 #include "uavkf/core/so3.hpp"
 #include "uavkf/eval/attitude_error.hpp"
+#include "uavkf/eval/nees.hpp"
+#include "uavkf/eval/rmse.hpp"
+#include "uavkf/eval/run_consistency.hpp"
 #include "uavkf/nav/ins_replay.hpp"
 
 namespace uavkf::app {
@@ -26,38 +28,6 @@ FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfi
   if (log.imu.size() < 2 || log.truth.empty())
     throw std::invalid_argument(spec.flight_source + ": the flight is too short to estimate anything");
   return log;
-}
-
-// Mean NEES and the fraction inside the per-step 95% interval of chi2(dof). A step whose
-// covariance is not positive definite (NEES not finite) counts as outside and as a failure.
-class NeesScore {
- public:
-  explicit NeesScore(int dof) : lower_(chi_square_quantile(0.025, dof)), upper_(chi_square_quantile(0.975, dof)) {}
-  void add(double nees) {
-    ++n_;
-    if (!std::isfinite(nees)) {
-      ++failures_;
-      return;
-    }
-    sum_ += nees;
-    inside_ += nees >= lower_ && nees <= upper_;
-  }
-  void write(RunMetrics& m) const {
-    if (n_ == 0) return;
-    m.nees = n_ > failures_ ? sum_ / (n_ - failures_) : NAN;
-    m.nees_inside = inside_ / n_;
-    m.covariance_failures = failures_;
-  }
-
- private:
-  double lower_, upper_, sum_ = 0.0, inside_ = 0.0;
-  int n_ = 0, failures_ = 0;
-};
-
-template <int N> double nees_of(const Vec<N>& e, const Mat<N, N>& P) {
-  Eigen::LLT<Mat<N, N>> llt;
-  if (!all_finite(P) || !factor_llt(P, llt)) return NAN;
-  return e.dot(llt.solve(e));
 }
 
 // Walks time-stamped samples (IMU samples, INS track points) along the truth: the index of the
@@ -106,9 +76,8 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
   RunOutput out;
   std::optional<Trace> trace;
   if (with_trace) trace = empty_trace({"roll (deg)", "pitch (deg)", "yaw (deg)"});
-  NeesScore nees(3);
-  double sq = 0.0, sq_heading = 0.0;
-  int n = 0;
+  eval::RunConsistency consistency(3);
+  eval::Rmse attitude, heading;
   TimeCursor cursor(log.imu);  // the track has one attitude per IMU sample
   for (std::size_t i = 0; i < log.truth.size(); ++i) {
     const auto k = cursor.at(log.truth[i].t_s);
@@ -116,11 +85,10 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
     const Eigen::Quaterniond q_true = to_magnetic * log.truth[i].q_nb;
     const Eigen::Quaterniond& q_est = track.q_nb[*k];
     const Vec<3> e = boxminus(q_true, q_est);  // q_true = q_est ⊞ e, the filters' error convention
-    sq += e.squaredNorm();
-    sq_heading += std::pow(eval::attitude_error(q_est, q_true).heading_rad, 2);
-    ++n;
-    const double nees_k = track.cov.empty() ? NAN : nees_of<3>(e, track.cov[*k]);
-    if (!track.cov.empty()) nees.add(nees_k);  // a complementary filter has no covariance
+    attitude.add(e);
+    heading.add(eval::attitude_error(q_est, q_true).heading_rad);
+    const double nees_k = track.cov.empty() ? NAN : eval::nees(e, track.cov[*k]);
+    if (!track.cov.empty()) consistency.add_nees(nees_k);  // a complementary filter has no covariance
     if (trace && i % kTraceEvery == 0) {
       const Vec<3> truth = euler_deg(q_true), est = euler_deg(q_est);
       trace->t_s.push_back(log.truth[i].t_s);
@@ -133,11 +101,11 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
       trace->nis.push_back(NAN);
     }
   }
-  if (n > 0) {
-    out.metrics.rmse = kDeg * std::sqrt(sq / n);
-    out.metrics.extra["heading_rmse_deg"] = kDeg * std::sqrt(sq_heading / n);
+  if (attitude.count() > 0) {
+    out.metrics.rmse = kDeg * attitude.value();
+    out.metrics.extra["heading_rmse_deg"] = kDeg * heading.value();
   }
-  nees.write(out.metrics);
+  record_consistency(consistency, out.metrics);
   out.metrics.steps = static_cast<int>(log.imu.size());
   out.metrics.ns_per_step =
       static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) / log.imu.size();
@@ -146,7 +114,8 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
 }
 
 struct InsVariant {
-  std::string name, family;
+  std::string name;
+  eval::EstimatorFamily family;
   void (*configure)(nav::InsReplayOptions&);
 };
 
@@ -154,7 +123,7 @@ struct InsVariant {
 // accuracy adaptation (unknown noise), the optional states.
 const std::vector<InsVariant>& ins_variants() {
   static const std::vector<InsVariant> v = {
-      {"EKF", "EKF",
+      {"EKF", eval::EstimatorFamily::Ekf,
        [](nav::InsReplayOptions& o) {
          nav::InsParams& p = o.ins;
          for (double* g : {&p.gnss_position_gate_sigma, &p.gnss_velocity_gate_sigma, &p.baro_gate_sigma,
@@ -162,9 +131,9 @@ const std::vector<InsVariant>& ins_variants() {
            *g = 30.0;  // σ: in effect never gated out (the widest gate the threshold takes is ~38σ)
          p.gnss_accuracy_adaptive = false;
        }},
-      {"Gated-EKF", "robust", [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
-      {"Gated-Adaptive-EKF", "robust adaptive", [](nav::InsReplayOptions&) {}},
-      {"EKF-24", "robust adaptive", [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
+      {"Gated-EKF", eval::EstimatorFamily::Robust, [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
+      {"Gated-Adaptive-EKF", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions&) {}},
+      {"EKF-24", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
   };
   return v;
 }
@@ -184,9 +153,8 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
   RunOutput out;
   std::optional<Trace> trace;
   if (with_trace) trace = empty_trace({"north (m)", "east (m)", "down (m)"});
-  NeesScore nees(9);
-  double sq_p = 0.0, sq_v = 0.0, sq_att = 0.0;
-  int n = 0;
+  eval::RunConsistency consistency(9);
+  eval::Rmse position, velocity, attitude;
   TimeCursor cursor(r.track);
   // Scored from 1 s after the first GNSS fix: before it the INS has no position. Its heights
   // are above where the replay began (the barometer's first reading is taken as its bias), so
@@ -201,12 +169,11 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
     Vec<9> e;
     const Vec<3> p_true = truth.p_n - datum;
     e << p_true - p.p_n, truth.v_n - p.v_n, boxminus(truth.q_nb, p.q_nb);
-    sq_p += e.head<3>().squaredNorm();
-    sq_v += e.segment<3>(3).squaredNorm();
-    sq_att += e.tail<3>().squaredNorm();
-    ++n;
-    const double nees_k = nees_of<9>(e, p.cov_pva);
-    nees.add(nees_k);
+    position.add(e.head<3>());
+    velocity.add(e.segment<3>(3));
+    attitude.add(e.tail<3>());
+    const double nees_k = eval::nees(e, p.cov_pva);
+    consistency.add_nees(nees_k);
     if (trace && i % kTraceEvery == 0) {
       trace->t_s.push_back(truth.t_s);
       for (int c = 0; c < 3; ++c) {
@@ -218,17 +185,14 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
       trace->nis.push_back(NAN);
     }
   }
-  if (n > 0) {
-    out.metrics.rmse = std::sqrt(sq_p / n);
-    out.metrics.extra["velocity_rmse_mps"] = std::sqrt(sq_v / n);
-    out.metrics.extra["attitude_rmse_deg"] = kDeg * std::sqrt(sq_att / n);
+  if (position.count() > 0) {
+    out.metrics.rmse = position.value();
+    out.metrics.extra["velocity_rmse_mps"] = velocity.value();
+    out.metrics.extra["attitude_rmse_deg"] = kDeg * attitude.value();
   }
-  nees.write(out.metrics);
-  if (const nav::InnovationStats* g = r.find("gnss position"); g && !g->normalised_sq.empty()) {
-    double s = 0.0;
-    for (double x : g->normalised_sq) s += x;
-    out.metrics.nis = s / static_cast<double>(g->normalised_sq.size());
-  }
+  if (const nav::InnovationStats* g = r.find("gnss position"))
+    for (double nis : g->normalised_sq) consistency.add_nis(nis);
+  record_consistency(consistency, out.metrics);
   for (const nav::InnovationStats& s : r.sensors) out.metrics.rejected += s.rejected;
   out.metrics.steps = static_cast<int>(log.imu.size());
   out.metrics.ns_per_step =

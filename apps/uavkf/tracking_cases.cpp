@@ -3,16 +3,24 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
-#include <limits>
-#include <map>
 #include <numbers>
 #include <stdexcept>
 
-#include "simulation.hpp"
-#include "uavkf/core/chi_square.hpp"
+#include "uavkf/eval/nees.hpp"
+#include "uavkf/eval/rmse.hpp"
+#include "uavkf/eval/run_consistency.hpp"
+#include "uavkf/eval/tracking_monte_carlo.hpp"
+#include "uavkf/uavkf.hpp"
 
 namespace uavkf::app {
 namespace {
+
+constexpr int kAxes = 2;  // planar motion
+using Model = eval::TrackingModel;
+using State = eval::TrackingState;
+using Scenario = eval::TrackingScenario;
+template <int M> using Dataset = eval::TrackingDataset<M>;
+using eval::EstimatorFamily;
 
 // A target ~100 m from a sensor at the origin, heading north at 5 m/s, for 200 steps of 0.1 s.
 // The filters are given the true process model and noise unless a case says otherwise.
@@ -24,25 +32,12 @@ Scenario tracking_scenario() {
 
 constexpr double kPositionSigma = 1.0;  // m, per axis
 
-SqrtGaussian<State> square_root(const Gaussian<State>& b) { return {b.mean, cholesky(b.cov)}; }
-
-/// eᵀ P⁻¹ e by Cholesky solve; infinite when P is not positive definite.
-double normalized_squared_error(const TangentOf<State>& e, const CovOf<State>& P) {
-  Eigen::LLT<CovOf<State>> llt;
-  if (!factor_llt(P, llt)) return std::numeric_limits<double>::infinity();
-  return e.dot(llt.solve(e));
-}
-
-// The per-step 95% interval of one run's NEES (4 dof).
-const ChiSquareInterval& nees_interval() {
-  static const ChiSquareInterval i{chi_square_quantile(0.025, kDof<State>), chi_square_quantile(0.975, kDof<State>)};
-  return i;
-}
+SqrtGaussian<State> square_root(const Gaussian<State>& b) { return {b.mean, eval::cholesky_factor(b.cov)}; }
 
 /// Scores one run step by step (and keeps the trace when asked).
 class RunScorer {
  public:
-  RunScorer(int steps, bool with_trace) {
+  RunScorer(int steps, bool with_trace) : consistency_(kDof<State>) {
     if (with_trace) {
       trace_.emplace();
       trace_->components = {"x (m)", "y (m)"};
@@ -56,19 +51,10 @@ class RunScorer {
   /// nis: NaN when the step had no measurement.
   void add(double t, const State& truth, const State& mean, const CovOf<State>& P, double nis, const Vec<2>& z) {
     const TangentOf<State> e = boxminus(truth, mean);
-    sq_position_error_ += e.segment<kAxes>(Model::kPos).squaredNorm();
-    const double nees = normalized_squared_error(e, P);
-    if (std::isfinite(nees)) {
-      nees_sum_ += nees;
-      inside_ += nees >= nees_interval().lower && nees <= nees_interval().upper;
-    } else {
-      ++failures_;  // the covariance is not positive definite: outside, and a failure
-    }
-    if (std::isfinite(nis)) {
-      nis_sum_ += nis;
-      ++updates_;
-    }
-    ++steps_;
+    position_.add(e.segment<kAxes>(Model::kPos));
+    const double nees = eval::nees(e, P);
+    consistency_.add_nees(nees);
+    consistency_.add_nis(nis);
     if (trace_) {
       trace_->t_s.push_back(t);
       for (int i = 0; i < 2; ++i) {
@@ -83,22 +69,18 @@ class RunScorer {
   }
   RunOutput result(std::chrono::nanoseconds filter_time, int rejected) && {
     RunOutput out;
-    const auto n = static_cast<double>(steps_);
-    out.metrics.rmse = std::sqrt(sq_position_error_ / n);
-    out.metrics.nees = steps_ > failures_ ? nees_sum_ / (steps_ - failures_) : NAN;
-    out.metrics.nees_inside = inside_ / n;
-    out.metrics.covariance_failures = failures_;
-    out.metrics.nis = updates_ > 0 ? nis_sum_ / updates_ : NAN;
-    out.metrics.ns_per_step = static_cast<double>(filter_time.count()) / n;
-    out.metrics.steps = steps_;
+    out.metrics.rmse = position_.value();
+    record_consistency(consistency_, out.metrics);
+    out.metrics.ns_per_step = static_cast<double>(filter_time.count()) / consistency_.steps();
+    out.metrics.steps = consistency_.steps();
     out.metrics.rejected = rejected;
     out.trace = std::move(trace_);
     return out;
   }
 
  private:
-  double sq_position_error_ = 0.0, nees_sum_ = 0.0, nis_sum_ = 0.0, inside_ = 0.0;
-  int steps_ = 0, updates_ = 0, failures_ = 0;
+  eval::Rmse position_;
+  eval::RunConsistency consistency_;
   std::optional<Trace> trace_;
 };
 
@@ -108,7 +90,7 @@ class RunScorer {
 template <class Filter, class Belief, class Hm, class Policy = Standard>
 RunOutput run_filter(const Filter& filter, const Belief& prior, const Hm& h, const Dataset<Hm::kDim>& data,
                      bool with_trace, Policy policy = {}) {
-  const Run<Hm::kDim>& run = data.runs.front();
+  const eval::TrackingRun<Hm::kDim>& run = data.runs.front();
   std::vector<Belief> posteriors(data.steps);
   std::vector<double> nis(data.steps, NAN);
   int rejected = 0;
@@ -136,14 +118,20 @@ RunOutput run_filter(const Filter& filter, const Belief& prior, const Hm& h, con
 
 using Runner = std::function<RunOutput(std::uint64_t seed, bool with_trace)>;
 
-struct TrackingCase {
+struct TrackingEstimator {
   std::string name;
-  std::vector<std::pair<std::string, Runner>> estimators;
+  EstimatorFamily family;
+  Runner run;
 };
 
-Dataset<2> position_data(const Scenario& s, std::uint64_t seed, Contamination outliers = {}) {
-  return simulate(s, PositionMeasurement<kAxes>{}, Mat<2, 2>(kPositionSigma * kPositionSigma * Mat<2, 2>::Identity()),
-                  1, seed, outliers);
+struct TrackingCase {
+  std::string name;
+  std::vector<TrackingEstimator> estimators;
+};
+
+Dataset<2> position_data(const Scenario& s, std::uint64_t seed, eval::Contamination outliers = {}) {
+  return eval::simulate_tracking(s, PositionMeasurement<kAxes>{},
+                                 Mat<2, 2>(kPositionSigma * kPositionSigma * Mat<2, 2>::Identity()), 1, seed, outliers);
 }
 
 // Nominal: the linear case where KF, EKF and UKF are one filter (the survey's baseline).
@@ -155,10 +143,10 @@ TrackingCase constant_velocity() {
     return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, position_data(s, seed), trace); };
   };
   return {"constant-velocity",
-          {{"KF", with(Kf{m}, s.prior)},
-           {"EKF", with(Ekf{m}, s.prior)},
-           {"UKF", with(Ukf{m}, s.prior)},
-           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+          {{"KF", EstimatorFamily::Kf, with(Kf{m}, s.prior)},
+           {"EKF", EstimatorFamily::Ekf, with(Ekf{m}, s.prior)},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{m}, s.prior)},
+           {"SR-UKF", EstimatorFamily::Ukf, with(SrUkf{m}, square_root(s.prior))}}};
 }
 
 // Nonlinear: range and bearing from a sensor at the origin (EKF linearisation vs sigma points).
@@ -169,13 +157,15 @@ TrackingCase range_bearing() {
   const Vec<2> sigma{1.0, 0.5 * std::numbers::pi / 180};  // m, rad
   const Mat<2, 2> R = sigma.cwiseAbs2().asDiagonal();
   auto with = [s, h, R](auto filter, auto prior) {
-    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, simulate(s, h, R, 1, seed), trace); };
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter(filter, prior, h, eval::simulate_tracking(s, h, R, 1, seed), trace);
+    };
   };
   return {"range-bearing",
-          {{"EKF", with(Ekf{m}, s.prior)},
-           {"IEKF", with(Ekf{m, EkfOptions{.iterations = 5}}, s.prior)},
-           {"UKF", with(Ukf{m}, s.prior)},
-           {"SR-UKF", with(SrUkf{m}, square_root(s.prior))}}};
+          {{"EKF", EstimatorFamily::Ekf, with(Ekf{m}, s.prior)},
+           {"IEKF", EstimatorFamily::Ekf, with(Ekf{m, EkfOptions{.iterations = 5}}, s.prior)},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{m}, s.prior)},
+           {"SR-UKF", EstimatorFamily::Ukf, with(SrUkf{m}, square_root(s.prior))}}};
 }
 
 // 10% of the fixes replaced by 20σ outliers; the filters start at the sensor's accuracy, so an
@@ -187,22 +177,22 @@ TrackingCase outliers() {
   const PositionMeasurement<kAxes> h;
   auto with = [s, h](auto filter, auto policy) {
     return [=](std::uint64_t seed, bool trace) {
-      return run_filter(filter, s.prior, h, position_data(s, seed, Contamination{.rate = 0.1, .sigmas = 20.0}), trace,
-                        policy);
+      const eval::Contamination outliers{.rate = 0.1, .sigmas = 20.0};
+      return run_filter(filter, s.prior, h, position_data(s, seed, outliers), trace, policy);
     };
   };
   return {"outliers",
-          {{"KF", with(Kf{m}, Standard{})},
-           {"EKF", with(Ekf{m}, Standard{})},
-           {"UKF", with(Ukf{m}, Standard{})},
-           {"Gated-KF", with(Kf{m}, ChiSquareGate{})},
-           {"Gated-UKF", with(Ukf{m}, ChiSquareGate{})},
-           {"Huber-KF", with(Kf{m}, HuberWeighting{})},
-           {"Huber-EKF", with(Ekf{m}, HuberWeighting{})},
-           {"Huber-UKF", with(Ukf{m}, HuberWeighting{})},
-           {"StudentT-KF", with(Kf{m}, StudentTWeighting{})},
-           {"StudentT-UKF", with(Ukf{m}, StudentTWeighting{})},
-           {"HajiyevSoken-KF", with(Kf{m}, FaultNoiseScaling{})}}};
+          {{"KF", EstimatorFamily::Kf, with(Kf{m}, Standard{})},
+           {"EKF", EstimatorFamily::Ekf, with(Ekf{m}, Standard{})},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{m}, Standard{})},
+           {"Gated-KF", EstimatorFamily::Robust, with(Kf{m}, ChiSquareGate{})},
+           {"Gated-UKF", EstimatorFamily::Robust, with(Ukf{m}, ChiSquareGate{})},
+           {"Huber-KF", EstimatorFamily::Robust, with(Kf{m}, HuberWeighting{})},
+           {"Huber-EKF", EstimatorFamily::Robust, with(Ekf{m}, HuberWeighting{})},
+           {"Huber-UKF", EstimatorFamily::Robust, with(Ukf{m}, HuberWeighting{})},
+           {"StudentT-KF", EstimatorFamily::Robust, with(Kf{m}, StudentTWeighting{})},
+           {"StudentT-UKF", EstimatorFamily::Robust, with(Ukf{m}, StudentTWeighting{})},
+           {"HajiyevSoken-KF", EstimatorFamily::Robust, with(Kf{m}, FaultNoiseScaling{})}}};
 }
 
 // Twice as long, every filter told R ten times too large: the fixed-noise filters
@@ -222,15 +212,15 @@ TrackingCase wrong_noise() {
     };
   };
   return {"wrong-noise",
-          {{"KF", with(Kf{m}, Standard{})},
-           {"EKF", with(Ekf{m}, Standard{})},
-           {"UKF", with(Ukf{m}, Standard{})},
-           {"SageHusa-KF", with(Kf{m}, SageHusaNoise<2>{})},
-           {"CovMatch-KF", with(Kf{m}, CovarianceMatchingNoise<2>{})},
-           {"VB-AKF", with(Kf{m}, VbAdaptiveNoise<2>{})},
-           {"AUKF", with(Ukf{m}, SageHusaNoise<2>{})},
-           {"Huber-SageHusa-KF", with(Kf{m}, HuberSageHusa{})},
-           {"KF (true R)", with(Kf{m}, Standard{}, 1.0)}}};
+          {{"KF", EstimatorFamily::Kf, with(Kf{m}, Standard{})},
+           {"EKF", EstimatorFamily::Ekf, with(Ekf{m}, Standard{})},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{m}, Standard{})},
+           {"SageHusa-KF", EstimatorFamily::Adaptive, with(Kf{m}, SageHusaNoise<2>{})},
+           {"CovMatch-KF", EstimatorFamily::Adaptive, with(Kf{m}, CovarianceMatchingNoise<2>{})},
+           {"VB-AKF", EstimatorFamily::Adaptive, with(Kf{m}, VbAdaptiveNoise<2>{})},
+           {"AUKF", EstimatorFamily::AdaptiveUkf, with(Ukf{m}, SageHusaNoise<2>{})},
+           {"Huber-SageHusa-KF", EstimatorFamily::RobustAdaptive, with(Kf{m}, HuberSageHusa{})},
+           {"KF (true R)", EstimatorFamily::Kf, with(Kf{m}, Standard{}, 1.0)}}};
 }
 
 // 30% of the fixes lost at random and all of them for 4 s (steps 100-139): the filters
@@ -250,12 +240,12 @@ TrackingCase data_loss() {
     };
   };
   return {"data-loss",
-          {{"KF", with(Kf{m}, s.prior, Standard{})},
-           {"EKF", with(Ekf{m}, s.prior, Standard{})},
-           {"UKF", with(Ukf{m}, s.prior, Standard{})},
-           {"SR-UKF", with(SrUkf{m}, square_root(s.prior), Standard{})},
-           {"Gated-KF", with(Kf{m}, s.prior, ChiSquareGate{})},
-           {"SageHusa-KF", with(Kf{m}, s.prior, SageHusaNoise<2>{})}}};
+          {{"KF", EstimatorFamily::Kf, with(Kf{m}, s.prior, Standard{})},
+           {"EKF", EstimatorFamily::Ekf, with(Ekf{m}, s.prior, Standard{})},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{m}, s.prior, Standard{})},
+           {"SR-UKF", EstimatorFamily::Ukf, with(SrUkf{m}, square_root(s.prior), Standard{})},
+           {"Gated-KF", EstimatorFamily::Robust, with(Kf{m}, s.prior, ChiSquareGate{})},
+           {"SageHusa-KF", EstimatorFamily::Adaptive, with(Kf{m}, s.prior, SageHusaNoise<2>{})}}};
 }
 
 // An unmodelled manoeuvre: the truth's process noise is 100x what the filters are told (the
@@ -271,13 +261,13 @@ TrackingCase model_mismatch() {
     };
   };
   return {"model-mismatch",
-          {{"KF", with(Kf{told}, Standard{})},
-           {"EKF", with(Ekf{told}, Standard{})},
-           {"UKF", with(Ukf{told}, Standard{})},
-           {"Fading-KF", with(Kf{told}, AdaptiveFading<2>{})},
-           {"Fading-UKF", with(Ukf{told}, AdaptiveFading<2>{})},
-           {"Huber-KF", with(Kf{told}, HuberWeighting{})},
-           {"KF (true q)", with(Kf{s.truth}, Standard{})}}};
+          {{"KF", EstimatorFamily::Kf, with(Kf{told}, Standard{})},
+           {"EKF", EstimatorFamily::Ekf, with(Ekf{told}, Standard{})},
+           {"UKF", EstimatorFamily::Ukf, with(Ukf{told}, Standard{})},
+           {"Fading-KF", EstimatorFamily::Adaptive, with(Kf{told}, AdaptiveFading<2>{})},
+           {"Fading-UKF", EstimatorFamily::Adaptive, with(Ukf{told}, AdaptiveFading<2>{})},
+           {"Huber-KF", EstimatorFamily::Robust, with(Kf{told}, HuberWeighting{})},
+           {"KF (true q)", EstimatorFamily::Kf, with(Kf{s.truth}, Standard{})}}};
 }
 
 // Uncertain parameters (Xie, Soh & de Souza 1994): the velocity decays or grows by up to 3% a
@@ -298,12 +288,12 @@ TrackingCase parameter_uncertainty() {
   sys.E.rightCols<2>().setIdentity();
   sys.H2.setZero();
   auto data_of = [s, sys](std::uint64_t seed) {
-    GaussianSampler draw(seed);
+    eval::GaussianSampler draw(seed);
     std::mt19937_64 rng(seed ^ 0x94d049bb133111ebULL);
     std::uniform_real_distribution<double> f(-1.0, 1.0);
-    const CovOf<State> L_P0 = cholesky(s.prior.cov), L_Q = cholesky(sys.Q);
-    const Mat<2, 2> L_R = cholesky(sys.R);
-    Dataset<2> data{s.dt, s.steps, sys.R, std::vector<Run<2>>(1)};
+    const CovOf<State> L_P0 = eval::cholesky_factor(s.prior.cov), L_Q = eval::cholesky_factor(sys.Q);
+    const Mat<2, 2> L_R = eval::cholesky_factor(sys.R);
+    Dataset<2> data{s.dt, s.steps, sys.R, std::vector<eval::TrackingRun<2>>(1)};
     State x = s.prior.mean + draw(L_P0);
     for (int k = 0; k < s.steps; ++k) {
       const Vec<2> F{f(rng), f(rng)};
@@ -315,8 +305,9 @@ TrackingCase parameter_uncertainty() {
   };
   const PositionMeasurement<kAxes> h;
   return {"parameter-uncertainty",
-          {{"KF", [=](std::uint64_t seed, bool trace) { return run_filter(Kf{m}, s.prior, h, data_of(seed), trace); }},
-           {"GuaranteedCost-KF", [=](std::uint64_t seed, bool trace) {
+          {{"KF", EstimatorFamily::Kf,
+            [=](std::uint64_t seed, bool trace) { return run_filter(Kf{m}, s.prior, h, data_of(seed), trace); }},
+           {"GuaranteedCost-KF", EstimatorFamily::RobustParameters, [=](std::uint64_t seed, bool trace) {
               const Dataset<2> data = data_of(seed);
               const GuaranteedCostKf<4, 2, 2> gc(sys);
               auto b = GuaranteedCostBelief<4>::from_prior(s.prior.mean, s.prior.cov);
@@ -352,17 +343,6 @@ const TrackingCase& find_case(const std::string& name) {
   throw std::invalid_argument("tracking: no case '" + name + "'");
 }
 
-std::string family_of(const std::string& estimator) {
-  static const std::map<std::string, std::string> families = {
-      {"KF", "KF"}, {"KF (true R)", "KF"}, {"KF (true q)", "KF"}, {"EKF", "EKF"}, {"IEKF", "EKF"},
-      {"UKF", "UKF"}, {"SR-UKF", "UKF"}, {"AUKF", "adaptive UKF"}, {"Huber-SageHusa-KF", "robust adaptive"},
-      {"GuaranteedCost-KF", "robust (parameters)"}};
-  if (const auto it = families.find(estimator); it != families.end()) return it->second;
-  for (const char* p : {"Gated", "Huber", "StudentT", "HajiyevSoken"})
-    if (estimator.rfind(p, 0) == 0) return "robust";
-  return "adaptive";  // SageHusa, CovMatch, VB-AKF, Fading
-}
-
 }  // namespace
 
 const std::vector<std::string>& tracking_case_names() {
@@ -376,17 +356,17 @@ const std::vector<std::string>& tracking_case_names() {
 
 bool tracking_case_has(const std::string& case_name, const std::string& estimator) {
   const TrackingCase& c = find_case(case_name);
-  return std::any_of(c.estimators.begin(), c.estimators.end(), [&](const auto& e) { return e.first == estimator; });
+  return std::any_of(c.estimators.begin(), c.estimators.end(), [&](const auto& e) { return e.name == estimator; });
 }
 
 std::vector<EstimatorInfo> tracking_estimators() {
   std::vector<EstimatorInfo> out;
   for (const TrackingCase& c : cases())
-    for (const auto& [name, runner] : c.estimators) {
-      if (std::any_of(out.begin(), out.end(), [&](const EstimatorInfo& e) { return e.name == name; })) continue;
-      out.push_back({name, family_of(name), [name](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
-                       for (const auto& [n, run] : find_case(spec.tracking_case).estimators)
-                         if (n == name) return run(seed, trace);
+    for (const TrackingEstimator& e : c.estimators) {
+      if (std::any_of(out.begin(), out.end(), [&](const EstimatorInfo& x) { return x.name == e.name; })) continue;
+      out.push_back({e.name, e.family, [name = e.name](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
+                       for (const TrackingEstimator& x : find_case(spec.tracking_case).estimators)
+                         if (x.name == name) return x.run(seed, trace);
                        throw std::invalid_argument("tracking: " + name + " does not run in case " + spec.tracking_case);
                      }});
     }
