@@ -34,8 +34,9 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
              fmt::format("NEES/{}", app.nees_dof), "in 95%", fmt::format("NIS/{}", app.nis_dof), "ns/step", "rejected",
              "consistency");
   for (const EstimatorSummary& e : s.estimators)
-    fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w, eval::to_string(e.family), cell(e.rmse),
-               cell(e.nees / app.nees_dof), std::isfinite(e.nees_inside) ? fmt::format("{:.0f}%", 100 * e.nees_inside) : "n/a",
+    fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w,
+               eval::to_string(e.family), cell(e.rmse), cell(e.nees / app.nees_dof),
+               std::isfinite(e.nees_inside) ? fmt::format("{:.0f}%", 100 * e.nees_inside) : "n/a",
                cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, eval::to_string(verdict(e, app.nees_dof)));
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label, s.estimators.empty() ? 0 : s.estimators.front().seeds);
 

@@ -131,7 +131,8 @@ const std::vector<InsVariant>& ins_variants() {
            *g = 30.0;  // σ: in effect never gated out (the widest gate the threshold takes is ~38σ)
          p.gnss_accuracy_adaptive = false;
        }},
-      {"Gated-EKF", eval::EstimatorFamily::Robust, [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
+      {"Gated-EKF", eval::EstimatorFamily::Robust,
+       [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
       {"Gated-Adaptive-EKF", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions&) {}},
       {"EKF-24", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
   };
