@@ -8,6 +8,8 @@
 #include <string>
 
 #include "test_support.hpp"
+#include "uavkf/eval/monte_carlo_average.hpp"
+#include "uavkf/eval/nees.hpp"
 #include "uavkf/uavkf.hpp"
 
 namespace uavkf {
@@ -17,8 +19,7 @@ constexpr int kRuns = 200;
 constexpr int kSteps = 100;
 
 struct Consistency {
-  std::vector<double> anees = std::vector<double>(kSteps, 0.0);
-  std::vector<double> anis = std::vector<double>(kSteps, 0.0);
+  eval::MonteCarloAverage nees, nis;
 };
 
 // Runs `filter` over kRuns simulated trajectories of (process f, measurement h, noise R).
@@ -30,35 +31,31 @@ Consistency monte_carlo(const Filter& filter, const Truth& f, const Hm& h, const
   for (int run = 0; run < kRuns; ++run) {
     Vec<4> x = test::sample<4>(prior.mean, prior.cov, g);
     Gaussian<Vec<4>> b = prior;
+    std::vector<double> nees(kSteps), nis(kSteps);
     for (int k = 0; k < kSteps; ++k) {
       x = test::sample<4>(f(x, dt), f.Q(dt), g);
       const Vec<2> z = test::sample<2>(h(x), R, g);
       EXPECT_EQ(filter.predict(b, dt), Status::Accepted);
       const auto report = filter.update(b, h, z, R);
       EXPECT_EQ(report.status, Status::Accepted);
-      const Vec<4> e = x - b.mean;
-      c.anees[k] += e.dot(b.cov.llt().solve(e)) / kRuns;
-      c.anis[k] += report.nis / kRuns;
+      nees[k] = eval::nees(x - b.mean, b.cov);
+      nis[k] = report.nis;
     }
+    c.nees.add_run(nees);
+    c.nis.add_run(nis);
   }
   return c;
 }
 
-void expect_consistent(const std::vector<double>& average, int dof, const std::string& what) {
-  const auto bounds = average_chi_square_interval(0.95, dof, kRuns);
-  int inside = 0;
-  double grand = 0.0;
-  for (double a : average) {
-    inside += (a >= bounds.lower && a <= bounds.upper);
-    grand += a / average.size();
-  }
-  EXPECT_GE(inside, 90) << what << ": steps inside [" << bounds.lower << ", " << bounds.upper << "]";
-  EXPECT_NEAR(grand, dof, 0.1 * dof) << what;
+void expect_consistent(const eval::MonteCarloAverage& average, int dof, const std::string& what) {
+  const eval::AverageConsistency c = average.check(0.95, dof);
+  EXPECT_GE(c.inside, 90) << what << ": steps inside [" << c.interval.lower << ", " << c.interval.upper << "]";
+  EXPECT_NEAR(c.mean, dof, 0.1 * dof) << what;
 }
 
 void expect_consistent(const Consistency& c, const std::string& filter) {
-  expect_consistent(c.anees, 4, filter + " NEES");
-  expect_consistent(c.anis, 2, filter + " NIS");
+  expect_consistent(c.nees, 4, filter + " NEES");
+  expect_consistent(c.nis, 2, filter + " NIS");
 }
 
 TEST(Consistency, ConstantVelocityKfAndUkfNeesAndNisInsideBounds) {

@@ -10,7 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "uavkf/core/chi_square.hpp"
+#include "uavkf/eval/monte_carlo_average.hpp"
+#include "uavkf/eval/nees.hpp"
 #include "uavkf/nav/kalman_ahrs.hpp"
 #include "uavkf/nav/madgwick.hpp"
 #include "uavkf/sim/simulator.hpp"
@@ -83,30 +84,21 @@ Vec<6> error_of(const auto& ahrs, const Sample& s) {
 template <class Ahrs> void expect_consistent(const char* name) {
   const Synthetic sim;
   const int runs = 40;
-  std::vector<double> nees_sum;
+  eval::MonteCarloAverage nees;
   for (int r = 0; r < runs; ++r) {
     const std::vector<Sample> data = sim.run(30.0, 100 + r);
     Ahrs ahrs(matched(sim));
-    nees_sum.resize(data.size(), 0.0);
+    std::vector<double> run(data.size());
     for (std::size_t k = 0; k < data.size(); ++k) {
       ASSERT_EQ(ahrs.update(data[k].gyro, data[k].accel, &data[k].mag, sim.dt).status, Status::Accepted);
-      if (k == 0) continue;
-      const Vec<6> e = error_of(ahrs, data[k]);
-      nees_sum[k] += e.dot(ahrs.belief().cov.ldlt().solve(e));
+      run[k] = eval::nees(error_of(ahrs, data[k]), ahrs.belief().cov);
     }
+    nees.add_run(run);
   }
-  const double lo = chi_square_quantile(0.005, 6 * runs) / runs;
-  const double hi = chi_square_quantile(0.995, 6 * runs) / runs;
-  int inside = 0, counted = 0;
-  double mean = 0.0;
-  for (std::size_t k = 100; k < nees_sum.size(); ++k, ++counted) {
-    const double anees = nees_sum[k] / runs;
-    mean += anees;
-    inside += anees >= lo && anees <= hi;
-  }
-  std::printf("%s: mean NEES %.2f (dof 6), %d of %d steps inside [%.2f, %.2f]\n", name,
-              mean / counted, inside, counted, lo, hi);
-  EXPECT_GE(inside, 0.9 * counted);
+  const eval::AverageConsistency c = nees.check(0.99, 6, 100);
+  std::printf("%s: mean NEES %.2f (dof 6), %d of %d steps inside [%.2f, %.2f]\n", name, c.mean, c.inside, c.steps,
+              c.interval.lower, c.interval.upper);
+  EXPECT_GE(c.inside, 0.9 * c.steps);
 }
 
 TEST(KalmanAhrs, MekfNeesInsideChiSquareBounds) { expect_consistent<AttitudeMekf>("MEKF"); }
