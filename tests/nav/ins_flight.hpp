@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "uavkf/eval/nees.hpp"
+#include "uavkf/eval/rmse.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
 #include "uavkf/sim/simulator.hpp"
 
@@ -67,7 +69,7 @@ Flight fly(const sim::SimulationConfig& c, InsParams p = {}, OnImu on_imu = {}, 
         so3::log<double>(Quat(truth.q_nb.conjugate() * x.template get<kAtt>()));
     out.t.push_back(s.t_s);
     out.error.push_back(e);
-    out.nees.push_back(e.dot(ins.belief().cov.template topLeftCorner<9, 9>().ldlt().solve(e)));
+    out.nees.push_back(eval::nees(e, ins.belief().cov.template topLeftCorner<9, 9>()));
   }
   return out;
 }
@@ -77,16 +79,14 @@ struct Rmse {
 };
 
 inline Rmse rmse(const Flight& f, double from_s, double to_s = 1e9) {
-  double sp = 0.0, sv = 0.0, sa = 0.0;
-  int n = 0;
+  eval::Rmse p, v, a;
   for (std::size_t k = 0; k < f.t.size(); ++k) {
     if (f.t[k] < from_s || f.t[k] >= to_s) continue;
-    sp += f.error[k].head<3>().squaredNorm();
-    sv += f.error[k].segment<3>(3).squaredNorm();
-    sa += f.error[k].tail<3>().squaredNorm();
-    ++n;
+    p.add(f.error[k].head<3>());
+    v.add(f.error[k].segment<3>(3));
+    a.add(f.error[k].tail<3>());
   }
-  return {std::sqrt(sp / n), std::sqrt(sv / n), std::sqrt(sa / n) * 180.0 / M_PI};
+  return {p.value(), v.value(), a.value() * 180.0 / M_PI};
 }
 
 inline sim::SimulationConfig figure_eight(std::uint64_t seed, double duration_s) {

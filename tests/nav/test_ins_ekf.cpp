@@ -2,13 +2,15 @@
 // Monte Carlo flights of the quadrotor simulator inside chi-square bounds, accuracy of the
 // EKF and the UKF, a 10 s GNSS outage bridged on the IMU, baro and magnetometer, optical
 // flow and range finder bridging a long outage, UWB indoors, zero-velocity updates, bad input.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "uavkf/core/chi_square.hpp"
+#include "uavkf/eval/monte_carlo_average.hpp"
+#include "uavkf/eval/run_consistency.hpp"
 #include "uavkf/nav/ins_ekf.hpp"
 #include "uavkf/sim/simulator.hpp"
 #include "ins_flight.hpp"
@@ -117,29 +119,19 @@ TEST(InsModels, StructuredCovarianceStepEqualsTheDenseOne) {
 // not model.
 TEST(InsEkf, NeesInsideChiSquareBoundsOverFiftyFlights) {
   constexpr int kRuns = 50;
-  std::vector<double> sum;
+  eval::MonteCarloAverage nees;
   std::vector<double> t;
   for (int r = 0; r < kRuns; ++r) {
     const Flight f = fly(figure_eight(100 + r, 20.0));
-    if (sum.empty()) sum.assign(f.nees.size(), 0.0), t = f.t;
-    ASSERT_EQ(f.nees.size(), sum.size());
-    for (std::size_t k = 0; k < sum.size(); ++k) sum[k] += f.nees[k];
+    nees.add_run(f.nees);  // every flight has the same truth times
+    t = f.t;
   }
-  const double lo = chi_square_quantile(0.005, 9 * kRuns) / kRuns, hi = chi_square_quantile(0.995, 9 * kRuns) / kRuns;
-  int inside = 0, counted = 0;
-  double mean = 0.0;
-  for (std::size_t k = 0; k < sum.size(); ++k) {
-    if (t[k] < 5.0) continue;
-    const double anees = sum[k] / kRuns;
-    inside += anees >= lo && anees <= hi;
-    mean += anees;
-    ++counted;
-  }
-  mean /= counted;
-  std::printf("INS NEES (9 dof) over %d flights: mean %.2f, %d of %d steps inside [%.2f, %.2f]\n", kRuns,
-              mean, inside, counted, lo, hi);
-  EXPECT_GE(inside, 0.65 * counted);
-  EXPECT_NEAR(mean / 9.0, 1.0, 0.1);
+  const auto from = std::find_if(t.begin(), t.end(), [](double t_s) { return t_s >= 5.0; });
+  const eval::AverageConsistency c = nees.check(0.99, 9, static_cast<std::size_t>(from - t.begin()));
+  std::printf("INS NEES (9 dof) over %d flights: mean %.2f, %d of %d steps inside [%.2f, %.2f]\n", kRuns, c.mean,
+              c.inside, c.steps, c.interval.lower, c.interval.upper);
+  EXPECT_GE(c.inside, 0.65 * c.steps);
+  EXPECT_NEAR(c.mean / 9.0, 1.0, 0.1);
 }
 
 // One 60 s flight: position RMSE below the GNSS's 0.5 m horizontal σ (measured 0.16 m),
@@ -225,14 +217,14 @@ TEST(InsEkf, UwbRangesPositionIndoors) {
   c.uwb.anchors = {{0, {4, 4, -0.2}}, {1, {-4, 4, -2.8}}, {2, {-4, -4, -0.2}}, {3, {4, -4, -2.8}}};
   const Flight f = fly(c);
   const Rmse e = rmse(f, 10.0);
-  double nees = 0.0;
-  int n = 0;
+  eval::RunConsistency consistency(9);
   for (std::size_t k = 0; k < f.t.size(); ++k)
-    if (f.t[k] >= 10.0) nees += f.nees[k], ++n;
+    if (f.t[k] >= 10.0) consistency.add_nees(f.nees[k]);
   std::printf("UWB indoors: position RMSE %.3f m, velocity %.3f m/s, mean NEES %.2f\n", e.position_m,
-              e.velocity_mps, nees / n);
+              e.velocity_mps, consistency.mean_nees());
   EXPECT_LT(e.position_m, 0.15);
-  EXPECT_LT(nees / n, 18.0);
+  EXPECT_EQ(consistency.covariance_failures(), 0);
+  EXPECT_LT(consistency.mean_nees(), 18.0);
 }
 
 // An IMU at rest, level, for `seconds` at 200 Hz; from the second sample on its
