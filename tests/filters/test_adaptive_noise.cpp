@@ -59,9 +59,7 @@ AdaptiveResult run_adaptive(const Filter& filter, double told_scale, MakePolicy 
   }
   out.final_mean = mean00.back();
   out.final_spread = std::sqrt(std::max(0.0, last_sq - out.final_mean * out.final_mean));
-  const auto bounds = average_chi_square_interval(0.95, 4, static_cast<int>(runs.size()));
-  for (int k = kSteps - 100; k < kSteps; ++k)
-    out.anees_inside += scores.anees[k] >= bounds.lower && scores.anees[k] <= bounds.upper;
+  out.anees_inside = scores.nees.check(0.95, 4, kSteps - 100).inside;
   return out;
 }
 

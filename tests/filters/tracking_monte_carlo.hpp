@@ -1,12 +1,17 @@
 #pragma once
 // Monte Carlo tracking runs for the robust and adaptive policy tests: 2-D constant-velocity
 // truth drawn exactly from Q(dt), position measurements with Gaussian noise R_true, a chosen
-// fraction of them replaced by outliers of a given size, and a filter given R_told. Every
-// filter sees the same seeded trajectories, so RMSE differences are the filters' alone.
+// fraction of them replaced by outliers of a given size, and a filter given R_told, scored by
+// the evaluation layer. Every filter sees the same seeded trajectories, so RMSE differences
+// are the filters' alone.
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "test_support.hpp"
+#include "uavkf/eval/monte_carlo_average.hpp"
+#include "uavkf/eval/nees.hpp"
+#include "uavkf/eval/rmse.hpp"
 #include "uavkf/uavkf.hpp"
 
 namespace uavkf::test {
@@ -28,6 +33,9 @@ struct TrackingRun {
   std::vector<Vec<2>> z;
 };
 
+// The draws these tests' thresholds were measured on (one stream for the truth, the noise and
+// the outliers); eval::simulate_tracking, which `uavkf compare` uses, draws the outliers from
+// streams of their own, and moves two of the adaptive thresholds past their bounds.
 inline std::vector<TrackingRun> simulate_tracking(const TrackingSetup& s) {
   std::mt19937_64 g(s.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -50,10 +58,10 @@ inline std::vector<TrackingRun> simulate_tracking(const TrackingSetup& s) {
 }
 
 struct TrackingScores {
-  double rmse = 0.0;           ///< position RMSE over all runs and steps, m
-  std::vector<double> anees;   ///< per-step NEES averaged over runs
-  int not_accepted = 0;        ///< updates gated out or failed
-  bool always_psd = true;      ///< every posterior P symmetric PSD
+  double rmse = 0.0;             ///< position RMSE over all runs and steps, m
+  eval::MonteCarloAverage nees;  ///< per step, over the runs
+  int not_accepted = 0;          ///< updates gated out or failed
+  bool always_psd = true;        ///< every posterior P symmetric PSD
 };
 
 // Runs filter + a fresh policy per run (make_policy()) told R_told; `observe(k, policy)` is
@@ -63,24 +71,25 @@ TrackingScores run_tracking(const Filter& filter, const TrackingSetup& s,
                             const std::vector<TrackingRun>& runs, const Mat<2, 2>& R_told,
                             MakePolicy make_policy, Observe observe) {
   TrackingScores out;
-  out.anees.assign(s.steps, 0.0);
   const PositionMeasurement<2> h;
-  double sq = 0.0;
+  eval::Rmse position;
   for (const TrackingRun& run : runs) {
     Gaussian<Vec<4>> b = s.prior;
     auto policy = make_policy();
+    std::vector<double> nees(s.steps);
     for (int k = 0; k < s.steps; ++k) {
       filter.predict(b, s.dt);
       const auto report = filter.update(b, h, run.z[k], R_told, policy);
       out.not_accepted += report.status != Status::Accepted;
       out.always_psd = out.always_psd && is_symmetric_psd(b.cov);
       const Vec<4> e = run.truth[k] - b.mean;
-      sq += e.head<2>().squaredNorm();
-      out.anees[k] += e.dot(b.cov.llt().solve(e)) / static_cast<double>(runs.size());
+      position.add(e.head<2>());
+      nees[k] = eval::nees(e, b.cov);
       observe(k, policy);
     }
+    out.nees.add_run(nees);
   }
-  out.rmse = std::sqrt(sq / (static_cast<double>(runs.size()) * s.steps));
+  out.rmse = position.value();
   return out;
 }
 
