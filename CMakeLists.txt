@@ -65,7 +65,12 @@ function(uavkf_layer name)
 endfunction()
 uavkf_layer(eval DEPENDS uavkf_data SOURCES
   src/eval/allan_deviation.cpp
-  src/eval/attitude_error.cpp)
+  src/eval/attitude_error.cpp
+  src/eval/estimator_family.cpp
+  src/eval/monte_carlo_average.cpp
+  src/eval/run_aggregates.cpp
+  src/eval/run_consistency.cpp
+  src/eval/verdict.cpp)
 uavkf_layer(nav DEPENDS uavkf_data SOURCES
   src/nav/ins_filter_ekf.cpp
   src/nav/ins_filter_mag_wind_ekf.cpp

@@ -86,7 +86,9 @@ uavkf_test_group(io SOURCES
   io/test_broad_reader.cpp)
 target_link_libraries(test_io PRIVATE HDF5::HDF5)  # the BROAD reader's test writes its own small files
 uavkf_test_group(eval SOURCES
-  eval/test_attitude_error.cpp)
+  eval/test_attitude_error.cpp
+  eval/test_consistency_metrics.cpp
+  eval/test_tracking_monte_carlo.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
