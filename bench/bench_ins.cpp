@@ -6,7 +6,7 @@
 // The covariance step of the prediction alone, F P Fᵀ + Q with the mechanisation's F, is timed
 // dense and with F's identity rows skipped (InsMechanisation::kDynamicDof), the EKF's path.
 #include "common.hpp"
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf_bench {
@@ -25,9 +25,9 @@ struct InsSetup {
     std::size_t g = 0, b = 0, m = 0;
     for (std::size_t k = 1; k < log.imu.size(); ++k) {
       ins.predict(log.imu[k]);
-      for (; g < log.gnss.size() && log.gnss[g].t_s <= log.imu[k].t_s; ++g) ins.fuse_gnss(log.gnss[g]);
-      for (; b < log.baro.size() && log.baro[b].t_s <= log.imu[k].t_s; ++b) ins.fuse_baro(log.baro[b]);
-      for (; m < log.mag.size() && log.mag[m].t_s <= log.imu[k].t_s; ++m) ins.fuse_mag(log.mag[m]);
+      for (; g < log.gnss.size() && log.gnss[g].t_s <= log.imu[k].t_s; ++g) ins.fuse(log.gnss[g]);
+      for (; b < log.baro.size() && log.baro[b].t_s <= log.imu[k].t_s; ++b) ins.fuse(log.baro[b]);
+      for (; m < log.mag.size() && log.mag[m].t_s <= log.imu[k].t_s; ++m) ins.fuse(log.mag[m]);
     }
   }
 };
@@ -74,15 +74,15 @@ const bool registered = [] {
   });
   benchmark::RegisterBenchmark("INS/gnss_update", [](benchmark::State& s) {
     const auto& gnss = setup().log.gnss;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse_gnss(gnss[gnss.size() - 1 - i % 8])); });
+    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(gnss[gnss.size() - 1 - i % 8])); });
   });
   benchmark::RegisterBenchmark("INS/baro_update", [](benchmark::State& s) {
     const auto& baro = setup().log.baro;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse_baro(baro[baro.size() - 1 - i % 8])); });
+    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(baro[baro.size() - 1 - i % 8])); });
   });
   benchmark::RegisterBenchmark("INS/mag_heading_update", [](benchmark::State& s) {
     const auto& mag = setup().log.mag;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse_mag(mag[mag.size() - 1 - i % 8])); });
+    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(mag[mag.size() - 1 - i % 8])); });
   });
   return true;
 }();

@@ -156,13 +156,10 @@ const std::vector<InsVariant>& ins_variants() {
   static const std::vector<InsVariant> v = {
       {"EKF", "EKF",
        [](nav::InsReplayOptions& o) {
-         nav::InsParams& p = o.ins;
-         for (double* g : {&p.gnss_position_gate_sigma, &p.gnss_velocity_gate_sigma, &p.baro_gate_sigma,
-                           &p.heading_gate_sigma, &p.range_gate_sigma, &p.flow_gate_sigma, &p.uwb_gate_sigma})
-           *g = 30.0;  // σ: in effect never gated out (the widest gate the threshold takes is ~38σ)
-         p.gnss_accuracy_adaptive = false;
+         o.aids.for_each([](auto& a) { nav::set_policy(a, Standard{}); });  // every row ungated
+         o.aids.get<nav::GnssAid>().params.accuracy_adaptive = false;
        }},
-      {"Gated-EKF", "robust", [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
+      {"Gated-EKF", "robust", [](nav::InsReplayOptions& o) { o.aids.get<nav::GnssAid>().params.accuracy_adaptive = false; }},
       {"Gated-Adaptive-EKF", "robust adaptive", [](nav::InsReplayOptions&) {}},
       {"EKF-24", "robust adaptive", [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
   };
@@ -174,7 +171,8 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
   const FlightLog log = fly(spec, seed, &config);
   nav::InsReplayOptions options;
   options.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
-  options.ins.drag_per_s = sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
+  options.aids.get<nav::DragAid>().params.drag_per_s =
+      sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
   options.track_covariance = true;
   variant.configure(options);
   const auto start = std::chrono::steady_clock::now();

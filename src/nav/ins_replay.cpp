@@ -5,6 +5,8 @@
 #include <numeric>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
+#include <type_traits>
 
 namespace uavkf::nav {
 namespace {
@@ -68,20 +70,42 @@ const InnovationStats* InsReplayResult::find(const std::string& sensor) const {
 
 namespace {
 
+// The options that leave a sensor's stream out.
+template <class A> bool stream_used(const InsReplayOptions& o) {
+  if constexpr (std::is_same_v<A, RangeAid>)
+    return o.use_range;
+  else if constexpr (std::is_same_v<A, FlowAid>)
+    return o.use_flow;
+  else if constexpr (std::is_same_v<A, MagHeadingAid> || std::is_same_v<A, MagFieldAid>)
+    return o.use_mag;
+  else
+    return true;
+}
+
+// A sample's reports into the statistics of its source's channels (consecutive from `first`);
+// a channel not used (OutsideValidity: beyond a sensor's limits) is not counted.
+template <class Report> void record_channels(InnovationStats* first, const Report& r) {
+  std::apply(
+      [&](const auto&... channel) {
+        InnovationStats* s = first;
+        ((channel.status != Status::OutsideValidity ? record(*s, channel) : void(), ++s), ...);
+      },
+      r.channels());
+}
+
 template <class Ins> InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
   constexpr bool kMagWind = kHasMagWind<typename Ins::State>;
   InsReplayResult result;
-  for (const char* name : {"gnss position", "gnss velocity", "baro", "mag", "mag field", "drag", "range", "flow",
-                           "uwb", "zero velocity"}) {
-    result.sensors.emplace_back();
-    result.sensors.back().sensor = name;
-  }
-  InnovationStats &gnss_pos = result.sensors[0], &gnss_vel = result.sensors[1], &baro = result.sensors[2],
-                  &mag = result.sensors[3], &mag_field = result.sensors[4], &drag = result.sensors[5],
-                  &range = result.sensors[6], &flow = result.sensors[7], &uwb = result.sensors[8],
-                  &zupt = result.sensors[9];
+  InsAids{}.for_each([&](const auto& a) {
+    for (const char* name : a.kChannels) result.sensors.push_back({.sensor = name});
+  });
+  // The statistics of a source's first channel.
+  auto stats_of = [&]<class A>() {
+    return &*std::find_if(result.sensors.begin(), result.sensors.end(),
+                          [](const InnovationStats& s) { return s.sensor == A::kChannels[0]; });
+  };
   for (const TimeWindow& w : o.gnss_outages) result.outage_returns.push_back({w});
-  Ins ins(o.ins);
+  Ins ins(o.ins, o.aids);
   const Vec<3>* mag0 = log.mag.empty() || !o.use_mag ? nullptr : &log.mag.front().field_b_gauss;
   // Unknown position until a fix: the origin with a wide σ; the barometer's first reading is
   // its bias (its height is relative to wherever it was zeroed).
@@ -90,60 +114,62 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
     throw std::invalid_argument("replay: the first IMU sample cannot level the filter");
   const Mat<2, 2> R_unaided = Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
   RestDetector rest(o.rest);
-  std::size_t g = 0, b = 0, m = 0, rg = 0, f = 0, u = 0;
+  std::array<std::size_t, std::tuple_size_v<decltype(ins.sources().sources)>> next{};  // per source: its stream's next sample
   double last_horizontal_aiding_s = -1e300, last_unaided_s = -1e300;
   std::optional<RangeSample> last_range;
   const double start_down_m = ins.belief().mean.template get<kPos>().z();
   ImuSample drag_sum{};  // the IMU summed over one drag interval
   drag_sum.delta_velocity_mps.setZero();
+  // The replay's own use of GNSS: placeholder and cut-out fixes left out, the first fix sets
+  // the position (and only that), the first after an outage measures the drift. True: fuse it.
+  auto gnss_fix_to_fuse = [&](const GnssSample& fix) {
+    if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return false;
+    if (in_outage(o.gnss_outages, fix.t_s)) return false;
+    if (result.first_gnss_fix_s < 0.0) {
+      result.first_gnss_fix_s = fix.t_s;
+      ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m, ins.template source<GnssAid>().params.height);
+      return false;
+    }
+    for (OutageReturn& r : result.outage_returns)
+      if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
+        r.fix_s = fix.t_s;
+        r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.template get<kPos>()).template head<2>().norm();
+      }
+    return true;
+  };
   result.track.reserve(log.imu.size());
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
     if (ins.predict(s) != Status::Accepted) continue;
-    fuse_until(log.gnss, g, s.t_s, [&](const GnssSample& fix) {
-      if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return;
-      if (in_outage(o.gnss_outages, fix.t_s)) return;
-      if (result.first_gnss_fix_s < 0.0) {  // the first fix sets the position, and only that
-        result.first_gnss_fix_s = fix.t_s;
-        ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m, o.ins.gnss_height);
-        return;
+    // Every source that reads a stream of the log, in the filter's order.
+    std::size_t source = 0;
+    ins.sources().for_each([&]<class A>(const A&) {
+      std::size_t& cursor = next[source++];
+      if constexpr (requires { A::kStream; }) {
+        if (!stream_used<A>(o)) return;
+        InnovationStats* stats = stats_of.template operator()<A>();
+        fuse_until(log.*A::kStream, cursor, s.t_s, [&](const auto& x) {
+          using Sample = std::remove_cvref_t<decltype(x)>;
+          if constexpr (std::is_same_v<Sample, GnssSample>)
+            if (!gnss_fix_to_fuse(x)) return;
+          if constexpr (std::is_same_v<Sample, RangeSample>) last_range = x;
+          const auto input = [&] {
+            if constexpr (requires { A::input(log, x); })
+              return A::input(log, x);
+            else
+              return std::optional<Sample>(x);
+          }();
+          if (!input) return;
+          const auto r = ins.fuse(*input);
+          record_channels(stats, r);
+          if constexpr (requires { A::aids_horizontal_velocity(r); })
+            if (A::aids_horizontal_velocity(r)) last_horizontal_aiding_s = x.t_s;
+        });
       }
-      for (OutageReturn& r : result.outage_returns)
-        if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
-          r.fix_s = fix.t_s;
-          r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.template get<kPos>()).template head<2>().norm();
-        }
-      const typename Ins::GnssReport r = ins.fuse_gnss(fix);
-      record(gnss_pos, r.position);
-      record(gnss_vel, r.velocity);
-      if (r.velocity.status == Status::Accepted) last_horizontal_aiding_s = fix.t_s;
-    });
-    fuse_until(log.baro, b, s.t_s, [&](const BaroSample& x) { record(baro, ins.fuse_baro(x)); });
-    if (o.use_mag) fuse_until(log.mag, m, s.t_s, [&](const MagSample& x) {
-      if constexpr (kMagWind)
-        record(mag_field, ins.fuse_mag_field(x));
-      else
-        record(mag, ins.fuse_mag(x));
-    });
-    if (o.use_range) fuse_until(log.range, rg, s.t_s, [&](const RangeSample& x) {
-      last_range = x;
-      const AidingReport<1> r = ins.fuse_range(x);
-      if (r.status != Status::OutsideValidity) record(range, r);
-    });
-    if (o.use_flow) fuse_until(log.flow, f, s.t_s, [&](const FlowSample& x) {
-      const AidingReport<2> r = ins.fuse_flow(x);
-      if (r.status == Status::OutsideValidity) return;
-      record(flow, r);
-      if (r.status == Status::Accepted) last_horizontal_aiding_s = x.t_s;
-    });
-    fuse_until(log.uwb, u, s.t_s, [&](const UwbSample& x) {
-      const auto a = std::find_if(log.uwb_anchors.begin(), log.uwb_anchors.end(),
-                                  [&](const UwbAnchor& anchor) { return anchor.id == x.anchor; });
-      if (a != log.uwb_anchors.end()) record(uwb, ins.fuse_uwb(x, a->p_n));
     });
     const bool still = rest.update(Vec<3>(s.delta_angle_rad / s.dt_s), Vec<3>(s.delta_velocity_mps / s.dt_s), s.dt_s);
     const bool on_ground = last_range && s.t_s - last_range->t_s < 0.5 && last_range->range_m < o.on_ground_range_m;
-    if constexpr (kMagWind) {
+    if constexpr (Ins::template kHas<DragAid>) {
       drag_sum.dt_s += s.dt_s;
       drag_sum.delta_velocity_mps += s.delta_velocity_mps;
       if (drag_sum.dt_s >= o.drag_interval_s) {
@@ -152,16 +178,13 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
         const bool ranged = last_range && s.t_s - last_range->t_s < 0.5;
         const double climbed_m = start_down_m - ins.belief().mean.template get<kPos>().z();
         const bool airborne = ranged ? !on_ground : climbed_m > o.airborne_height_m;
-        if (!still && airborne) {
-          const AidingReport<2> r = ins.fuse_drag(drag_sum);
-          if (r.status != Status::OutsideValidity) record(drag, r);
-        }
+        if (!still && airborne) record_channels(stats_of.template operator()<DragAid>(), ins.fuse(DragSample{drag_sum}));
         drag_sum.dt_s = 0.0;
         drag_sum.delta_velocity_mps.setZero();
       }
     }
     if (o.zero_velocity_at_rest && still && on_ground) {
-      record(zupt, ins.fuse_zero_velocity());
+      record_channels(stats_of.template operator()<ZeroVelocityAid>(), ins.fuse(ZeroVelocityTag{}));
       last_horizontal_aiding_s = s.t_s;
     }
     if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s && s.t_s - last_unaided_s >= o.unaided_interval_s) {

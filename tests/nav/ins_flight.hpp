@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav::testing {
@@ -28,10 +28,11 @@ struct Flight {
 // at each truth sample. Filters with the magnetic-field states fuse the three-axis field,
 // the others the heading.
 template <class Ins = InsEkf, class OnImu = NoHook, class OnTruth = NoHook>
-Flight fly(const sim::SimulationConfig& c, InsParams p = {}, OnImu on_imu = {}, OnTruth on_truth = {}) {
+Flight fly(const sim::SimulationConfig& c, InsParams p = {}, OnImu on_imu = {}, OnTruth on_truth = {},
+           const InsAids& aids = {}) {
   const FlightLog log = sim::simulate(c);
   p.declination_rad = c.mag.declination_rad;
-  Ins ins(p);
+  Ins ins(p, aids);
   const Vec<3> p0 = log.gnss.empty() ? log.truth[0].p_n : log.gnss[0].p_n;
   EXPECT_EQ(ins.initialise(log.imu[0], &log.mag[0].field_b_gauss, p0, 2.0), Status::Accepted);
   Flight out;
@@ -43,19 +44,14 @@ Flight fly(const sim::SimulationConfig& c, InsParams p = {}, OnImu on_imu = {}, 
     const ImuSample& s = log.imu[k];
     EXPECT_EQ(ins.predict(s), Status::Accepted);
     on_imu(ins, s);
-    until(log.gnss, g, s.t_s, [&](const GnssSample& x) { ins.fuse_gnss(x); });
-    until(log.baro, b, s.t_s, [&](const BaroSample& x) { ins.fuse_baro(x); });
-    until(log.mag, m, s.t_s, [&](const MagSample& x) {
-      if constexpr (requires { ins.fuse_mag_field(x); })
-        ins.fuse_mag_field(x);
-      else
-        ins.fuse_mag(x);
-    });
-    until(log.range, r, s.t_s, [&](const RangeSample& x) { ins.fuse_range(x); });
-    until(log.flow, f, s.t_s, [&](const FlowSample& x) { ins.fuse_flow(x); });
+    until(log.gnss, g, s.t_s, [&](const GnssSample& x) { ins.fuse(x); });
+    until(log.baro, b, s.t_s, [&](const BaroSample& x) { ins.fuse(x); });
+    until(log.mag, m, s.t_s, [&](const MagSample& x) { ins.fuse(x); });
+    until(log.range, r, s.t_s, [&](const RangeSample& x) { ins.fuse(x); });
+    until(log.flow, f, s.t_s, [&](const FlowSample& x) { ins.fuse(x); });
     until(log.uwb, u, s.t_s, [&](const UwbSample& x) {
       for (const UwbAnchor& a : log.uwb_anchors)
-        if (a.id == x.anchor) ins.fuse_uwb(x, a.p_n);
+        if (a.id == x.anchor) ins.fuse(UwbAnchoredRange{x, a.p_n});
     });
     while (t + 1 < log.truth.size() && log.truth[t].t_s < s.t_s - 1e-9) ++t;
     if (std::abs(log.truth[t].t_s - s.t_s) > 1e-9) continue;

@@ -33,7 +33,7 @@ std::atomic<long> g_eigen_allocations{0};
 
 #include "uavkf/core/ring_buffer.hpp"
 #include "uavkf/nav/fusion_horizon.hpp"
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/sim/simulator.hpp"
 
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
@@ -92,7 +92,7 @@ struct RangeAsHeight {
   Vec<1> operator()(const InsState& x, Mat<1, kInsDof>* H = nullptr) const {
     if (H) {
       H->setZero();
-      (*H)(0, kPosIdx + 2) = -1.0;
+      (*H)(0, kPos.offset + 2) = -1.0;
     }
     return Vec<1>(-x.get<kPos>().z());
   }
@@ -397,9 +397,9 @@ HorizonRun run_horizon(const FlightLog& log, const std::vector<Arrival>& arr, co
       const ImuSample& s = log.imu[r];
       offline.predict(s);
       for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g)
-        if (skip_gnss.empty() || !skip_gnss[g]) offline.fuse_gnss(log.gnss[g]);
-      for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) offline.fuse_baro(log.baro[b]);
-      for (; m < log.mag.size() && log.mag[m].t_s <= s.t_s + 1e-9; ++m) offline.fuse_mag(log.mag[m]);
+        if (skip_gnss.empty() || !skip_gnss[g]) offline.fuse(log.gnss[g]);
+      for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) offline.fuse(log.baro[b]);
+      for (; m < log.mag.size() && log.mag[m].t_s <= s.t_s + 1e-9; ++m) offline.fuse(log.mag[m]);
     }
     const InsEkf::Belief& est = h.estimator().belief();
     if (std::isfinite(td)) {
@@ -445,9 +445,9 @@ Rms run_on_arrival(const FlightLog& log, const std::vector<Arrival>& arr) {
     ins.predict(imu);
     for (; next < arr.size() && arr[next].t_s <= imu.t_s + 1e-9; ++next) {
       const Arrival& a = arr[next];
-      if (a.kind == Kind::Gnss) ins.fuse_gnss(log.gnss[a.index]);
-      if (a.kind == Kind::Baro) ins.fuse_baro(log.baro[a.index]);
-      if (a.kind == Kind::Mag) ins.fuse_mag(log.mag[a.index]);
+      if (a.kind == Kind::Gnss) ins.fuse(log.gnss[a.index]);
+      if (a.kind == Kind::Baro) ins.fuse(log.baro[a.index]);
+      if (a.kind == Kind::Mag) ins.fuse(log.mag[a.index]);
     }
     if (const TruthSample* t = truth_at(log, imu.t_s)) {
       const InsState& x = ins.belief().mean;

@@ -39,7 +39,7 @@ struct Convergence {
   double final_error_deg = NAN;
 };
 
-// Runs `estimator` (with predict/fuse_gnss/fuse_baro and `attitude()`) over the log.
+// Runs `estimator` (with predict, fuse(GnssSample), fuse(BaroSample) and `attitude()`) over the log.
 template <class Estimator, class Attitude> Convergence fly(const FlightLog& log, Estimator& est, Attitude attitude) {
   Convergence c;
   std::size_t g = 0, b = 0, t = 0;
@@ -47,8 +47,8 @@ template <class Estimator, class Attitude> Convergence fly(const FlightLog& log,
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
     EXPECT_EQ(est.predict(s), Status::Accepted);
-    for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g) est.fuse_gnss(log.gnss[g]);
-    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) est.fuse_baro(log.baro[b]);
+    for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g) est.fuse(log.gnss[g]);
+    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) est.fuse(log.baro[b]);
     while (t + 1 < log.truth.size() && log.truth[t].t_s < s.t_s - 1e-9) ++t;
     if (std::abs(log.truth[t].t_s - s.t_s) > 1e-9) continue;
     const double e = heading_error(log.truth[t].q_nb, attitude(est)) / kDeg;
@@ -64,10 +64,10 @@ Eigen::Quaterniond yawed(const Eigen::Quaterniond& q, double yaw_rad) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Vec<3>::UnitZ())) * q;
 }
 
-InsParams adaptive() {
-  InsParams p;
-  p.gnss_accuracy_adaptive = true;  // the adaptive part of the AUKF: R learned from the innovations
-  return p;
+InsAids adaptive() {
+  InsAids a;
+  a.get<GnssAid>().params.accuracy_adaptive = true;  // the adaptive part of the AUKF: R learned from the innovations
+  return a;
 }
 
 // GIVEN a heading error of 150°, 173° or −135° (none on the hypotheses' 60° grid; 150° is the
@@ -101,8 +101,8 @@ TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
 TEST(HeadingAlignment, SingleFiltersDoNotAlignFrom150Degrees) {
   const FlightLog log = figure_eight(2);
   const Eigen::Quaterniond q0 = yawed(log.truth[0].q_nb, 150.0 * kDeg);
-  InsEkf ekf(adaptive());
-  InsUkf ukf(adaptive());
+  InsEkf ekf({}, adaptive());
+  InsUkf ukf({}, adaptive());
   ASSERT_EQ(ekf.initialise(q0, std::numbers::pi, log.gnss[0].p_n, 2.0), Status::Accepted);
   ASSERT_EQ(ukf.initialise(q0, std::numbers::pi / 4.0, log.gnss[0].p_n, 2.0), Status::Accepted);
   auto attitude = [](const auto& f) { return f.belief().mean.template get<kAtt>(); };

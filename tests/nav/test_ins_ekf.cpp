@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "uavkf/core/chi_square.hpp"
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/sim/simulator.hpp"
 #include "ins_flight.hpp"
 
@@ -264,7 +264,7 @@ TEST(InsEkf, ZeroVelocityUpdatesStopTheDriftAtRest) {
   ASSERT_EQ(free.initialise(imu[0], &mag, Vec<3>::Zero(), 1.0), Status::Accepted);
   for (std::size_t k = 1; k < imu.size(); ++k) {
     ASSERT_EQ(zupt.predict(imu[k]), Status::Accepted);
-    ASSERT_EQ(zupt.fuse_zero_velocity().status, Status::Accepted);
+    ASSERT_EQ(zupt.fuse(ZeroVelocityTag{}).status, Status::Accepted);
     ASSERT_EQ(free.predict(imu[k]), Status::Accepted);
   }
   const double free_drift = free.belief().mean.get<kPos>().head<2>().norm();
@@ -286,30 +286,69 @@ TEST(InsEkf, UnusableAidingSamplesLeaveTheBeliefUntouched) {
     EXPECT_TRUE(ins.belief().cov == before.cov);
     EXPECT_TRUE(ins.belief().mean.get<kPos>() == before.mean.get<kPos>());
   };
-  EXPECT_EQ(ins.fuse_range({0.0, 0.0, NAN}).status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_range({0.0, 0.0, 280.0}).status, Status::OutsideValidity);  // beyond range_max_m
-  EXPECT_EQ(ins.fuse_range({0.0, 0.0, 0.02}).status, Status::OutsideValidity);   // below range_min_m
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, NAN}).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 280.0}).status, Status::OutsideValidity);  // beyond RangeParams::max_m
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 0.02}).status, Status::OutsideValidity);   // below RangeParams::min_m
   const FlowSample flow{.t_s = 0.0, .t_received_s = 0.0, .dt_s = 0.05, .flow_rad = Vec<2>(0.01, 0.0),
                         .gyro_rad = Vec<3>::Zero(), .quality = 1.0};
-  EXPECT_EQ(ins.fuse_flow(flow).status, Status::OutsideValidity);  // no ground reference yet
+  EXPECT_EQ(ins.fuse(flow).status, Status::OutsideValidity);  // no ground reference yet
   FlowSample bad = flow;
   bad.flow_rad.x() = INFINITY;
-  EXPECT_EQ(ins.fuse_flow(bad).status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_uwb({0.0, 0.0, 0, NAN}, Vec<3>(1, 2, 3)).status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_uwb({0.0, 0.0, 0, 3.0}, Vec<3>(NAN, 2, 3)).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(bad).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(UwbAnchoredRange{{0.0, 0.0, 0, NAN}, Vec<3>(1, 2, 3)}).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(UwbAnchoredRange{{0.0, 0.0, 0, 3.0}, Vec<3>(NAN, 2, 3)}).status, Status::InvalidInput);
   // Position and velocity are judged apart: each part with NaN is refused.
   GnssSample g{.t_s = 0.0, .t_received_s = 0.0, .p_n = Vec<3>(NAN, 0, 0), .v_n = Vec<3>(0, INFINITY, 0),
                .horizontal_accuracy_m = 1.0, .vertical_accuracy_m = 1.0, .speed_accuracy_mps = 0.1};
-  EXPECT_EQ(ins.fuse_gnss(g).position.status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_gnss(g).velocity.status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_baro({0.0, 0.0, NAN}).status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse_mag({0.0, 0.0, Vec<3>(NAN, 0, 0)}).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(g).position.status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(g).velocity.status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(BaroSample{0.0, 0.0, NAN}).status, Status::InvalidInput);
+  EXPECT_EQ(ins.fuse(MagSample{0.0, 0.0, Vec<3>(NAN, 0, 0)}).status, Status::InvalidInput);
   untouched();
   // The first usable range places the ground under the estimate without moving it.
-  EXPECT_EQ(ins.fuse_range({0.0, 0.0, 2.0}).status, Status::Accepted);
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 2.0}).status, Status::Accepted);
   ASSERT_TRUE(ins.ground_down_m());
   EXPECT_NEAR(*ins.ground_down_m(), 0.0, 1e-9);  // level, 2 m above p_z = −2
   untouched();
+}
+
+// GIVEN an INS whose range finder has placed the ground
+// WHEN its whole state is set into a fresh INS and both fuse the same samples at rest
+// THEN the two beliefs are the same bit for bit (the ground plane, the gates' counters and
+//      the belief all travel in the state).
+TEST(InsEkf, TheWholeEstimatorStateIsReadAndSetAtOnce) {
+  const std::vector<ImuSample> imu = at_rest(2.0);
+  const Vec<3> mag(0.2, 0.0, 0.4);
+  InsEkf a;
+  ASSERT_EQ(a.initialise(imu[0], &mag, Vec<3>(0.0, 0.0, -2.0), 1.0), Status::Accepted);
+  ASSERT_EQ(a.fuse(RangeSample{0.0, 0.0, 2.0}).status, Status::Accepted);  // places the ground
+  InsEkf b;
+  b.set_state(a.state());
+  ASSERT_TRUE(b.ground_down_m());
+  for (std::size_t k = 1; k < imu.size(); ++k)
+    for (InsEkf* f : {&a, &b}) {
+      ASSERT_EQ(f->predict(imu[k]), Status::Accepted);
+      f->fuse(RangeSample{imu[k].t_s, imu[k].t_s, 2.01});
+      f->fuse(BaroSample{imu[k].t_s, imu[k].t_s, 2.0});
+    }
+  EXPECT_TRUE(a.belief().cov == b.belief().cov);
+  EXPECT_TRUE(a.belief().mean.get<kPos>() == b.belief().mean.get<kPos>());
+}
+
+// GIVEN two INS filters, one with the barometer's row ungated (Standard)
+// WHEN both fuse a reading 50 m off
+// THEN the default gate (5σ) rejects it and the ungated row fuses it.
+TEST(InsEkf, EachRowTakesThePolicyTheUserChooses) {
+  const std::vector<ImuSample> imu = at_rest(0.1);
+  const Vec<3> mag(0.2, 0.0, 0.4);
+  InsEkf gated, ungated;
+  set_policy(ungated.source<BaroAid>(), Standard{});
+  for (InsEkf* f : {&gated, &ungated}) ASSERT_EQ(f->initialise(imu[0], &mag, Vec<3>::Zero(), 1.0), Status::Accepted);
+  const AidingReport<1> g = gated.fuse(BaroSample{0.0, 0.0, 50.0}), u = ungated.fuse(BaroSample{0.0, 0.0, 50.0});
+  EXPECT_EQ(g.status, Status::GatedOut);
+  EXPECT_GT(g.test_ratio(0), 1.0);
+  EXPECT_EQ(u.status, Status::Accepted);
+  EXPECT_TRUE(std::isnan(u.test_ratio(0)));  // no gate
 }
 
 }  // namespace

@@ -47,7 +47,7 @@ TEST(InsMagWindEkf, ThreeAxisMagnetometerLearnsTheHardIronBias) {
   const Rmse three_axis = rmse(fly<InsMagWindEkf>(c, {}, NoHook{},
                                                   [&](const InsMagWindEkf& ins, const TruthSample&) {
                                                     error = ins.belief().mean.get<kBodyField>() - c.mag.hard_iron_gauss;
-                                                    sigma = ins.belief().cov.diagonal().segment<3>(kBodyFieldIdx).cwiseSqrt();
+                                                    sigma = ins.belief().cov.diagonal().segment<3>(kBodyField.offset).cwiseSqrt();
                                                   }),
                                20.0);
   const Rmse heading_only = rmse(fly<InsEkf>(c), 20.0);
@@ -69,20 +69,22 @@ struct WindTrack {
 
 // Fuses the drag every 10th IMU sample (25 Hz) and tracks the wind error after from_s.
 template <class Ins> WindTrack fly_in_wind(const sim::SimulationConfig& c, double from_s, InsParams p = {}) {
-  p.drag_per_s = sim::QuadrotorDynamics(c.vehicle).momentum_drag_per_s();
+  InsAids aids;
+  aids.get<DragAid>().params.drag_per_s = sim::QuadrotorDynamics(c.vehicle).momentum_drag_per_s();
   WindTrack w;
   int k = 0;
   fly<Ins>(
       c, p, [&](Ins& ins, const ImuSample& imu) {
-        if (++k % 10 == 0) ins.fuse_drag(imu);
+        if (++k % 10 == 0) ins.fuse(DragSample{imu});
       },
       [&](const Ins& ins, const TruthSample& truth) {
         if (truth.t_s < from_s) return;
         const Vec<2> e = ins.belief().mean.template get<kWind>() - truth.wind_n.head<2>();
         w.sum_sq += e.squaredNorm();
-        w.nees += e.dot(ins.belief().cov.template block<2, 2>(kWindIdx, kWindIdx).ldlt().solve(e));
+        w.nees += e.dot(ins.belief().cov.template block<2, 2>(kWind.offset, kWind.offset).ldlt().solve(e));
         ++w.n;
-      });
+      },
+      aids);
   return w;
 }
 

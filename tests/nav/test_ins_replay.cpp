@@ -75,7 +75,7 @@ TEST_F(RealFlight, InnovationsTighterThanPx4EclAndConsistent) {
   }
   EXPECT_GE(r.find("mag")->fraction_test_ratio_below_1(), 0.98);
   InsReplayOptions fixed;
-  fixed.ins.gnss_accuracy_adaptive = false;
+  fixed.aids.get<GnssAid>().params.accuracy_adaptive = false;
   const InsReplayResult reported = replay_ins(log(), fixed);
   std::printf("with the reported accuracies as R: normalised GNSS position %.3f, velocity %.3f\n",
               reported.find("gnss position")->normalised_innovation_rms(),

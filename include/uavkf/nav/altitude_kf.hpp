@@ -40,7 +40,7 @@
 //
 // Barometer (optional): z = h + n, the barometric height above the take-off point, so only
 // valid over flat ground; this 3-state filter has no baro bias state, so σ_baro must cover
-// the barometer's drift over the flight (use nav/ins_ekf.hpp to estimate that bias).
+// the barometer's drift over the flight (use nav/ins/ins_filter.hpp to estimate that bias).
 //
 // Bad input (NaN/Inf, dt ≤ 0, a zero quaternion) returns Status::InvalidInput and leaves the
 // state untouched. Fixed size throughout: no heap allocation.

@@ -25,11 +25,11 @@
 //
 // Fusion goes through a Fuser: `fuser(estimator, sample)`. The default, AdlFuser, calls
 // `fuse(estimator, sample)` found by argument-dependent lookup; this header supplies it for
-// GNSS, baro, magnetometer, range-finder and optical-flow samples of any estimator with
-// fuse_gnss / fuse_baro / fuse_mag / fuse_range / fuse_flow (InsEkf, InsUkf). A new sensor
-// is one more overload in the estimator's namespace (UWB, which needs the anchors):
+// every estimator with `fuse(sample)`: the INS's registered sources (GNSS, baro,
+// magnetometer, range finder, optical flow, ...). A sample type the estimator does not take
+// is one more overload in the estimator's namespace (UWB, whose samples need the anchors):
 //     namespace uavkf::nav {
-//     AidingReport<1> fuse(InsEkf& e, const UwbSample& r) { return e.fuse_uwb(r, anchor(r.anchor)); }
+//     AidingReport<1> fuse(InsEkf& e, const UwbSample& r) { return e.fuse(UwbAnchoredRange{r, anchor(r.anchor)}); }
 //     }
 //     FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, UwbSample>> h{ins};
 // Fixed size: every buffer is a std::array inside the object; push and push_imu do no heap
@@ -48,7 +48,7 @@
 #include "uavkf/core/ring_buffer.hpp"
 #include "uavkf/core/status.hpp"
 #include "uavkf/data/flight_log.hpp"
-#include "uavkf/nav/ins_models.hpp"
+#include "uavkf/nav/ins/state_layout.hpp"
 #include "uavkf/nav/output_predictor.hpp"
 
 namespace uavkf::nav {
@@ -67,37 +67,14 @@ concept TimedSample = requires(const S& s) {
   { s.t_received_s } -> std::convertible_to<double>;
 };
 
-// The default fusion of today's aiding sensors, for any estimator with the member functions.
-template <class E>
-  requires requires(E& e, const GnssSample& s) { e.fuse_gnss(s); }
-auto fuse(E& e, const GnssSample& s) {
-  return e.fuse_gnss(s);
-}
-template <class E>
-  requires requires(E& e, const BaroSample& s) { e.fuse_baro(s); }
-auto fuse(E& e, const BaroSample& s) {
-  return e.fuse_baro(s);
-}
-// The three-axis field when the estimator has field states (InsMagWindEkf), else the heading.
-// (Drag is not buffered: it comes with the IMU, which the horizon delays already.)
-template <class E>
-  requires requires(E& e, const MagSample& s) { e.fuse_mag(s); }
-auto fuse(E& e, const MagSample& s) {
-  if constexpr (requires { e.fuse_mag_field(s); }) {
-    return e.fuse_mag_field(s);
-  } else {
-    return e.fuse_mag(s);
-  }
-}
-template <class E>
-  requires requires(E& e, const RangeSample& s) { e.fuse_range(s); }
-auto fuse(E& e, const RangeSample& s) {
-  return e.fuse_range(s);
-}
-template <class E>
-  requires requires(E& e, const FlowSample& s) { e.fuse_flow(s); }
-auto fuse(E& e, const FlowSample& s) {
-  return e.fuse_flow(s);
+// The default fusion: the estimator's own fuse(sample) — InsFilter's goes to the aiding source
+// that takes the sample's type (nav/ins/ins_filter.hpp), so every registered source is
+// buffered without an overload of its own. (Drag is not buffered: it comes with the IMU,
+// which the horizon delays already.)
+template <class E, class S>
+  requires requires(E& e, const S& s) { e.fuse(s); }
+auto fuse(E& e, const S& s) {
+  return e.fuse(s);
 }
 
 /// The default Fuser: `fuse(estimator, sample)`, overloads found by argument-dependent lookup

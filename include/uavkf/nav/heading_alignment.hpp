@@ -17,7 +17,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 
 namespace uavkf::nav {
 
@@ -25,8 +25,15 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
  public:
   static_assert(kHypotheses >= 2);
 
-  explicit HeadingAlignment(InsParams p = {.gnss_accuracy_adaptive = true}) {
-    for (Ins& f : filters_) f = Ins(p);
+  explicit HeadingAlignment(InsParams p = {}, const InsAids& aids = adaptive_gnss()) {
+    for (Ins& f : filters_) f = Ins(p, aids);
+  }
+
+  /// The default sources, the receiver's accuracy scale learned.
+  static InsAids adaptive_gnss() {
+    InsAids a;
+    a.get<GnssAid>().params.accuracy_adaptive = true;
+    return a;
   }
 
   /// A levelled attitude q_level (its heading is the first hypothesis, the others turned from
@@ -59,18 +66,18 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
 
   /// GNSS into every hypothesis; the weights take the likelihood of its innovations.
   /// Returns the report of the hypothesis that is best after it.
-  typename Ins::GnssReport fuse_gnss(const GnssSample& g) {
-    std::array<typename Ins::GnssReport, kHypotheses> r;
+  GnssReport fuse(const GnssSample& g) {
+    std::array<GnssReport, kHypotheses> r;
     for (int i = 0; i < kHypotheses; ++i) {
-      r[i] = filters_[i].fuse_gnss(g);
+      r[i] = filters_[i].fuse(g);
       log_weights_[i] += log_likelihood(r[i].position) + log_likelihood(r[i].velocity);
     }
     normalise();
     return r[best_index()];
   }
 
-  void fuse_baro(const BaroSample& b) {
-    for (Ins& f : filters_) f.fuse_baro(b);
+  void fuse(const BaroSample& b) {
+    for (Ins& f : filters_) f.fuse(b);
   }
 
   /// The hypothesis of highest weight, its weight.

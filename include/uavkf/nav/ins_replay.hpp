@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "uavkf/data/flight_log.hpp"
-#include "uavkf/nav/ins_ekf.hpp"
+#include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/nav/rest_detector.hpp"
 
 namespace uavkf::nav {
@@ -37,11 +37,16 @@ struct InsReplayOptions {
     InsParams p;
     p.gyro_noise_density = 0.015 * std::sqrt(1.0 / 250.0);
     p.accel_noise_density = 0.35 * std::sqrt(1.0 / 250.0);
-    p.gnss_height = false;
-    p.baro_noise_sigma_m = 1.0;
-    p.heading_sigma_rad = 0.1;
-    p.gnss_accuracy_adaptive = true;
     return p;
+  }();
+  /// The sources (each INS takes those it has): params and the rows' policies.
+  InsAids aids = [] {
+    InsAids a;
+    a.get<GnssAid>().params.height = false;
+    a.get<GnssAid>().params.accuracy_adaptive = true;
+    a.get<BaroAid>().params.noise_sigma_m = 1.0;
+    a.get<MagHeadingAid>().params.sigma_rad = 0.1;
+    return a;
   }();
   double gnss_max_horizontal_accuracy_m = 50.0;
   double unaided_after_s = 5.0;
@@ -97,8 +102,9 @@ struct OutageReturn {
 };
 
 struct InsReplayResult {
-  /// "gnss position", "gnss velocity", "baro", "mag" (heading), "mag field" (three-axis),
-  /// "drag", "range", "flow", "uwb", "zero velocity"
+  /// One per channel of every registered source (InsAids), in its order: "gnss position",
+  /// "gnss velocity", "baro", "mag" (heading), "mag field" (three-axis), "drag", "range",
+  /// "flow", "uwb", "zero velocity"
   std::vector<InnovationStats> sensors;
   std::vector<InsTrackPoint> track;        ///< one per IMU sample
   double first_gnss_fix_s = -1.0;          ///< -1: none used

@@ -6,7 +6,7 @@
 // applyCorrectionToOutputBuffer; earlier in ekf.cpp), after Riseborough's ECL EKF:
 //
 //   propagate (every IMU sample k, current time):
-//     x_k = f(x_{k−1}, dθ_k + c_θ, dv_k)  — the filter's own InsMechanisation (ins_models.hpp)
+//     x_k = f(x_{k−1}, dθ_k + c_θ, dv_k)  — the filter's own InsMechanisation (ins/mechanisation.hpp)
 //                                          with the filter's latest bias estimates
 //     the output state at t_k is appended to the history (one entry per IMU sample: the
 //     same time coordinates as the fusion horizon's IMU buffer — PX4's _output_buffer).
@@ -38,7 +38,7 @@
 #include "uavkf/core/so3.hpp"
 #include "uavkf/core/status.hpp"
 #include "uavkf/data/flight_log.hpp"
-#include "uavkf/nav/ins_models.hpp"
+#include "uavkf/nav/ins/mechanisation.hpp"
 
 namespace uavkf::nav {
 
