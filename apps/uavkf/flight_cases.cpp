@@ -128,14 +128,11 @@ const std::vector<InsVariant>& ins_variants() {
   static const std::vector<InsVariant> v = {
       {"EKF", eval::EstimatorFamily::Ekf,
        [](nav::InsReplayOptions& o) {
-         nav::InsParams& p = o.ins;
-         for (double* g : {&p.gnss_position_gate_sigma, &p.gnss_velocity_gate_sigma, &p.baro_gate_sigma,
-                           &p.heading_gate_sigma, &p.range_gate_sigma, &p.flow_gate_sigma, &p.uwb_gate_sigma})
-           *g = 30.0;  // σ: in effect never gated out (the widest gate the threshold takes is ~38σ)
-         p.gnss_accuracy_adaptive = false;
+         o.aids.for_each([](auto& a) { nav::set_policy(a, Standard{}); });  // every row ungated
+         o.aids.get<nav::GnssAid>().params.accuracy_adaptive = false;
        }},
       {"Gated-EKF", eval::EstimatorFamily::Robust,
-       [](nav::InsReplayOptions& o) { o.ins.gnss_accuracy_adaptive = false; }},
+       [](nav::InsReplayOptions& o) { o.aids.get<nav::GnssAid>().params.accuracy_adaptive = false; }},
       {"Gated-Adaptive-EKF", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions&) {}},
       {"EKF-24", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
       {"RTS-Gated-Adaptive-EKF", eval::EstimatorFamily::Smoother, [](nav::InsReplayOptions& o) { o.smooth = true; }},
@@ -199,7 +196,8 @@ RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackP
 nav::InsReplayOptions ins_options(const sim::SimulationConfig& config) {
   nav::InsReplayOptions options;
   options.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
-  options.ins.drag_per_s = sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
+  options.aids.get<nav::DragAid>().params.drag_per_s =
+      sim::QuadrotorDynamics(config.vehicle).momentum_drag_per_s();  // as EKF2_MCOEF is tuned
   options.track_covariance = true;
   return options;
 }
@@ -225,9 +223,9 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
 RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
   sim::SimulationConfig config;
   const FlightLog log = fly(spec, seed, &config);
-  const nav::InsParams p = ins_options(config).ins;
+  const nav::InsReplayOptions options = ins_options(config);
   const auto start = std::chrono::steady_clock::now();
-  nav::HeadingAlignment<nav::InsEkf> bank(p);
+  nav::HeadingAlignment<nav::InsEkf> bank(options.ins, options.aids);
   const ImuSample& imu0 = log.imu.front();
   const std::optional<Eigen::Quaterniond> level =
       nav::attitude_from_accel_mag(Vec<3>(imu0.delta_velocity_mps / imu0.dt_s), nullptr, 0.0);
@@ -242,10 +240,10 @@ RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bo
     const ImuSample& s = log.imu[k];
     if (bank.predict(s) != Status::Accepted) continue;
     for (; g < log.gnss.size() && log.gnss[g].t_s <= s.t_s + 1e-9; ++g) {
-      (void)bank.fuse_gnss(log.gnss[g]);
+      (void)bank.fuse(log.gnss[g]);
       if (first_fix_s < 0.0) first_fix_s = log.gnss[g].t_s;
     }
-    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) bank.fuse_baro(log.baro[b]);
+    for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) bank.fuse(log.baro[b]);
     const nav::InsEkf::Belief& x = bank.best().belief();
     track.push_back({s.t_s, x.mean.get<nav::kPos>(), x.mean.get<nav::kVel>(), x.mean.get<nav::kAtt>()});
     track.back().cov_pva = x.cov.topLeftCorner<9, 9>();

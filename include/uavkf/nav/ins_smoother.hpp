@@ -1,10 +1,10 @@
 #pragma once
-// Fixed-interval Rauch–Tung–Striebel smoothing of the error-state INS (nav/ins_ekf.hpp with
+// Fixed-interval Rauch–Tung–Striebel smoothing of the error-state INS (nav/ins/ins_filter.hpp with
 // the EKF) with one stored epoch per aiding update instead of one per IMU sample.
 //
 // An epoch is an IMU step whose updates changed the belief. Between two epochs k and k+1 the
 // filter only predicts, over the IMU steps i = 1..m with Jacobians F_i (the mechanisation's,
-// nav/ins_models.hpp, at the mean the EKF linearised at), so
+// nav/ins/mechanisation.hpp, at the mean the EKF linearised at), so
 //   cov(x_k, x_k+1) = P_k Φᵀ,   Φ = F_m ⋯ F_2 F_1
 // exactly for the EKF (each step's C_i,i+1 = P_i F_iᵀ, the process noise independent of
 // x_k), and the RTS gain over the interval is the product of the per-step gains:
@@ -27,7 +27,7 @@
 #include "uavkf/core/numerics.hpp"
 #include "uavkf/core/status.hpp"
 #include "uavkf/data/flight_log.hpp"
-#include "uavkf/nav/ins_models.hpp"
+#include "uavkf/nav/ins/mechanisation.hpp"
 
 namespace uavkf::nav {
 
