@@ -110,6 +110,7 @@ TEST(InsRtsSmoother, SmoothedReplayOfASimulatedFlightIsCloserToTheTruth) {
   const FlightLog log = sim::simulate(c);
   InsReplayOptions o;
   o.ins = InsParams{};
+  o.aids = InsAids{};  // the sources' own defaults, not the replay's (GNSS height, fixed accuracy)
   o.ins.declination_rad = c.mag.declination_rad;
   o.smooth = true;
   // WHEN the track is smoothed
