@@ -17,7 +17,7 @@ int main() {
   ChiSquareGate gate(0.9973);
 
   for (int k = 1; k <= 50; ++k) {
-    ukf.predict(belief, 0.1);
+    if (ukf.predict(belief, 0.1) != Status::Accepted) return 1;
     const Vec<4> truth(100.0, 0.5 * k, 0.0, 5.0);
     Vec<2> z = radar(truth);
     if (k == 25) z(0) += 50.0;  // a 50 m range outlier

@@ -16,6 +16,7 @@
 #include "uavkf/filters/adaptive/robust_adaptive.hpp"
 #include "uavkf/filters/adaptive/sage_husa_noise.hpp"
 #include "uavkf/filters/adaptive/vb_adaptive_noise.hpp"
+#include "uavkf/filters/consider_states.hpp"
 #include "uavkf/filters/correction.hpp"
 #include "uavkf/filters/correction_policy.hpp"
 #include "uavkf/filters/ekf.hpp"

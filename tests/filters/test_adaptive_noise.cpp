@@ -7,9 +7,11 @@
 // scatters around that mean by its window's sampling error (printed). Consistency: the
 // per-step ANEES over the last 100 steps lies in the two-sided 95% interval at ≥ 85% of the
 // steps (Binomial(100, 0.95) has mean 95, sd 2.2; R̂'s own sampling error adds a few %).
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <span>
 #include <string>
 
 #include "filters/tracking_monte_carlo.hpp"
@@ -130,7 +132,7 @@ TEST(SageHusaNoise, SafeguardKeepsTheEstimatePositiveDefinite) {
   std::mt19937_64 g(5);
   const PositionMeasurement<2> h;
   for (int k = 0; k < 50; ++k) {
-    kf.predict(b, 0.1);
+    ASSERT_EQ(kf.predict(b, 0.1), Status::Accepted);
     ASSERT_EQ(kf.update(b, h, test::randn<2>(2, g), Mat<2, 2>::Identity(), policy).status,
               Status::Accepted);
     EXPECT_EQ(policy.estimate().llt().info(), Eigen::Success) << "step " << k;
@@ -148,7 +150,7 @@ TEST(CovarianceMatchingNoise, IsTheWindowAverageOfInnovationMinusPredictedCovari
   std::mt19937_64 g(9);
   std::vector<double> d;
   for (int k = 0; k < 30; ++k) {
-    kf.predict(b, 1.0);
+    ASSERT_EQ(kf.predict(b, 1.0), Status::Accepted);
     const Mat<1, 1> R_used = k < 8 ? Mat<1, 1>{4.0} : policy.estimate();
     const auto report = kf.update(b, LinearObservation<1, 1>{Mat<1, 1>::Identity()}, Vec<1>{3.0 * test::randn<1>(1, g)(0)},
                                   Mat<1, 1>{4.0}, policy);
@@ -169,11 +171,11 @@ TEST(FadingMemory, FactorOneIsThePlainPredictionAndLambdaScalesTheCovariance) {
   const Gaussian<Vec<4>> start{Vec<4>{1, 2, 3, 4}, test::random_spd<4>()};
   Gaussian<Vec<4>> a = start, b = start, c = start;
   apply_fading_memory(b, 1.0);
-  kf.predict(a, 0.1);
-  kf.predict(b, 0.1);
+  ASSERT_EQ(kf.predict(a, 0.1), Status::Accepted);
+  ASSERT_EQ(kf.predict(b, 0.1), Status::Accepted);
   EXPECT_EQ(a.cov, b.cov);
   apply_fading_memory(c, 2.0);
-  kf.predict(c, 0.1);
+  ASSERT_EQ(kf.predict(c, 0.1), Status::Accepted);
   const Mat<4, 4> F = kModel.F(0.1);
   const Mat<4, 4> expected = 2.0 * F * start.cov * F.transpose() + kModel.Q(0.1);
   EXPECT_LT(test::max_abs_diff(c.cov, expected), 1e-12);  // P⁻ = λ F P Fᵀ + Q
@@ -194,11 +196,11 @@ TEST(FadingMemory, AdaptiveFadingReducesTheErrorUnderModelMismatch) {
     Gaussian<Vec<4>> plain = s.prior, faded = s.prior;
     AdaptiveFading<2> fading;
     for (int k = 0; k < s.steps; ++k) {
-      wrong.predict(plain, s.dt);
-      wrong.update(plain, h, run.z[k], R);
+      ASSERT_EQ(wrong.predict(plain, s.dt), Status::Accepted);
+      ASSERT_EQ(wrong.update(plain, h, run.z[k], R).status, Status::Accepted);
       apply_fading_memory(faded, fading.factor());
-      wrong.predict(faded, s.dt);
-      wrong.update(faded, h, run.z[k], R, fading);
+      ASSERT_EQ(wrong.predict(faded, s.dt), Status::Accepted);
+      ASSERT_EQ(wrong.update(faded, h, run.z[k], R, fading).status, Status::Accepted);
       sq_plain += (run.truth[k] - plain.mean).head<2>().squaredNorm();
       sq_fading += (run.truth[k] - faded.mean).head<2>().squaredNorm();
     }
@@ -210,13 +212,65 @@ TEST(FadingMemory, AdaptiveFadingReducesTheErrorUnderModelMismatch) {
   EXPECT_LT(std::sqrt(sq_fading / n), 0.8 * std::sqrt(sq_plain / n));
 }
 
+// ---- per row, in update_sequential ------------------------------------------------------
+// Every hook runs per whitened row (R̃ = 1), so an adaptive policy per row learns a scale on
+// its row's nominal noise. One row with R = 4: the sequential update with SageHusaNoise<1>
+// is the batch update with SageHusaNoise<1> to rounding, its estimate the batch one / 4.
+TEST(SequentialAdaptive, OneRowEqualsTheBatchUpdateWithItsEstimateOnTheNominalScale) {
+  const Kf kf{kModel};
+  const LinearObservation<1, 4> x_only{PositionMeasurement<2>{}.H().topRows<1>()};
+  const Mat<1, 1> R{4.0};
+  TrackingSetup s;
+  const auto runs = test::simulate_tracking(s);
+  Gaussian<Vec<4>> batch = s.prior, sequential = s.prior;
+  SageHusaNoise<1> batch_policy, row_policy;
+  for (int k = 0; k < s.steps; ++k) {
+    ASSERT_EQ(kf.predict(batch, s.dt), Status::Accepted);
+    ASSERT_EQ(kf.predict(sequential, s.dt), Status::Accepted);
+    const Vec<1> z{runs[0].z[k](0)};
+    ASSERT_EQ(kf.update(batch, x_only, z, R, batch_policy).status, Status::Accepted);
+    ASSERT_EQ(kf.update_sequential(sequential, x_only, z, R, row_policy).status, Status::Accepted);
+  }
+  EXPECT_LT(test::max_abs_diff(sequential.mean, batch.mean), 1e-9);
+  EXPECT_LT(test::max_abs_diff(sequential.cov, batch.cov), 1e-12);
+  EXPECT_NEAR(4.0 * row_policy.estimate()(0, 0), batch_policy.estimate()(0, 0), 1e-10);
+}
+
+// R told 10x too large (10 m² per axis, truth 1 m²), 100 runs of 400 steps: the per-row
+// Sage–Husa scales reach the true 0.1 (MC mean within 10%; measured 0.0996 and 0.0998).
+TEST(SequentialAdaptive, PerRowSageHusaLearnsAWrongScaleOfR) {
+  const Kf kf{kModel};
+  const PositionMeasurement<2> h;
+  const Mat<2, 2> R_told = 10.0 * Mat<2, 2>::Identity();
+  TrackingSetup s;
+  s.steps = kSteps;
+  const auto runs = test::simulate_tracking(s);
+  Vec<2> mean_scale = Vec<2>::Zero();
+  bool psd = true;
+  for (const test::TrackingRun& run : runs) {
+    Gaussian<Vec<4>> b = s.prior;
+    std::array<SageHusaNoise<1>, 2> rows;
+    for (int k = 0; k < s.steps; ++k) {
+      ASSERT_EQ(kf.predict(b, s.dt), Status::Accepted);
+      const auto r = kf.update_sequential(b, h, run.z[k], R_told, std::span(rows));
+      ASSERT_EQ(r.fused, 2);
+      psd = psd && is_symmetric_psd(b.cov);
+    }
+    for (int i = 0; i < 2; ++i) mean_scale(i) += rows[i].estimate()(0, 0) / static_cast<double>(runs.size());
+  }
+  std::printf("per-row Sage-Husa scale on the told R: %.4f, %.4f (truth 0.1)\n", mean_scale(0), mean_scale(1));
+  EXPECT_NEAR(mean_scale(0), 0.1, 0.01);
+  EXPECT_NEAR(mean_scale(1), 0.1, 0.01);
+  EXPECT_TRUE(psd);
+}
+
 // ---- invalid input ----------------------------------------------------------------------
 TEST(AdaptiveNoise, InvalidInputLeavesBeliefAndEstimateUntouched) {
   const Kf kf{kModel};
   const PositionMeasurement<2> h;
   Gaussian<Vec<4>> b{Vec<4>::Zero(), Mat<4, 4>::Identity()};
   SageHusaNoise<2> policy;
-  kf.update(b, h, Vec<2>{0.5, -0.5}, Mat<2, 2>::Identity(), policy);
+  ASSERT_EQ(kf.update(b, h, Vec<2>{0.5, -0.5}, Mat<2, 2>::Identity(), policy).status, Status::Accepted);
   const auto before = b;
   const Mat<2, 2> estimate = policy.estimate();
   const Vec<2> bad{std::numeric_limits<double>::infinity(), 0.0};

@@ -152,8 +152,8 @@ TEST(Equivalence, MeasurementSizeMayChangeBetweenCalls) {
   Gaussian<Vec<4>> dynamic = fixed;
   const Mat<4, 4> R4 = 0.1 * Mat<4, 4>::Identity();
   for (int k = 0; k < 10; ++k) {
-    kf.predict(fixed, 0.1);
-    kf.predict(dynamic, 0.1);
+    ASSERT_EQ(kf.predict(fixed, 0.1), Status::Accepted);
+    ASSERT_EQ(kf.predict(dynamic, 0.1), Status::Accepted);
     const Vec<4> z(0.1 * k, 0.2, 1.0, 0.0);
     const bool with_velocity = k % 3 == 0;
     // Fixed-size models of two sizes...
@@ -186,10 +186,55 @@ TEST(Equivalence, MomentCorrectionEqualsJosephForm) {
   const Mat<2, 2> S = H * P * H.transpose() + R;
   const Mat<4, 4> I = Mat<4, 4>::Identity();
   const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
-  const Gaussian<Vec<4>> prior{Vec<4>::Zero(), P};
-  Mat<4, 4> corrected;
-  ASSERT_TRUE((correct_covariance<Vec<4>, 2>(corrected, prior, K, S, S.llt(), C)));
+  Mat<4, 4> corrected = P;
+  ASSERT_TRUE((correct_covariance<4, 2>(corrected, K, S, C, /*kalman_gain=*/false)));
   EXPECT_LT(test::max_abs_diff(joseph, corrected), 1e-12);
+}
+
+TEST(Equivalence, ScalarKalmanGainTakesTheRankOneJosephForm) {
+  // For one row and K = c/s the in-place P − u uᵀ (u = c/√s) is the Joseph form, exactly
+  // symmetric.
+  const Mat<4, 4> P = test::random_spd<4>();
+  const Mat<1, 4> H = test::randn_mat<1, 4>();
+  const Mat<1, 1> R{0.3};
+  const Mat<4, 1> C = P * H.transpose();
+  const Mat<1, 1> S = H * C + R;
+  const Mat<4, 1> K = C / S(0, 0);
+  const Mat<4, 4> I = Mat<4, 4>::Identity();
+  const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
+  Mat<4, 4> corrected = P;
+  ASSERT_TRUE((correct_covariance<4, 1>(corrected, K, S, C, /*kalman_gain=*/true)));
+  EXPECT_LT(test::max_abs_diff(joseph, corrected), 1e-12);
+  EXPECT_EQ(corrected, corrected.transpose());
+  // A row that would make a variance negative is refused and P left as it was.
+  Mat<4, 4> refused = P;
+  EXPECT_FALSE((correct_covariance<4, 1>(refused, K, Mat<1, 1>(1e-6 * S), C, true)));
+  EXPECT_EQ(refused, P);
+}
+
+// Schmidt's consider update (Simon 2006, sec. 7.4) on x = (a, c) with c considered: the gain
+// of a is the Kalman gain's row, c's mean and variance do not move, and P⁺ is the Joseph form
+// of the projected gain (the true covariance of that estimate).
+TEST(Equivalence, ConsiderStatesKeepTheirMeanAndVariance) {
+  const Kf kf{ConstantVelocity<1>{}};
+  const Mat<1, 2> H{{1.0, 0.5}};
+  const LinearObservation<1, 2> h{H};
+  Mat<2, 2> P;
+  P << 2.0, 0.3, 0.3, 1.0;
+  const Vec<2> x0(1.0, -1.0);
+  const Mat<1, 1> R{0.5};
+  const Vec<1> z{2.0};
+  Gaussian<Vec<2>> b{x0, P};
+  Consider policy{Standard{}, KeepStates<2>{Eigen::Array<bool, 2, 1>(true, false)}};
+  ASSERT_EQ(kf.update(b, h, z, R, policy).status, Status::Accepted);
+  const double S = (H * P * H.transpose())(0, 0) + R(0, 0);
+  const Vec<2> K((P * H.transpose())(0, 0) / S, 0.0);
+  const Mat<2, 2> A = Mat<2, 2>::Identity() - K * H;
+  const Mat<2, 2> joseph = A * P * A.transpose() + K * R * K.transpose();
+  EXPECT_NEAR(b.mean(0), x0(0) + K(0) * (z(0) - (H * x0)(0)), 1e-14);
+  EXPECT_EQ(b.mean(1), x0(1));
+  EXPECT_EQ(b.cov(1, 1), P(1, 1));
+  EXPECT_LT(test::max_abs_diff(b.cov, joseph), 1e-14);
 }
 
 }  // namespace

@@ -70,7 +70,7 @@ TEST(ManifoldFilters, UkfBearingResidualWrapsAcrossPi) {
   double largest_innovation = 0.0;
   for (int k = 0; k < 100; ++k) {
     truth = cv(truth, 0.1);
-    ukf.predict(b, 0.1);
+    ASSERT_EQ(ukf.predict(b, 0.1), Status::Accepted);
     const Vec<2> z = h(truth);  // bearing jumps from +π to −π at y = 0
     const auto report = ukf.update(b, h, z, R);
     ASSERT_EQ(report.status, Status::Accepted);
@@ -98,7 +98,7 @@ TEST(ManifoldFilters, ProductStateUkfKeepsVectorPartEuclidean) {
   const Ukf ukf{ConstantAttitudeBias{}};
   Gaussian<AttitudeBias> b{AttitudeBias(Quat::Identity(), Vec<3>::Zero()), Mat<6, 6>::Identity()};
   for (int k = 0; k < 50; ++k) {
-    ukf.predict(b, 0.1);
+    ASSERT_EQ(ukf.predict(b, 0.1), Status::Accepted);
     ASSERT_EQ(ukf.update(b, BiasObservation{}, Vec<3>(0.1, -0.2, 0.3), 1e-4 * Mat<3, 3>::Identity()).status,
               Status::Accepted);
   }

@@ -51,6 +51,10 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace uavkf {
 namespace {
 
+// Status checks allocate nothing: each test counts the calls that were not accepted.
+bool accepted(Status s) { return s == Status::Accepted; }
+template <class Report> bool accepted(const Report& r) { return r.status == Status::Accepted; }
+
 // Runs `step` 100 times and returns the allocations it made, by operator new or by Eigen.
 // (Any other failed Eigen assertion would count too: also a defect.)
 template <class Step> long allocations_during(Step&& step) {
@@ -81,30 +85,35 @@ TEST(NoAllocation, CountingSeesEigenHeapUse) {
 }
 
 TEST(NoAllocation, KfPredictUpdate) {
+  int refused = 0;
   const Kf kf{cv};
   auto b = prior;
   EXPECT_EQ(allocations_during([&](int k) {
-              kf.predict(b, 0.1);
-              kf.update(b, PositionMeasurement<2>{}, position(k), R);
-              kf.update_sequential(b, PositionMeasurement<2>{}, position(k), R);
+              refused += !accepted(kf.predict(b, 0.1));
+              refused += !accepted(kf.update(b, PositionMeasurement<2>{}, position(k), R));
+              refused += !accepted(kf.update_sequential(b, PositionMeasurement<2>{}, position(k), R));
             }),
             0);
+  EXPECT_EQ(refused, 0);
 }
 
 TEST(NoAllocation, EkfAndIteratedEkfWithAutomaticJacobians) {
+  int refused = 0;
   const Ekf ekf{cv};
   const Ekf iekf{cv, EkfOptions{.iterations = 3}};
   auto b = prior, c = prior;
   EXPECT_EQ(allocations_during([&](int k) {
-              ekf.predict(b, 0.1);
-              ekf.update(b, RangeBearing{}, range_bearing(k), R);
-              iekf.predict(c, 0.1);
-              iekf.update(c, RangeBearing{}, range_bearing(k), R);
+              refused += !accepted(ekf.predict(b, 0.1));
+              refused += !accepted(ekf.update(b, RangeBearing{}, range_bearing(k), R));
+              refused += !accepted(iekf.predict(c, 0.1));
+              refused += !accepted(iekf.update(c, RangeBearing{}, range_bearing(k), R));
             }),
             0);
+  EXPECT_EQ(refused, 0);
 }
 
 TEST(NoAllocation, UkfAndSrUkfWithGate) {
+  int refused = 0;
   const Ukf ukf{cv};
   const SrUkf srukf{cv};
   auto b = prior;
@@ -113,18 +122,20 @@ TEST(NoAllocation, UkfAndSrUkfWithGate) {
   Mat<2, 2> r_eff = R;
   gate(Innovation<2>{Vec<2>::Zero(), R, R, 0.0, 0}, r_eff);  // the quantile is cached after this
   EXPECT_EQ(allocations_during([&](int k) {
-              ukf.predict(b, 0.1);
-              ukf.update(b, RangeBearing{}, range_bearing(k), R, gate);
-              srukf.predict(s, 0.1);
-              srukf.update(s, RangeBearing{}, range_bearing(k), R, gate);
+              refused += !accepted(ukf.predict(b, 0.1));
+              refused += !accepted(ukf.update(b, RangeBearing{}, range_bearing(k), R, gate));
+              refused += !accepted(srukf.predict(s, 0.1));
+              refused += !accepted(srukf.update(s, RangeBearing{}, range_bearing(k), R, gate));
             }),
             0);
+  EXPECT_EQ(refused, 0);
 }
 
 // Every robust and adaptive policy, with the KF, EKF and UKF. One warm-up update first: it
 // caches the chi-square quantiles (Boost's root finder) and sizes nothing else; the window
 // of the covariance matching is allocated in its constructor.
 TEST(NoAllocation, RobustAndAdaptivePolicies) {
+  int refused = 0;
   const Kf kf{cv};
   const Ekf ekf{cv};
   const Ukf ukf{cv};
@@ -140,39 +151,66 @@ TEST(NoAllocation, RobustAndAdaptivePolicies) {
   AdaptiveFading<2> fading;
   const PositionMeasurement<2> h;
   auto step = [&](int k) {
-    kf.predict(a, 0.1);
-    kf.update(a, h, position(k), R, gate);
-    kf.update(a, h, position(k), R, huber);
-    kf.update(a, h, position(k), R, sage_husa);
-    kf.update(a, h, position(k), R, matching);
-    ekf.predict(b, 0.1);
-    ekf.update(b, h, position(k), R, student);
-    ekf.update(b, h, position(k), R, fault);
-    ekf.update(b, h, position(k), R, robust_adaptive);
+    refused += !accepted(kf.predict(a, 0.1));
+    refused += !accepted(kf.update(a, h, position(k), R, gate));
+    refused += !accepted(kf.update(a, h, position(k), R, huber));
+    refused += !accepted(kf.update(a, h, position(k), R, sage_husa));
+    refused += !accepted(kf.update(a, h, position(k), R, matching));
+    refused += !accepted(ekf.predict(b, 0.1));
+    refused += !accepted(ekf.update(b, h, position(k), R, student));
+    refused += !accepted(ekf.update(b, h, position(k), R, fault));
+    refused += !accepted(ekf.update(b, h, position(k), R, robust_adaptive));
     apply_fading_memory(c, fading.factor());
-    ukf.predict(c, 0.1);
-    ukf.update(c, h, position(k), R, vb);
-    ukf.update(c, h, position(k), R, fading);
+    refused += !accepted(ukf.predict(c, 0.1));
+    refused += !accepted(ukf.update(c, h, position(k), R, vb));
+    refused += !accepted(ukf.update(c, h, position(k), R, fading));
   };
   step(0);
   EXPECT_EQ(allocations_during(step), 0);
+  EXPECT_EQ(refused, 0);
+}
+
+// Sequential rows through every hook: per-row gates and per-row Sage–Husa (one policy
+// each), and a consider (projected-gain) update on the EKF.
+TEST(NoAllocation, SequentialAdaptiveRowsAndConsiderStates) {
+  int refused = 0;
+  const Kf kf{cv};
+  const Ekf ekf{cv};
+  auto a = prior, b = prior;
+  std::array<ChiSquareGate, 2> gates;
+  std::array<RobustAdaptive<SageHusaNoise<1>, HuberWeighting>, 2> adaptive;
+  Consider consider{ChiSquareGate{}, KeepStates<4>{Eigen::Array<bool, 4, 1>(true, true, false, false)}};
+  const PositionMeasurement<2> h;
+  auto step = [&](int k) {
+    refused += !accepted(kf.predict(a, 0.1));
+    refused += !accepted(kf.update_sequential(a, h, position(k), R, std::span(gates)));
+    refused += !accepted(kf.update_sequential(a, h, position(k), R, std::span(adaptive)));
+    refused += !accepted(ekf.predict(b, 0.1));
+    refused += !accepted(ekf.update(b, RangeBearing{}, range_bearing(k), R, consider));
+  };
+  step(0);  // caches the chi-square quantiles
+  EXPECT_EQ(allocations_during(step), 0);
+  EXPECT_EQ(refused, 0);
 }
 
 TEST(NoAllocation, ImmOverKfModes) {
+  int refused = 0;
   const Imm imm{std::array{Kf{ConstantVelocity<2>{.q = 0.01}}, Kf{ConstantVelocity<2>{.q = 10.0}}},
                 Mat<2, 2>{{0.95, 0.05}, {0.05, 0.95}}};
   auto belief = imm.initial_belief(prior, Vec<2>(0.5, 0.5));
   const PositionMeasurement<2> h;
   EXPECT_EQ(allocations_during([&](int k) {
-              imm.predict(belief, 0.1);
-              imm.update(belief, h, position(k), R);
-              imm.update(belief, h, position(k), std::array{R, Mat<2, 2>(25.0 * R)});
+              refused += !accepted(imm.predict(belief, 0.1));
+              refused += !accepted(imm.update(belief, h, position(k), R));
+              refused += !accepted(imm.update(belief, h, position(k), std::array{R, Mat<2, 2>(25.0 * R)}));
               (void)belief.combined();
             }),
             0);
+  EXPECT_EQ(refused, 0);
 }
 
 TEST(NoAllocation, GuaranteedCostKf) {
+  int refused = 0;
   UncertainLinearSystem<2, 1, 1> sys;
   sys.A << 0.9, 0.1, 0.0, 0.8;
   sys.C << 1.0, 0.0;
@@ -184,10 +222,11 @@ TEST(NoAllocation, GuaranteedCostKf) {
   const GuaranteedCostKf gc{sys};
   auto b = GuaranteedCostBelief<2>::from_prior(Vec<2>(1.0, 0.0), Mat<2, 2>::Identity());
   EXPECT_EQ(allocations_during([&](int k) {
-              gc.predict(b);
-              gc.update(b, Vec<1>{0.01 * k});
+              refused += !accepted(gc.predict(b));
+              refused += !accepted(gc.update(b, Vec<1>{0.01 * k}));
             }),
             0);
+  EXPECT_EQ(refused, 0);
 }
 
 }  // namespace

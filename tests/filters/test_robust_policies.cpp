@@ -98,8 +98,9 @@ TEST(ChiSquareGate, RecoversFromLockOutAfterATrueStep) {
       if (k == 50) x(0) += 30.0;  // the genuine jump
       x = kModel(x, 0.1);
       const Vec<2> z = test::sample<2>(x.head<2>(), R, g);
-      kf.predict(b, 0.1);
-      kf.update(b, kH, z, R, gate);
+      EXPECT_EQ(kf.predict(b, 0.1), Status::Accepted);
+      const Status fused = kf.update(b, kH, z, R, gate).status;
+      EXPECT_TRUE(fused == Status::Accepted || fused == Status::GatedOut);
       const bool within = std::abs(b.mean(0) - x(0)) < 3.0 * std::sqrt(b.cov(0, 0)) + 3.0;
       if (k > 50 && within && recovered_at < 0) recovered_at = k - 50;
       if (k > 50 && !within) recovered_at = -1;
@@ -125,7 +126,7 @@ TEST(HuberWeighting, PosteriorMinimisesTheHuberCost) {
   for (const Vec<2>& z : {Vec<2>{1.5, -1.0}, Vec<2>{25.0, -2.0}, Vec<2>{-30.0, 40.0}}) {
     auto b = prior;
     const auto report =
-        kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12}));
+        ASSERT_EQ(kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12})).status, Status::Accepted);
     ASSERT_EQ(report.status, Status::Accepted);
     const Vec<2> e = L.triangularView<Eigen::Lower>().solve(z - H * b.mean);
     const Vec<2> psi = e.array().max(-1.345).min(1.345);
@@ -140,7 +141,7 @@ TEST(HuberWeighting, InliersGetTheStandardUpdate) {
   const Kf kf{kModel};
   auto a = some_prior(), b = some_prior();
   const Vec<2> z{1.2, -1.7};  // posterior residuals well inside k = 1.345σ
-  kf.update(a, kH, z, Mat<2, 2>::Identity());
+  ASSERT_EQ(kf.update(a, kH, z, Mat<2, 2>::Identity()).status, Status::Accepted);
   const auto report = kf.update(b, kH, z, Mat<2, 2>::Identity(), HuberWeighting{});
   EXPECT_DOUBLE_EQ(report.weight, 1.0);
   EXPECT_LT(test::max_abs_diff(a.mean, b.mean), 1e-15);
@@ -152,8 +153,8 @@ TEST(StudentTWeighting, InfiniteDegreesOfFreedomIsTheGaussianUpdate) {
   const Ukf ukf{kModel};
   auto a = some_prior(), b = some_prior();
   const Vec<2> z{8.0, -5.0};
-  ukf.update(a, kH, z, Mat<2, 2>::Identity());
-  ukf.update(b, kH, z, Mat<2, 2>::Identity(), StudentTWeighting({.dof = 1e12}));
+  ASSERT_EQ(ukf.update(a, kH, z, Mat<2, 2>::Identity()).status, Status::Accepted);
+  ASSERT_EQ(ukf.update(b, kH, z, Mat<2, 2>::Identity(), StudentTWeighting({.dof = 1e12})).status, Status::Accepted);
   EXPECT_LT(test::max_abs_diff(a.mean, b.mean), 1e-9);  // E[λ] = 1 + O(1/ν)
   EXPECT_LT(test::max_abs_diff(a.cov, b.cov), 1e-9);
 }
@@ -166,7 +167,7 @@ TEST(StudentTWeighting, WeightIsTheVariationalFixedPoint) {
   const Mat<2, 2> R = Mat<2, 2>::Identity();
   const Vec<2> z{30.0, 0.0};
   const auto report =
-      kf.update(b, kH, z, R, StudentTWeighting({.dof = 4.0, .max_iterations = 200, .tolerance = 1e-14}));
+      ASSERT_EQ(kf.update(b, kH, z, R, StudentTWeighting({.dof = 4.0, .max_iterations = 200, .tolerance = 1e-14})).status, Status::Accepted);
   const double lambda = report.weight;
   const Mat<2, 4> H = kH.H();
   const Vec<2> r = z - H * b.mean;
@@ -181,8 +182,8 @@ TEST(FaultNoiseScaling, ScalesRByTheSingleFactorOnlyAboveTheThreshold) {
   const Kf kf{kModel};
   const Mat<2, 2> R = Mat<2, 2>::Identity();
   auto a = some_prior(), b = some_prior();
-  kf.update(a, kH, Vec<2>{1.0, -2.0}, R);
-  kf.update(b, kH, Vec<2>{1.0, -2.0}, R, FaultNoiseScaling{});
+  ASSERT_EQ(kf.update(a, kH, Vec<2>{1.0, -2.0}, R).status, Status::Accepted);
+  ASSERT_EQ(kf.update(b, kH, Vec<2>{1.0, -2.0}, R, FaultNoiseScaling{}).status, Status::Accepted);
   EXPECT_LT(test::max_abs_diff(a.mean, b.mean), 1e-15);
 
   auto c = some_prior();
@@ -192,7 +193,7 @@ TEST(FaultNoiseScaling, ScalesRByTheSingleFactorOnlyAboveTheThreshold) {
   const double s = (nu.squaredNorm() - Pzz.trace()) / R.trace();
   auto d = c;
   const auto report = kf.update(c, kH, z, R, FaultNoiseScaling{});
-  kf.update(d, kH, z, Mat<2, 2>(s * R));
+  ASSERT_EQ(kf.update(d, kH, z, Mat<2, 2>(s * R)).status, Status::Accepted);
   EXPECT_GT(report.test_ratio, 1.0);
   EXPECT_NEAR(report.weight, 1.0 / s, 1e-12);
   EXPECT_LT(test::max_abs_diff(c.mean, d.mean), 1e-12);
@@ -213,10 +214,10 @@ TEST(RobustPolicies, EveryPolicyServesTheSquareRootUkfAndTheIteratedEkf) {
     auto a = some_prior(), c = some_prior(), d = some_prior();
     SqrtGaussian<Vec<4>> b{a.mean, Mat<4, 4>(a.cov.llt().matrixL())};
     auto pa = make_policy(), pb = make_policy(), pc = make_policy(), pd = make_policy();
-    ukf.update(a, kH, z, R, pa);
-    srukf.update(b, kH, z, R, pb);
-    kf.update(c, kH, z, R, pc);
-    iekf.update(d, kH, z, R, pd);
+    ASSERT_EQ(ukf.update(a, kH, z, R, pa).status, Status::Accepted);
+    ASSERT_EQ(srukf.update(b, kH, z, R, pb).status, Status::Accepted);
+    ASSERT_EQ(kf.update(c, kH, z, R, pc).status, Status::Accepted);
+    ASSERT_EQ(iekf.update(d, kH, z, R, pd).status, Status::Accepted);
     EXPECT_LT(test::max_abs_diff(a.mean, b.mean), 1e-9) << name;  // sigma-point round-off
     EXPECT_LT(test::max_abs_diff(a.cov, b.covariance()), 1e-9) << name;
     EXPECT_LT(test::max_abs_diff(c.mean, d.mean), 1e-12) << name;

@@ -52,7 +52,7 @@ inline std::vector<TrackingRun> simulate_tracking(const TrackingSetup& s) {
 struct TrackingScores {
   double rmse = 0.0;           ///< position RMSE over all runs and steps, m
   std::vector<double> anees;   ///< per-step NEES averaged over runs
-  int not_accepted = 0;        ///< updates gated out or failed
+  int not_accepted = 0;        ///< predictions failed, updates gated out or failed
   bool always_psd = true;      ///< every posterior P symmetric PSD
 };
 
@@ -70,7 +70,7 @@ TrackingScores run_tracking(const Filter& filter, const TrackingSetup& s,
     Gaussian<Vec<4>> b = s.prior;
     auto policy = make_policy();
     for (int k = 0; k < s.steps; ++k) {
-      filter.predict(b, s.dt);
+      out.not_accepted += filter.predict(b, s.dt) != Status::Accepted;
       const auto report = filter.update(b, h, run.z[k], R_told, policy);
       out.not_accepted += report.status != Status::Accepted;
       out.always_psd = out.always_psd && is_symmetric_psd(b.cov);

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "uavkf/core/chi_square.hpp"
+#include "uavkf/nav/heading_update.hpp"
 #include "uavkf/nav/kalman_ahrs.hpp"
 #include "uavkf/nav/madgwick.hpp"
 #include "uavkf/sim/simulator.hpp"
@@ -292,6 +293,53 @@ TEST(KalmanAhrs, BadInputLeavesTheStateUntouched) {
 
 // The analytic Jacobians of the models against central differences of x ⊞ δ (1e-6 rad steps;
 // the difference is second order, below 1e-8), and TRIAD against a known attitude.
+// The heading update is a measurement model + consider policy through the filters' own
+// update(): the Schmidt form (Simon 2006, sec. 7.4) written out — S and the Joseph covariance
+// with the full J, the gain K = P Hᵀ / S kept along u = R(q̂)ᵀ e_z in the attitude and
+// gyro-bias blocks — for the EKF (to rounding) and the UKF (its sigma points through the
+// linear model: to sigma-point round-off), and tilt does not move.
+TEST(HeadingUpdate, IsTheSchmidtUpdateThroughEitherFilter) {
+  const AttitudeState x(so3::exp<double>(Vec3(0.3, -0.5, 1.2)), Vec3(0.01, -0.02, 0.03));
+  Mat<6, 6> A = Mat<6, 6>::Identity();
+  A.topRightCorner<3, 3>() << 0.2, -0.1, 0.3, 0.05, 0.1, -0.2, 0.1, 0.3, 0.1;
+  const Mat<6, 6> P = 0.01 * A * A.transpose() + 1e-3 * Mat<6, 6>::Identity();
+  const HeadingObservation o = observe_heading(x.get<0>(), x.get<0>().conjugate() * Vec3(0.1, 0.15, 0.45), 0.0);
+  ASSERT_TRUE(std::isfinite(o.innovation));
+  const double var = 0.04;
+
+  Eigen::Matrix<double, 1, 6> H = Eigen::Matrix<double, 1, 6>::Zero();
+  H.leftCols<3>() = o.J;
+  const double S = (H * P * H.transpose())(0, 0) + var;
+  const Vec<6> K_kalman = P * H.transpose() / S;
+  const Vec3& u = o.heading_axis_b;
+  Vec<6> K;
+  K << u * u.dot(K_kalman.head<3>()), u * u.dot(K_kalman.tail<3>());
+  const Mat<6, 6> I_KH = Mat<6, 6>::Identity() - K * H;
+  const Mat<6, 6> P_expected = I_KH * P * I_KH.transpose() + var * K * K.transpose();
+  const AttitudeState x_expected = boxplus(x, Vec<6>(K * o.innovation));
+
+  auto fuse = [&](const auto& filter, Gaussian<AttitudeState>& b) {
+    return filter.update(b, HeadingCorrection<AttitudeState>{b.mean, o.J}, Vec<1>(o.innovation),
+                         Mat<1, 1>(var), Consider{Standard{}, HeadingGain<AttitudeState>{u}});
+  };
+  const GyroAttitudeModel f;
+  Gaussian<AttitudeState> ekf_belief{x, P}, ukf_belief{x, P}, transitional{x, P};
+  const auto ekf_report = fuse(Ekf{f}, ekf_belief);
+  const auto ukf_report = fuse(Ukf{f}, ukf_belief);
+  ASSERT_EQ(ekf_report.status, Status::Accepted);
+  ASSERT_EQ(ukf_report.status, Status::Accepted);
+  EXPECT_NEAR(ekf_report.S(0, 0), S, 1e-15);
+  EXPECT_LT((ekf_belief.cov - P_expected).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LT(boxminus(ekf_belief.mean, x_expected).norm(), 1e-15);
+  EXPECT_LT((ukf_belief.cov - P_expected).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT(boxminus(ukf_belief.mean, x_expected).norm(), 1e-12);
+  // Tilt does not move: the attitude step is along u only.
+  const Vec3 step = boxminus(ekf_belief.mean, x).head<3>();
+  EXPECT_LT((step - u * u.dot(step)).norm(), 1e-15);
+  ASSERT_TRUE(update_heading(transitional, o, var));  // the INS's path until it fuses the model
+  EXPECT_LT((transitional.cov - P_expected).cwiseAbs().maxCoeff(), 1e-15);
+}
+
 TEST(AttitudeModels, AnalyticJacobiansMatchNumericOnes) {
   const AttitudeState x(so3::exp<double>(Vec3(0.3, -0.5, 1.2)), Vec3(0.01, -0.02, 0.03));
   constexpr double h = 1e-6;

@@ -6,15 +6,22 @@
 //
 // With C = PHᵀ and Pzz = HPHᵀ the covariance line is exactly the Joseph form
 // (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968), expanded so it needs no H and holds for
-// the UKF too. Like Joseph, it is first-order insensitive to errors in K: an error δK changes
-// P⁺ only by δK S δKᵀ. A square-root belief is corrected by Cholesky downdates of its factor
-// with the columns of K·chol(S) (the update step of Van der Merwe & Wan 2001) instead.
+// the UKF too. Like Joseph, it holds for any gain and is first-order insensitive to errors in
+// K: an error δK changes P⁺ only by δK S δKᵀ. For the Kalman gain it is P − C S⁻¹ Cᵀ, which
+// for one row is the rank-one P − u uᵀ, u = c/√s: applied in place, exactly symmetric, it is
+// the path of every sequential row (the INS fuses ~10 per GNSS fix). A policy that projects
+// the gain (consider states, filters/consider_states.hpp) makes K no longer the Kalman gain,
+// so its covariance takes the general expansion. A square-root belief is corrected by
+// Cholesky downdates of its factor with the columns of K·chol(S) (the update step of Van der
+// Merwe & Wan 2001) instead; that needs the Kalman gain.
 //
 // Iteration: the moments come from a callable evaluated at a linearisation point, so the
 // iterated EKF (Bell & Cathey 1993) re-evaluates them at the latest posterior mean. The
-// policy's hooks (filters/correction_policy.hpp) run in order noise → decision (per
-// linearisation) → learn (once, after the commit). Every failure leaves the belief untouched.
+// policy's hooks (filters/correction_policy.hpp) run in order noise → decision and gain
+// projection (per linearisation) → learn (once, after the commit). Every failure leaves the
+// belief untouched.
 #include <algorithm>
+#include <cmath>
 #include <type_traits>
 
 #include "uavkf/core/gaussian.hpp"
@@ -26,27 +33,34 @@
 
 namespace uavkf {
 
-// Covariance correction per representation; false (and `out` untouched) on numerical failure.
-template <ManifoldState X, int M>
-bool correct_covariance(CovOf<X>& P_out, const Gaussian<X>& prior, const Mat<kDof<X>, M>& K,
-                        const Mat<M, M>& S_eff, const Eigen::LLT<Mat<M, M>>&,
-                        const Mat<kDof<X>, M>& C) {
-  const CovOf<X> KCt = K * C.transpose();
-  CovOf<X> P = prior.cov - KCt - KCt.transpose() + K * S_eff * K.transpose();
-  symmetrize(P);
-  if (!all_finite(P) || (P.diagonal().array() < 0.0).any()) return false;
-  P_out = P;
+// P⁺ of a full covariance, in place; false (P untouched) on numerical failure.
+template <int N, int M>
+bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff,
+                        const Mat<N, M>& C, bool kalman_gain) {
+  if (kalman_gain && K.cols() == 1) {
+    const Vec<N> u = C.col(0) / std::sqrt(S_eff(0, 0));
+    // The new diagonal P_jj − u_j² is checked before the write (false for NaN too).
+    if (!((P.diagonal() - u.cwiseAbs2()).array() >= 0.0).all()) return false;
+    P.noalias() -= u * u.transpose();
+    return true;
+  }
+  const Mat<N, N> KCt = K * C.transpose();
+  Mat<N, N> P_new = P - KCt - KCt.transpose() + K * S_eff * K.transpose();
+  symmetrize(P_new);
+  if (!all_finite(P_new) || (P_new.diagonal().array() < 0.0).any()) return false;
+  P = P_new;
   return true;
 }
 
-template <ManifoldState X, int M>
-bool correct_covariance(CovOf<X>& L_out, const SqrtGaussian<X>& prior, const Mat<kDof<X>, M>& K,
-                        const Mat<M, M>&, const Eigen::LLT<Mat<M, M>>& S_llt,
-                        const Mat<kDof<X>, M>&) {
-  const Mat<kDof<X>, M> U = K * S_llt.matrixL();
-  CovOf<X> L = prior.sqrt_cov;
+// The Cholesky factor L of P⁺ = L Lᵀ − (K L_S)(K L_S)ᵀ (Kalman gain only); false (L untouched)
+// when a downdate fails.
+template <int N, int M>
+bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<N, M>& K,
+                             const Eigen::LLT<Mat<M, M>>& S_llt) {
+  const Mat<N, M> U = K * S_llt.matrixL();
+  Mat<N, N> L = L_out;
   for (Eigen::Index j = 0; j < U.cols(); ++j) {
-    if (!cholupdate(L, Vec<kDof<X>>(U.col(j)), -1.0)) return false;
+    if (!cholupdate(L, Vec<N>(U.col(j)), -1.0)) return false;
   }
   L_out = L;
   return true;
@@ -61,13 +75,20 @@ template <class Belief> auto& covariance_storage(Belief& b) {
 }
 
 // moments_at(point, out) -> bool fills the moments linearised at `point` (relative to the
-// prior mean); residual(z, z_hat) is z ⊟ ẑ in measurement space.
+// prior mean); residual(z, z_hat) is z ⊟ ẑ in measurement space. `S_used`, when given,
+// receives the S the gain was computed with (after the policy's re-weighting) on success:
+// update_sequential conditions the remaining rows on it.
 template <class Belief, int M, class MomentsAt, class Residual, class Policy>
-UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
-                        double tolerance, const Vec<M>& z, const Mat<M, M>& R,
-                        Residual&& residual, Policy&& policy) {
+[[nodiscard]] UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
+                                      double tolerance, const Vec<M>& z, const Mat<M, M>& R,
+                                      Residual&& residual, Policy&& policy,
+                                      Mat<M, M>* S_used = nullptr) {
   using X = typename Belief::State;
   constexpr int N = kDof<X>;
+  constexpr bool kSqrt = requires { belief.sqrt_cov; };
+  constexpr bool kProjectsGain = GainProjectingPolicy<std::remove_cvref_t<Policy>, N, M>;
+  static_assert(!(kSqrt && kProjectsGain),
+                "a projected (consider) gain needs the full covariance: use a Gaussian belief");
   const int m = static_cast<int>(z.size());
   const int n = dof(belief.mean);
 
@@ -132,6 +153,7 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
       }
     }
     K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
+    if constexpr (kProjectsGain) policy.project_gain(K);
     const TangentOf<X> dx = K * report.innovation;
     if (!all_finite(dx)) {
       report.status = Status::NumericalFailure;
@@ -144,12 +166,19 @@ UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iteratio
     }
   }
 
-  if (!correct_covariance<X, M>(covariance_storage(belief), belief, K, S_eff, S_llt, mo.C)) {
+  bool corrected;
+  if constexpr (kSqrt) {
+    corrected = correct_sqrt_covariance<N, M>(belief.sqrt_cov, K, S_llt);
+  } else {
+    corrected = correct_covariance<N, M>(belief.cov, K, S_eff, mo.C, !kProjectsGain);
+  }
+  if (!corrected) {
     report.status = Status::NumericalFailure;
     return report;
   }
   belief.mean = posterior;
   report.status = Status::Accepted;
+  if (S_used) *S_used = S_eff;
   if constexpr (LearningPolicy<std::remove_cvref_t<Policy>, M>) {
     MeasurementPosterior<M> post;
     measurement_posterior<M>(report.innovation, mo.Pzz, S_llt, post);

@@ -1,12 +1,14 @@
 #pragma once
 // Correction policies decide what to do with an innovation. They see only the measurement
 // moments, so every policy works with every filter (KF, EKF, UKF, SR-UKF) without a copy per
-// filter. A policy is an object with up to three hooks, each optional:
+// filter. A policy is an object with up to four hooks, each optional:
 //
 //   void noise(Mat<M, M>& R)                   before the update: replace the nominal R by an
 //                                              estimate (adaptive filters)
 //   Decision operator()(const Innovation<M>&,  decide: accept, reject, or re-weight by writing
 //                       Mat<M, M>& R_eff)      an inflated R_eff (robust filters)
+//   void project_gain(Mat<N, M>& K)            restrict the gain K = C S⁻¹ (consider states,
+//                                              filters/consider_states.hpp)
 //   void learn(const UpdateOutcome<M>&)        after the update was committed: adapt
 //
 // A policy is passed by reference and keeps its state between updates, so use one policy
@@ -56,6 +58,9 @@ template <class P, int M>
 concept DecidingPolicy = requires(P& p, const Innovation<M>& in, Mat<M, M>& R_eff) {
   { p(in, R_eff) } -> std::convertible_to<Decision>;
 };
+
+template <class P, int N, int M>
+concept GainProjectingPolicy = requires(P& p, Mat<N, M>& K) { p.project_gain(K); };
 
 /// A decision that keeps no state between updates (a const call): such a policy may be
 /// shared, e.g. by the modes of an IMM.

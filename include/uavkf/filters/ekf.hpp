@@ -27,7 +27,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
   explicit Ekf(Fm process_model, EkfOptions opts = {})
       : model(std::move(process_model)), options(opts) {}
 
-  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+  [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     const int n = dof(b.mean);
     CovOf<State> F(n, n);

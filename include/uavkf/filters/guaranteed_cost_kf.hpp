@@ -133,7 +133,7 @@ template <int N, int M, int P> class GuaranteedCostKf {
   explicit GuaranteedCostKf(System s) : system(std::move(s)) {}
 
   /// x̂ ← A x̂, and the bounds P, X by the trace-optimal predict inequality.
-  Status predict(Belief& b) const {
+  [[nodiscard]] Status predict(Belief& b) const {
     if (!is_finite(b)) return Status::InvalidInput;
     const auto& A = system.A;
     const Mat<N, N> U = uncertainty_size(b) * system.H1 * system.H1.transpose();
@@ -152,7 +152,7 @@ template <int N, int M, int P> class GuaranteedCostKf {
 
   /// x̂ ← x̂ + K (z − C x̂) with the gain and ε minimising the trace of the bound P⁺. The
   /// report's S bounds E[ν νᵀ], so nis = νᵀ S⁻¹ ν has expectation at most M.
-  UpdateReport<M> update(Belief& b, const Vec<M>& z) const {
+  [[nodiscard]] UpdateReport<M> update(Belief& b, const Vec<M>& z) const {
     UpdateReport<M> report;
     report.innovation.setZero();
     report.S.setZero();

@@ -137,7 +137,7 @@ template <ImmModeFilter Filter, int K> class Imm {
 
   /// Mixing, then each mode filter's prediction by dt. Any failure (invalid input, or a mode
   /// filter's status) is returned with the belief unchanged: the modes stay in step in time.
-  Status predict(Belief& b, double dt) const {
+  [[nodiscard]] Status predict(Belief& b, double dt) const {
     if (!std::isfinite(dt) || dt < 0.0 || !is_valid(b)) return Status::InvalidInput;
     const Probabilities predicted = transition_.transpose() * b.probabilities;  // c̄_j > 0
     std::array<Gaussian<State>, K> mixed = b.modes;
@@ -154,7 +154,7 @@ template <ImmModeFilter Filter, int K> class Imm {
   /// Mode-matched update with the same R in every mode.
   template <class Hm, class Policy = Standard>
     requires MeasurementModel<Hm, State>
-  ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
+  [[nodiscard]] ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
                                       const MeasCov<Hm, State>& R, Policy&& policy = {}) const {
     std::array<MeasCov<Hm, State>, K> R_per_mode;
     R_per_mode.fill(R);
@@ -172,7 +172,7 @@ template <ImmModeFilter Filter, int K> class Imm {
   /// that have one, which leaves its probability unchanged.
   template <class Hm, class Policy = Standard>
     requires MeasurementModel<Hm, State>
-  ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
+  [[nodiscard]] ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
                                       const std::array<MeasCov<Hm, State>, K>& R_per_mode,
                                       Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;

@@ -21,7 +21,7 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
 
   /// Propagates the belief by dt. `C_prev_next`, if given, receives cov(x_k, x_k+1) = P Fᵀ
   /// for the RTS smoother.
-  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+  [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     decltype(auto) F = model.F(dt);  // a reference when the model stores F
     return commit_jacobian_prediction(b, State(F * b.mean), F, model.Q(dt), C_prev_next);

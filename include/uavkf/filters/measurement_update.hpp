@@ -41,6 +41,19 @@ template <class Policy> decltype(auto) row_policy(Policy& p, int i) {
   }
 }
 
+// A sequential row's belief for correct(): the shared covariance, corrected in place, and the
+// step in the prior's tangent space, where the rows' steps add (one linearisation for all).
+template <class Belief, bool kSqrt = requires(Belief& b) { b.sqrt_cov; }> struct RowBelief {
+  using State = TangentOf<typename Belief::State>;
+  State mean;
+  CovOf<typename Belief::State>& cov;
+};
+template <class Belief> struct RowBelief<Belief, true> {
+  using State = TangentOf<typename Belief::State>;
+  State mean;
+  CovOf<typename Belief::State>& sqrt_cov;
+};
+
 template <int M> bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
   return z.size() == m && R.rows() == m && R.cols() == m && all_finite(z) && all_finite(R);
 }
@@ -53,8 +66,9 @@ template <class Derived, class Belief> class MeasurementUpdates {
   /// Batch update with one correction policy (Standard, ChiSquareGate, ...).
   template <class Hm, class Policy = Standard>
     requires MeasurementModel<Hm, X>
-  UpdateReport<Hm::kDim> update(Belief& belief, const Hm& h, const MeasVec<Hm, X>& z,
-                                const MeasCov<Hm, X>& R, Policy&& policy = {}) const {
+  [[nodiscard]] UpdateReport<Hm::kDim> update(Belief& belief, const Hm& h,
+                                              const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
+                                              Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
     UpdateReport<M> report;
     const int m = measurement_dim<Hm, X>(h);
@@ -75,23 +89,25 @@ template <class Derived, class Belief> class MeasurementUpdates {
                    policy);
   }
 
-  /// Sequential update (one linearisation, also for the IEKF): R is decorrelated by its Cholesky factor (R = L Lᵀ, z̃ = L⁻¹ z) and the
-  /// whitened rows are fused one at a time, each through the policy as a scalar measurement
-  /// — one policy for all rows, or a std::span of one per row (per-axis gates).
-  /// The remaining rows' moments are conditioned on each fused row, so with Standard the
-  /// result equals the batch update exactly for linear models (the joint Gaussian of x and z
-  /// is conditioned row by row), for every filter alike. A scalar row's gain is K = c/s, so
-  /// Joseph's P − KCᵀ − CKᵀ + KSKᵀ is the rank-one P − c cᵀ/s, applied in place (PX4 EKF2's
-  /// sequential fusion does the same), the diagonal checked after every row.
+  /// Sequential update (one linearisation, also for the IEKF): R is decorrelated (a diagonal
+  /// R by its σ, any other by its Cholesky factor: R = L Lᵀ, z̃ = L⁻¹ z) and the whitened rows
+  /// are fused one at a time, each through correct() as a scalar with R̃ = 1 and every hook of
+  /// its policy — one policy for all rows, or a std::span of one per row (per-axis gates). An
+  /// adaptive policy per row therefore estimates a scale on its row's nominal noise (R̃ = 1 is
+  /// R_ii for a diagonal R). The remaining rows' moments are conditioned on each fused row with
+  /// the S it used, so with Standard the result equals the batch update exactly for linear
+  /// models (the joint Gaussian of x and z is conditioned row by row), for every filter alike.
   template <class Hm, class Policy = Standard>
     requires MeasurementModel<Hm, X>
-  SequentialReport<Hm::kDim> update_sequential(Belief& belief, const Hm& h,
-                                               const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
-                                               Policy&& policy = {}) const {
+  [[nodiscard]] SequentialReport<Hm::kDim> update_sequential(Belief& belief, const Hm& h,
+                                                             const MeasVec<Hm, X>& z,
+                                                             const MeasCov<Hm, X>& R,
+                                                             Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
-    using P = std::remove_cvref_t<decltype(row_policy(policy, 0))>;
-    static_assert(!NoiseEstimatingPolicy<P, 1> && !LearningPolicy<P, 1>,
-                  "adaptive policies estimate the full R of a measurement: use update()");
+    using RowPolicy = std::remove_cvref_t<decltype(row_policy(policy, 0))>;
+    static_assert(M == 1 || !GainProjectingPolicy<RowPolicy, N, 1>,
+                  "rows are conditioned on each other through the Kalman gain: fuse a projected "
+                  "(consider) gain of several rows with update()");
     const int m = measurement_dim<Hm, X>(h);
     SequentialReport<M> report;
     if constexpr (M == Dynamic) {
@@ -99,7 +115,8 @@ template <class Derived, class Belief> class MeasurementUpdates {
     } else {
       report.row_status.fill(Status::InvalidInput);
     }
-    report.innovation = report.innovation_variance = report.nis = report.weight = Vec<M>::Zero(std::max(m, 0));
+    report.innovation = report.innovation_variance = report.nis = report.weight =
+        Vec<M>::Zero(std::max(m, 0));
     report.test_ratio = Vec<M>::Constant(std::max(m, 0), std::numeric_limits<double>::quiet_NaN());
     if (!belief_is_valid(belief) || !measurement_is_valid<M>(z, R, m)) return report;
     if constexpr (kIsSpan<std::remove_cvref_t<Policy>>) {
@@ -132,63 +149,51 @@ template <class Derived, class Belief> class MeasurementUpdates {
       C = L.solve(mo.C.transpose()).transpose();
     }
 
-    // The rows correct the belief's covariance in place; a failing row restores it.
-    constexpr bool kSqrt = requires { belief.sqrt_cov; };
-    auto& P_work = covariance_storage(belief);
-    const CovOf<X> P_prior = P_work;
-    TangentOf<X> dx = TangentOf<X>::Zero(dof(belief.mean));
+    // The rows correct the belief's covariance in place (one copy per update restores it
+    // when a row fails) and add their steps in the prior's tangent space.
+    const CovOf<X> P_prior = covariance_storage(belief);
+    RowBelief<Belief> row{TangentOf<X>::Zero(dof(belief.mean)), covariance_storage(belief)};
+    const Mat<1, 1> R_white{1.0};
+    const auto difference = [](const Vec<1>& a, const Vec<1>& b) -> Vec<1> { return a - b; };
     report.status = Status::GatedOut;
     for (int i = 0; i < m; ++i) {
-      Mat<1, 1> pzz_i{Pzz(i, i)}, r_eff{1.0}, r{1.0};
-      Vec<1> nu_i{nu(i)};
-      Mat<1, 1> s{Pzz(i, i) + 1.0};
-      const double nis = nu_i(0) * nu_i(0) / s(0, 0);
-      report.innovation(i) = nu_i(0);
-      report.innovation_variance(i) = s(0, 0);
-      report.nis(i) = nis;
-      const Decision d = decide<1>(row_policy(policy, i), Innovation<1>{nu_i, pzz_i, r, nis, 0}, r_eff);
-      report.test_ratio(i) = d.test_ratio;
-      if (!d.accept) {
-        report.row_status[i] = Status::GatedOut;
-        continue;
-      }
-      Mat<1, 1> s_eff{Pzz(i, i) + r_eff(0, 0)};
-      const Mat<N, 1> c_i = C.col(i);
-      bool ok = s_eff(0, 0) > 0.0 && std::isfinite(s_eff(0, 0));
-      if constexpr (kSqrt) {
-        Eigen::LLT<Mat<1, 1>> s_llt;
-        ok = ok && factor_llt(s_eff, s_llt) &&
-             correct_covariance<X, 1>(P_work, belief, Mat<N, 1>(c_i / s_eff(0, 0)), s_eff, s_llt, c_i);
-      } else if (ok) {
-        // c cᵀ/s as u uᵀ, u = c/√s: exactly symmetric (u_a u_b = u_b u_a), so P stays so.
-        const Mat<N, 1> u = c_i / std::sqrt(s_eff(0, 0));
-        P_work.noalias() -= u * u.transpose();
-        ok = (P_work.diagonal().array() >= 0.0).all();  // false for NaN too; overflow shows here first
-      }
-      if (!ok) {
-        P_work = P_prior;
+      const auto row_moments = [&](const TangentOf<X>&, MeasurementMoments<N, 1>& out) {
+        out.z_hat.setZero();
+        out.Pzz(0, 0) = Pzz(i, i);
+        out.C = C.col(i);
+        return true;
+      };
+      Mat<1, 1> S_used = Mat<1, 1>::Zero();
+      const UpdateReport<1> r = correct(row, row_moments, 1, 0.0, Vec<1>(nu(i)), R_white,
+                                        difference, row_policy(policy, i), &S_used);
+      report.innovation(i) = r.innovation(0);
+      report.innovation_variance(i) = r.S(0, 0);
+      report.nis(i) = r.nis;
+      report.weight(i) = r.weight;
+      report.test_ratio(i) = r.test_ratio;
+      report.row_status[i] = r.status;
+      if (r.status == Status::NumericalFailure) {
+        covariance_storage(belief) = P_prior;
         report.status = Status::NumericalFailure;
-        report.row_status[i] = Status::NumericalFailure;
         return report;
       }
-      // Condition the remaining joint moments on row i (gain [c_i; Pzz_i] / s_eff).
-      const double gain_nu = nu(i) / s_eff(0, 0);
-      dx += c_i * gain_nu;
-      const Vec<M> pzz_col = Pzz.col(i);
-      nu -= pzz_col * gain_nu;
-      C -= c_i * (pzz_col.transpose() / s_eff(0, 0));
-      Pzz -= pzz_col * (pzz_col.transpose() / s_eff(0, 0));
-      report.weight(i) = d.weight;
-      report.row_status[i] = Status::Accepted;
+      if (r.status != Status::Accepted) continue;
       ++report.fused;
+      // Condition the remaining joint moments on row i (gain [c_i; Pzz_i] / s).
+      const double s = S_used(0, 0);
+      const Mat<N, 1> c_i = C.col(i);
+      const Vec<M> pzz_col = Pzz.col(i);
+      nu -= pzz_col * (nu(i) / s);
+      C -= c_i * (pzz_col.transpose() / s);
+      Pzz -= pzz_col * (pzz_col.transpose() / s);
     }
     if (report.fused == 0) return report;
-    if (!all_finite(dx)) {
-      P_work = P_prior;
+    if (!all_finite(row.mean)) {
+      covariance_storage(belief) = P_prior;
       report.status = Status::NumericalFailure;
       return report;
     }
-    belief.mean = boxplus(belief.mean, dx);
+    belief.mean = boxplus(belief.mean, row.mean);
     report.status = Status::Accepted;
     return report;
   }

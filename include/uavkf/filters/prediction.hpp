@@ -54,8 +54,8 @@ void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
 // P⁺ = F P Fᵀ + Q, and cov(x_k, x_k+1) = P Fᵀ into `C_prev_next` for the RTS smoother.
 // kDynamicRows < N: F's rows from there on are the identity's (see dynamic_dof()).
 template <int kDynamicRows = Dynamic, ManifoldState X, class FMat, class QMat>
-Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F, const QMat& Q,
-                                  CovOf<X>* C_prev_next) {
+[[nodiscard]] Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F,
+                                                const QMat& Q, CovOf<X>* C_prev_next) {
   auto commit = [&](CovOf<X>& P, const CovOf<X>& PFt) {
     symmetrize(P);
     if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;

@@ -28,7 +28,7 @@ template <ManifoldState X> class RtsSmoother {
   std::size_t size() const { return steps_.size(); }
 
   /// Backward pass; `out` receives the smoothed beliefs, oldest first.
-  Status smooth(std::vector<Gaussian<X>>& out) const {
+  [[nodiscard]] Status smooth(std::vector<Gaussian<X>>& out) const {
     if (steps_.empty()) return Status::InvalidInput;
     std::vector<Gaussian<X>> s(steps_.size());
     s.back() = steps_.back().filtered;

@@ -26,7 +26,7 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
   explicit SrUkf(Fm process_model, Sigma scheme = {})
       : model(std::move(process_model)), sigma(scheme) {}
 
-  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+  [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     const int n = dof(b.mean);
     const SigmaWeights w = sigma.weights(n);

@@ -22,7 +22,7 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
 
   /// `C_prev_next` receives the sigma-point cross-covariance Σ Wc (X_j ⊟ x)(Y_j ⊟ x⁺)ᵀ,
   /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).
-  Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+  [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     Eigen::LLT<CovOf<State>> llt(dof(b.mean));
     if (!factor_llt(b.cov, llt)) return Status::NumericalFailure;

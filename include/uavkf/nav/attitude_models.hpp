@@ -9,14 +9,13 @@
 // World frame NED: at rest an accelerometer measures the specific force −g, i.e. up:
 // f_n = (0, 0, −g). The body frame is the sensor's own.
 #include <cmath>
-#include <limits>
-#include <numbers>
 #include <optional>
 
 #include <Eigen/Geometry>
 
 #include "uavkf/core/product.hpp"
 #include "uavkf/core/so3.hpp"
+#include "uavkf/nav/heading_update.hpp"  // observe_heading, for the INS (nav/ins_ekf.hpp)
 
 namespace uavkf::nav {
 
@@ -86,68 +85,6 @@ struct GravitySpecificForce {
     return v;
   }
 };
-
-/// Heading from the magnetometer, acting on heading only (a disturbed or mis-modelled field
-/// must not tilt the estimate). The measurement is the heading correction the field asks
-/// for, ν = declination − α, α the angle of the horizontal part of R(q̂) m_b. It depends on
-/// the prior's tilt too: for truth = q̂ ⊞ δθ, ν ≈ J δθ + n with
-///   J = −g_αᵀ [m_n]× R(q̂),   g_α = (−m_y, m_x, 0) / |m_h|²,   m_n = R(q̂) m_b,
-/// whose part along the vertical (the body vector R(q̂)ᵀ e_z) is exactly the heading. The
-/// update is a Schmidt ("consider") update (Schmidt 1966; Simon, Optimal State Estimation,
-/// 2006, sec. 7.4): S and the Joseph-form covariance use the full J, the gain is restricted to
-/// heading and the vertical gyro bias — so tilt is never moved by the magnetometer and the covariance stays
-/// consistent (a heading-only H would ignore the tilt error in ν and be overconfident by
-/// about tan(dip) times the tilt uncertainty).
-struct HeadingObservation {
-  double innovation;       ///< ν, rad, wrapped to [−π, π]
-  Eigen::RowVector3d J;    ///< ∂ν/∂δθ
-  Vec3 heading_axis_b;     ///< R(q̂)ᵀ e_z: the tangent direction the gain may use
-};
-
-/// NaN innovation when the field is vertical (no heading information).
-inline HeadingObservation observe_heading(const Quat& prior, const Vec3& mag_b, double declination_rad) {
-  const Vec3 m_n = prior * mag_b;
-  const double h2 = m_n.x() * m_n.x() + m_n.y() * m_n.y();
-  HeadingObservation o{std::numeric_limits<double>::quiet_NaN(), Eigen::RowVector3d::Zero(),
-                       prior.conjugate() * Vec3::UnitZ()};
-  if (!(h2 > 1e-18 * m_n.squaredNorm())) return o;
-  o.innovation = std::remainder(declination_rad - std::atan2(m_n.y(), m_n.x()), 2.0 * std::numbers::pi);
-  const Vec3 g(-m_n.y() / h2, m_n.x() / h2, 0.0);
-  o.J = -g.transpose() * so3::hat<double>(m_n) * prior.toRotationMatrix();
-  return o;
-}
-
-/// The Schmidt heading update on a belief whose Product state holds the attitude as part
-/// `QuatPart` and the gyro bias as part `GyroBiasPart` (the AHRS's (q, b_g), the INS's
-/// (p, v, q, b_g, b_a, ...)), for either filter: both keep the covariance in the tangent
-/// space. The gain acts on the heading and on the gyro bias about the vertical only — every
-/// other gain is zero. Otherwise the field's tilt term leaks into states correlated with
-/// tilt (an INS's horizontal accelerometer bias is, whenever the yaw is held) and from them
-/// back into tilt: measured on the simulator, that turned a 0.9° INS attitude error into 7°.
-/// The Joseph form keeps the covariance right for this (suboptimal) gain.
-/// Returns false, belief untouched, when S is not positive or the result is not finite.
-template <std::size_t QuatPart = 0, std::size_t GyroBiasPart = 1, class Belief>
-bool update_heading(Belief& b, const HeadingObservation& o, double variance) {
-  using X = typename Belief::State;
-  constexpr int N = kDof<X>;
-  constexpr int kQ = X::template offset<QuatPart>, kB = X::template offset<GyroBiasPart>;
-  Eigen::Matrix<double, 1, N> H = Eigen::Matrix<double, 1, N>::Zero();
-  H.template segment<3>(kQ) = o.J;
-  const double S = (H * b.cov * H.transpose())(0, 0) + variance;
-  if (!(S > 0.0) || !std::isfinite(o.innovation)) return false;
-  const Vec<N> K_full = b.cov * H.transpose() / S;
-  const Vec3 u = o.heading_axis_b;
-  Vec<N> K = Vec<N>::Zero();
-  K.template segment<3>(kQ) = u * u.dot(K_full.template segment<3>(kQ));
-  K.template segment<3>(kB) = u * u.dot(K_full.template segment<3>(kB));
-  const Mat<N, N> A = Mat<N, N>::Identity() - K * H;
-  const Mat<N, N> P = A * b.cov * A.transpose() + variance * K * K.transpose();  // Joseph
-  const Vec<N> d = K * o.innovation;
-  if (!P.allFinite() || !d.allFinite()) return false;
-  b.mean = boxplus(b.mean, d);
-  b.cov = 0.5 * (P + P.transpose());
-  return true;
-}
 
 /// At rest the gyro reads its bias: h = b_g, compared with the gyro sample.
 struct GyroAtRest {

@@ -13,7 +13,8 @@
 //     lock-out recovery reopens it after 10 rejections in a row, so sustained acceleration is
 //     left to the large σ, which averages it out;
 //   - magnetometer: heading only (a Schmidt update: tilt is considered, never moved, see
-//     nav/attitude_models.hpp), the same linear update for either filter; the field's norm
+//     nav/heading_update.hpp), the same linear model for either filter (OutsideValidity for
+//     a vertical field); the field's norm
 //     and dip are learned while they are steady and a sample off either by more than the
 //     tolerance is a disturbance: heading is then held on the gyro until the field has been
 //     clean for `mag_min_clean_s`; a change lasting longer than `mag_new_field_after_s` is
@@ -31,6 +32,7 @@
 #include "uavkf/filters/robust/chi_square_gate.hpp"
 #include "uavkf/filters/ukf.hpp"
 #include "uavkf/nav/attitude_models.hpp"
+#include "uavkf/nav/heading_update.hpp"
 #include "uavkf/nav/rest_detector.hpp"
 
 namespace uavkf::nav {
@@ -101,9 +103,9 @@ template <class Filter> class KalmanAhrs {
     if (r.status != Status::Accepted) return r;
     since_mag_s_ += dt;
     r.at_rest = rest_.update(gyro, accel, dt);
-    if (r.at_rest)
-      filter_.update(b_, GyroAtRest{}, gyro,
-                     Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt));
+    if (r.at_rest)  // ungated; a failure leaves the belief as it was
+      static_cast<void>(filter_.update(
+          b_, GyroAtRest{}, gyro, Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt)));
     r.accel = update_accel(accel);
     if (mag) {
       r.mag = update_mag(*mag, since_mag_s_);
@@ -171,10 +173,12 @@ template <class Filter> class KalmanAhrs {
     const double a = std::min(1.0, dt / p_.mag_reference_time_constant_s);
     mag_norm_ += a * (norm - mag_norm_);
     mag_dip_ += a * (dip - mag_dip_);
-    return update_heading(b_, observe_heading(attitude(), mag, p_.declination_rad),
-                          p_.heading_sigma_rad * p_.heading_sigma_rad)
-               ? Status::Accepted
-               : Status::NumericalFailure;
+    const HeadingObservation o = observe_heading(attitude(), mag, p_.declination_rad);
+    if (!std::isfinite(o.innovation)) return Status::OutsideValidity;  // a vertical field
+    const Mat<1, 1> R{p_.heading_sigma_rad * p_.heading_sigma_rad};
+    return filter_.update(b_, HeadingCorrection<AttitudeState>{b_.mean, o.J}, Vec<1>(o.innovation), R,
+                          Consider{Standard{}, HeadingGain<AttitudeState>{o.heading_axis_b}})
+        .status;
   }
 
   KalmanAhrsParams p_;
