@@ -126,7 +126,7 @@ TEST(HuberWeighting, PosteriorMinimisesTheHuberCost) {
   for (const Vec<2>& z : {Vec<2>{1.5, -1.0}, Vec<2>{25.0, -2.0}, Vec<2>{-30.0, 40.0}}) {
     auto b = prior;
     const auto report =
-        ASSERT_EQ(kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12})).status, Status::Accepted);
+        kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12}));
     ASSERT_EQ(report.status, Status::Accepted);
     const Vec<2> e = L.triangularView<Eigen::Lower>().solve(z - H * b.mean);
     const Vec<2> psi = e.array().max(-1.345).min(1.345);
@@ -167,7 +167,7 @@ TEST(StudentTWeighting, WeightIsTheVariationalFixedPoint) {
   const Mat<2, 2> R = Mat<2, 2>::Identity();
   const Vec<2> z{30.0, 0.0};
   const auto report =
-      ASSERT_EQ(kf.update(b, kH, z, R, StudentTWeighting({.dof = 4.0, .max_iterations = 200, .tolerance = 1e-14})).status, Status::Accepted);
+      kf.update(b, kH, z, R, StudentTWeighting({.dof = 4.0, .max_iterations = 200, .tolerance = 1e-14}));
   const double lambda = report.weight;
   const Mat<2, 4> H = kH.H();
   const Vec<2> r = z - H * b.mean;

@@ -132,7 +132,12 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
       report.status = Status::NumericalFailure;
       return report;
     }
-    report.nis = S_llt.matrixL().solve(report.innovation).squaredNorm();  // ‖L⁻¹ν‖²
+    // A scalar S is its own Cholesky solve: the sequential rows' hot path divides.
+    if constexpr (M == 1) {
+      report.nis = report.innovation(0) * report.innovation(0) / S(0, 0);
+    } else {
+      report.nis = S_llt.matrixL().solve(report.innovation).squaredNorm();  // ‖L⁻¹ν‖²
+    }
 
     R_eff = R_nom;
     decision = decide<M>(policy, Innovation<M>{report.innovation, mo.Pzz, R_nom, report.nis, it},
@@ -152,7 +157,11 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
         return report;
       }
     }
-    K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
+    if constexpr (M == 1) {
+      K = mo.C / S_eff(0, 0);
+    } else {
+      K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
+    }
     if constexpr (kProjectsGain) policy.project_gain(K);
     const TangentOf<X> dx = K * report.innovation;
     if (!all_finite(dx)) {

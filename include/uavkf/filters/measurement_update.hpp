@@ -43,7 +43,7 @@ template <class Policy> decltype(auto) row_policy(Policy& p, int i) {
 
 // A sequential row's belief for correct(): the shared covariance, corrected in place, and the
 // step in the prior's tangent space, where the rows' steps add (one linearisation for all).
-template <class Belief, bool kSqrt = requires(Belief& b) { b.sqrt_cov; }> struct RowBelief {
+template <class Belief, bool kSqrt> struct RowBelief {
   using State = TangentOf<typename Belief::State>;
   State mean;
   CovOf<typename Belief::State>& cov;
@@ -152,7 +152,8 @@ template <class Derived, class Belief> class MeasurementUpdates {
     // The rows correct the belief's covariance in place (one copy per update restores it
     // when a row fails) and add their steps in the prior's tangent space.
     const CovOf<X> P_prior = covariance_storage(belief);
-    RowBelief<Belief> row{TangentOf<X>::Zero(dof(belief.mean)), covariance_storage(belief)};
+    constexpr bool kSqrt = requires { belief.sqrt_cov; };
+    RowBelief<Belief, kSqrt> row{TangentOf<X>::Zero(dof(belief.mean)), covariance_storage(belief)};
     const Mat<1, 1> R_white{1.0};
     const auto difference = [](const Vec<1>& a, const Vec<1>& b) -> Vec<1> { return a - b; };
     report.status = Status::GatedOut;
