@@ -237,7 +237,7 @@ TEST(SequentialAdaptive, OneRowEqualsTheBatchUpdateWithItsEstimateOnTheNominalSc
 }
 
 // R told 10x too large (10 m² per axis, truth 1 m²), 100 runs of 400 steps: the per-row
-// Sage–Husa scales reach the true 0.1 (MC mean within 10%; measured 0.0996 and 0.0998).
+// Sage–Husa scales reach the true 0.1 (MC mean within 10%; measured 0.1017 and 0.0993).
 TEST(SequentialAdaptive, PerRowSageHusaLearnsAWrongScaleOfR) {
   const Kf kf{kModel};
   const PositionMeasurement<2> h;
