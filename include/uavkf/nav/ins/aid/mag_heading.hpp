@@ -1,6 +1,6 @@
 #pragma once
 // Heading from the magnetometer: the Schmidt heading-only update of the AHRS
-// (nav/attitude_models.hpp: update_heading), gated like the other sensors. No disturbance
+// (nav/heading_update.hpp: update_heading, through the one correction), gated like the other sensors. No disturbance
 // logic here: see KalmanAhrs for it. OutsideValidity for a vertical field (no heading). With
 // the field states the body-field estimate is taken off the reading as if exact (its
 // uncertainty is not in S): fuse the field itself (aid/mag_field.hpp) there.
@@ -9,6 +9,7 @@
 
 #include "uavkf/data/flight_log.hpp"
 #include "uavkf/nav/attitude_models.hpp"
+#include "uavkf/nav/heading_update.hpp"
 #include "uavkf/nav/ins/aid_source.hpp"
 
 namespace uavkf::nav {
