@@ -33,8 +33,8 @@ struct ImuRing {
       accel.push_back(q.conjugate() * Vec3(0, 0, -9.81) + 0.05 * Vec3(n(rng), n(rng), n(rng)));
       mag.push_back(q.conjugate() * field + 0.002 * Vec3(n(rng), n(rng), n(rng)));
     };
-    for (std::size_t k = 0; k < kRing / 2; ++k) add(path[k + 1], rates[k]);           // forward
-    for (std::size_t k = kRing / 2; k-- > 0;) add(path[k], Vec3(-rates[k]));          // and back
+    for (std::size_t k = 0; k < kRing / 2; ++k) add(path[k + 1], rates[k]);   // forward
+    for (std::size_t k = kRing / 2; k-- > 0;) add(path[k], Vec3(-rates[k]));  // and back
   }
 };
 
@@ -43,11 +43,13 @@ const ImuRing& ring() {
   return r;
 }
 
-template <class Ahrs> void kalman(benchmark::State& state, bool nine_d) {
+template <class Ahrs>
+void kalman(benchmark::State& state, bool nine_d) {
   const ImuRing& r = ring();
   Ahrs ahrs;
   std::size_t i = 0;
-  for (int k = 0; k < kWarmup; ++k, i = next(i)) ahrs.update(r.gyro[i], r.accel[i], nine_d ? &r.mag[i] : nullptr, r.kDt);
+  for (int k = 0; k < kWarmup; ++k, i = next(i))
+    ahrs.update(r.gyro[i], r.accel[i], nine_d ? &r.mag[i] : nullptr, r.kDt);
   for (auto _ : state) {
     benchmark::DoNotOptimize(ahrs.update(r.gyro[i], r.accel[i], nine_d ? &r.mag[i] : nullptr, r.kDt));
     i = next(i);
@@ -55,7 +57,8 @@ template <class Ahrs> void kalman(benchmark::State& state, bool nine_d) {
   benchmark::DoNotOptimize(ahrs.attitude());
 }
 
-template <class Filter> void complementary(benchmark::State& state, Filter filter, bool nine_d) {
+template <class Filter>
+void complementary(benchmark::State& state, Filter filter, bool nine_d) {
   const ImuRing& r = ring();
   std::size_t i = 0;
   for (int k = 0; k < kWarmup; ++k, i = next(i)) filter.update(r.gyro[i], r.accel[i], r.mag[i], r.kDt);

@@ -15,7 +15,8 @@
 namespace uavkf_bench {
 namespace {
 
-template <int N, int M> struct HandwrittenKf {
+template <int N, int M>
+struct HandwrittenKf {
   Mat<N, N> F, Q;
   Mat<M, N> H;
   Mat<M, M> R;
@@ -41,7 +42,8 @@ template <int N, int M> struct HandwrittenKf {
 
 /// Largest difference between a baseline with matrices of sizes NN, MM (fixed or Dynamic) and
 /// uavkf::Kf over `steps` steps of the problem, relative to the size of the numbers.
-template <int NN, int MM, int N, int M> double disagreement(const LinearProblem<N, M>& p, int steps) {
+template <int NN, int MM, int N, int M>
+double disagreement(const LinearProblem<N, M>& p, int steps) {
   const HandwrittenKf<NN, MM> base{p.F, p.Q, p.H, p.R};
   const uavkf::Kf<uavkf::LinearProcess<N>> kf(uavkf::LinearProcess<N>{p.F, p.Q});
   const uavkf::LinearObservation<M, N> h{p.H};
@@ -63,7 +65,8 @@ template <int NN, int MM, int N, int M> double disagreement(const LinearProblem<
 /// The baseline on the problem of size N, M, with matrices of size NN, MM: N, M for the
 /// fixed-size baseline, Dynamic for the dynamic one (a floor for KF/dynamic: what Eigen's heap
 /// temporaries cost without any library around them).
-template <int N, int M, int NN, int MM, Op op> void baseline(benchmark::State& state) {
+template <int N, int M, int NN, int MM, Op op>
+void baseline(benchmark::State& state) {
   const auto& p = linear_problem<N, M>();
   if (const double d = disagreement<NN, MM>(p, 300); !(d < 1e-9)) {
     state.SkipWithError("baseline disagrees with uavkf::Kf");
@@ -97,7 +100,8 @@ template <int N, int M, int NN, int MM, Op op> void baseline(benchmark::State& s
   finish(state, failures, uavkf::Gaussian<Vec<NN>>{x, P});
 }
 
-template <int N, int M> void register_sizes() {
+template <int N, int M>
+void register_sizes() {
   const std::string tag = "n" + std::to_string(N) + "_m" + std::to_string(M);
   add("Baseline/handwritten_kf/" + tag, baseline<N, M, N, M, Op::Step>);
   add("Baseline/handwritten_kf_dynamic/" + tag, baseline<N, M, uavkf::Dynamic, uavkf::Dynamic, Op::Step>);

@@ -37,7 +37,8 @@ const InsSetup& setup() {
   return s;
 }
 
-template <class Op> void run(benchmark::State& state, Op op) {
+template <class Op>
+void run(benchmark::State& state, Op op) {
   InsEkf ins = setup().ins;
   std::size_t i = 0;
   for (auto _ : state) op(ins, i++);
@@ -74,15 +75,20 @@ const bool registered = [] {
   });
   benchmark::RegisterBenchmark("INS/gnss_update", [](benchmark::State& s) {
     const auto& gnss = setup().log.gnss;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(gnss[gnss.size() - 1 - i % 8])); });
+    run(s, [&](InsEkf& ins, std::size_t i) {
+      benchmark::DoNotOptimize(ins.fuse(gnss[gnss.size() - 1 - i % 8]));
+    });
   });
   benchmark::RegisterBenchmark("INS/baro_update", [](benchmark::State& s) {
     const auto& baro = setup().log.baro;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(baro[baro.size() - 1 - i % 8])); });
+    run(s, [&](InsEkf& ins, std::size_t i) {
+      benchmark::DoNotOptimize(ins.fuse(baro[baro.size() - 1 - i % 8]));
+    });
   });
   benchmark::RegisterBenchmark("INS/mag_heading_update", [](benchmark::State& s) {
     const auto& mag = setup().log.mag;
-    run(s, [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(mag[mag.size() - 1 - i % 8])); });
+    run(s,
+        [&](InsEkf& ins, std::size_t i) { benchmark::DoNotOptimize(ins.fuse(mag[mag.size() - 1 - i % 8])); });
   });
   return true;
 }();

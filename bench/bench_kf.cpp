@@ -19,14 +19,16 @@ using uavkf::VecX;
 
 std::string size_tag(int n, int m) { return "n" + std::to_string(n) + "_m" + std::to_string(m); }
 
-template <int N, int M, Op op> void kf_fixed(benchmark::State& state) {
+template <int N, int M, Op op>
+void kf_fixed(benchmark::State& state) {
   const auto& p = linear_problem<N, M>();
   const Kf<LinearProcess<N>> kf(LinearProcess<N>{p.F, p.Q});
   const LinearObservation<M, N> h{p.H};
   run_filter<op>(state, kf, Gaussian<Vec<N>>{p.x0, p.P0}, h, p.z, p.R);
 }
 
-template <int N, int M, Op op> void kf_dynamic(benchmark::State& state) {
+template <int N, int M, Op op>
+void kf_dynamic(benchmark::State& state) {
   const DynamicProblem p(linear_problem<N, M>());
   const Kf<LinearProcess<Dynamic>> kf(LinearProcess<Dynamic>{p.F, p.Q});
   const LinearObservation<Dynamic, Dynamic> h{p.H};
@@ -35,7 +37,8 @@ template <int N, int M, Op op> void kf_dynamic(benchmark::State& state) {
 
 /// Constant velocity in D dimensions with a position fix (n = 2D, m = D): the models' own
 /// F(dt), Q(dt) and H() rather than stored matrices.
-template <int D> struct CvProblem {
+template <int D>
+struct CvProblem {
   uavkf::ConstantVelocity<D> model{0.5};
   Mat<D, D> R;
   Vec<2 * D> x0;
@@ -44,7 +47,7 @@ template <int D> struct CvProblem {
   explicit CvProblem(unsigned seed) {
     std::mt19937_64 rng(seed);
     R = random_pd<D>(rng, 0.25);
-    const Mat<2 * D, 2 * D> F = model.F(kDt), Q = model.Q(kDt);
+    const Mat<2 * D, 2 *D> F = model.F(kDt), Q = model.Q(kDt);
     Vec<2 * D> x = Vec<2 * D>::Zero();
     x0 = x;
     for (std::size_t k = 0; k < kRing; ++k) {
@@ -54,20 +57,23 @@ template <int D> struct CvProblem {
   }
 };
 
-template <int D> void kf_cv(benchmark::State& state) {
+template <int D>
+void kf_cv(benchmark::State& state) {
   static const CvProblem<D> p(77u + D);
   const Kf<uavkf::ConstantVelocity<D>> kf(p.model);
-  run_filter<Op::Step>(state, kf, Gaussian<Vec<2 * D>>{p.x0, p.P0},
-                       uavkf::PositionMeasurement<D>{}, p.z, p.R);
+  run_filter<Op::Step>(state, kf, Gaussian<Vec<2 * D>>{p.x0, p.P0}, uavkf::PositionMeasurement<D>{}, p.z,
+                       p.R);
 }
 
-template <int N, int M> void register_sizes() {
+template <int N, int M>
+void register_sizes() {
   const std::string tag = size_tag(N, M);
   add("KF/fixed/" + tag, kf_fixed<N, M, Op::Step>);
   add("KF/dynamic/" + tag, kf_dynamic<N, M, Op::Step>);
 }
 
-template <int N, int M> void register_operations() {
+template <int N, int M>
+void register_operations() {
   const std::string tag = size_tag(N, M);
   add("KF/fixed/" + tag + "/predict", kf_fixed<N, M, Op::Predict>);
   add("KF/fixed/" + tag + "/update", kf_fixed<N, M, Op::Update>);

@@ -19,7 +19,7 @@ using State = Vec<4>;
 
 struct RangeBearingProblem {
   ConstantVelocity<2> model{0.5};
-  RangeBearing sensor;  // at the origin
+  RangeBearing sensor;                                    // at the origin
   Mat<2, 2> R = Vec<2>(1.0, 0.005 * 0.005).asDiagonal();  // 1 m, 5 mrad
   State x0;
   Mat<4, 4> P0 = Vec<4>(10.0, 10.0, 1.0, 1.0).asDiagonal();
@@ -29,8 +29,8 @@ struct RangeBearingProblem {
     std::mt19937_64 rng(2024);
     const double w = 2.0 * std::numbers::pi / (kRing * kDt), r = 50.0;
     auto truth = [&](double t) {
-      return State(200.0 + r * std::cos(w * t), 100.0 + r * std::sin(w * t),
-                   -r * w * std::sin(w * t), r * w * std::cos(w * t));
+      return State(200.0 + r * std::cos(w * t), 100.0 + r * std::sin(w * t), -r * w * std::sin(w * t),
+                   r * w * std::cos(w * t));
     };
     x0 = truth(0.0);
     for (std::size_t k = 0; k < kRing; ++k) {

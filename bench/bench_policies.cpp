@@ -36,13 +36,14 @@ const PolicyProblem& problem() {
   return p;
 }
 
-template <class Filter, class Policy> void step(benchmark::State& state, Policy policy) {
+template <class Filter, class Policy>
+void step(benchmark::State& state, Policy policy) {
   const auto& p = problem();
-  run_filter<Op::Step>(state, Filter(p.model), p.prior, PositionMeasurement<kAxes>{}, p.z, p.R,
-                       policy);
+  run_filter<Op::Step>(state, Filter(p.model), p.prior, PositionMeasurement<kAxes>{}, p.z, p.R, policy);
 }
 
-template <class Filter> void register_policies(const std::string& filter) {
+template <class Filter>
+void register_policies(const std::string& filter) {
   const std::string base = "Policy/" + filter + "/";
   add(base + "standard", [](benchmark::State& s) { step<Filter>(s, Standard{}); });
   add(base + "chi_square_gate", [](benchmark::State& s) { step<Filter>(s, ChiSquareGate{}); });
@@ -53,9 +54,8 @@ template <class Filter> void register_policies(const std::string& filter) {
   add(base + "covariance_matching",
       [](benchmark::State& s) { step<Filter>(s, CovarianceMatchingNoise<kAxes>{}); });
   add(base + "vb_adaptive", [](benchmark::State& s) { step<Filter>(s, VbAdaptiveNoise<kAxes>{}); });
-  add(base + "huber_sage_husa", [](benchmark::State& s) {
-    step<Filter>(s, RobustAdaptive<SageHusaNoise<kAxes>, HuberWeighting>{});
-  });
+  add(base + "huber_sage_husa",
+      [](benchmark::State& s) { step<Filter>(s, RobustAdaptive<SageHusaNoise<kAxes>, HuberWeighting>{}); });
 }
 
 const bool registered = [] {

@@ -16,8 +16,8 @@ void simulate_60s(benchmark::State& state) {
   c.wind.mean_n_mps = Vec<3>{3.0, 0.0, 0.0};
   c.wind.turbulence.wind_speed_20ft_mps = 7.7;
   c.uwb.enabled = true;
-  c.uwb.anchors = {{0, Vec<3>{6, 6, 0}}, {1, Vec<3>{-6, 6, -3}}, {2, Vec<3>{-6, -6, 0}},
-                   {3, Vec<3>{6, -6, -3}}};
+  c.uwb.anchors = {
+      {0, Vec<3>{6, 6, 0}}, {1, Vec<3>{-6, 6, -3}}, {2, Vec<3>{-6, -6, 0}}, {3, Vec<3>{6, -6, -3}}};
   std::size_t samples = 0;
   for (auto _ : state) {
     const uavkf::FlightLog log = uavkf::sim::simulate(c);

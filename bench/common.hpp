@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <benchmark/benchmark.h>
+#include <Eigen/Eigenvalues>
 
 #include "uavkf/core.hpp"
 
@@ -26,19 +26,22 @@ inline constexpr double kDt = 0.1;          ///< s per step
 
 inline std::size_t next(std::size_t i) { return (i + 1) & (kRing - 1); }
 
-template <int R, int C> Mat<R, C> gaussian_matrix(std::mt19937_64& rng) {
+template <int R, int C>
+Mat<R, C> gaussian_matrix(std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
   Mat<R, C> A;
   for (Eigen::Index i = 0; i < A.size(); ++i) A(i) = g(rng);
   return A;
 }
 
-template <int N> Mat<N, N> random_pd(std::mt19937_64& rng, double scale) {
+template <int N>
+Mat<N, N> random_pd(std::mt19937_64& rng, double scale) {
   const Mat<N, N> B = gaussian_matrix<N, N>(rng);
   return scale * (B * B.transpose() / N + Mat<N, N>::Identity());
 }
 
-template <int N> Vec<N> sample(std::mt19937_64& rng, const Mat<N, N>& cov) {
+template <int N>
+Vec<N> sample(std::mt19937_64& rng, const Mat<N, N>& cov) {
   const Mat<N, N> L = cov.llt().matrixL();
   return L * gaussian_matrix<N, 1>(rng);
 }
@@ -47,7 +50,8 @@ template <int N> Vec<N> sample(std::mt19937_64& rng, const Mat<N, N>& cov) {
 /// 0.98 at most), dense positive definite Q and R, and a dense H. The measurement ring follows
 /// one simulated trajectory (the wrap from the last back to the first is a single ordinary
 /// innovation jump; the linear filter's covariance does not depend on z at all).
-template <int N, int M> struct LinearProblem {
+template <int N, int M>
+struct LinearProblem {
   Mat<N, N> F, Q, P0;
   Mat<M, N> H;
   Mat<M, M> R;
@@ -75,7 +79,8 @@ template <int N, int M> struct LinearProblem {
 };
 
 /// One problem per size, shared by every benchmark of that size (fixed, dynamic, baseline).
-template <int N, int M> const LinearProblem<N, M>& linear_problem() {
+template <int N, int M>
+const LinearProblem<N, M>& linear_problem() {
   static const LinearProblem<N, M> p(1000u * N + M);
   return p;
 }
@@ -90,7 +95,8 @@ struct DynamicProblem {
       : F(p.F), Q(p.Q), P0(p.P0), H(p.H), R(p.R), x0(p.x0), z(p.z.begin(), p.z.end()) {}
 };
 
-template <class Belief> const auto& covariance_of(const Belief& b) {
+template <class Belief>
+const auto& covariance_of(const Belief& b) {
   if constexpr (requires { b.sqrt_cov; }) {
     return b.sqrt_cov;
   } else {
@@ -116,13 +122,15 @@ void finish(benchmark::State& state, long failures, const Belief& b) {
 }
 
 /// Keeps the compiler from eliding the work on the belief.
-template <class Belief> inline void keep(Belief& b) {
+template <class Belief>
+inline void keep(Belief& b) {
   benchmark::DoNotOptimize(b);
   benchmark::ClobberMemory();
 }
 
 /// Registers a benchmark reported in nanoseconds (main.cpp sets the default minimum time).
-template <class Fn> benchmark::internal::Benchmark* add(const std::string& name, Fn fn) {
+template <class Fn>
+benchmark::internal::Benchmark* add(const std::string& name, Fn fn) {
   return benchmark::RegisterBenchmark(name.c_str(), fn)->Unit(benchmark::kNanosecond);
 }
 
@@ -139,10 +147,9 @@ enum class Op {
 /// Update-only benchmarks restart from the same predicted belief every 64 updates (an
 /// amortised copy), so the covariance does not shrink towards zero over millions of updates;
 /// predict-only benchmarks need no reset since the benchmark process models are stable.
-template <Op op, class Filter, class Belief, class Hm, class Z, class Rm,
-          class Policy = uavkf::Standard>
-void run_filter(benchmark::State& state, const Filter& f, Belief b, const Hm& h,
-                const std::vector<Z>& zs, const Rm& R, Policy policy = {}) {
+template <Op op, class Filter, class Belief, class Hm, class Z, class Rm, class Policy = uavkf::Standard>
+void run_filter(benchmark::State& state, const Filter& f, Belief b, const Hm& h, const std::vector<Z>& zs,
+                const Rm& R, Policy policy = {}) {
   constexpr bool kPredict = op != Op::Update && op != Op::SequentialUpdate;
   constexpr bool kUpdate = op != Op::Predict;
   constexpr bool kSequential = op == Op::SequentialStep || op == Op::SequentialUpdate;

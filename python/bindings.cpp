@@ -31,7 +31,8 @@ namespace {
 
 // Sizes are checked where Python hands data over: a wrong shape is a ValueError, never an
 // out-of-bounds access in the C++ core.
-template <class M> const M& expect_shape(const M& m, Eigen::Index rows, Eigen::Index cols, const char* what) {
+template <class M>
+const M& expect_shape(const M& m, Eigen::Index rows, Eigen::Index cols, const char* what) {
   if (m.rows() != rows || m.cols() != cols)
     throw py::value_error(std::string(what) + ": expected shape (" + std::to_string(rows) + ", " +
                           std::to_string(cols) + "), got (" + std::to_string(m.rows()) + ", " +
@@ -42,7 +43,8 @@ template <class M> const M& expect_shape(const M& m, Eigen::Index rows, Eigen::I
 // A matrix given as an array, or as a callable of dt.
 using MatrixOfDt = std::variant<MatX, py::function>;
 MatX evaluate(const MatrixOfDt& m, double dt, Eigen::Index n, const char* what) {
-  const MatX a = std::holds_alternative<MatX>(m) ? std::get<MatX>(m) : std::get<py::function>(m)(dt).cast<MatX>();
+  const MatX a =
+      std::holds_alternative<MatX>(m) ? std::get<MatX>(m) : std::get<py::function>(m)(dt).cast<MatX>();
   return expect_shape(a, n, n, what);
 }
 
@@ -132,27 +134,30 @@ constexpr const char* kCrossCovarianceDoc =
     "predict(), and C = cov(x_k, x_k+1) for RtsSmoother.add: returns (status, C)";
 
 // The measurement size is z's; h(x), its Jacobian and R must match it (ValueError).
-template <class Filter> void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
+template <class Filter>
+void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
   py::class_<Filter>(m, name, doc)
       .def(py::init([](py::function f, MatrixOfDt Q, std::optional<py::function> jacobian) {
              return Filter(PyProcess{std::move(f), std::move(jacobian), std::move(Q)});
            }),
            py::arg("f"), py::arg("Q"), py::arg("jacobian") = py::none(),
            "f(x, dt) -> x'; Q: array or callable Q(dt); jacobian(x, dt) -> F (default: central differences)")
-      .def("predict",
-           [](const Filter& filter, Belief& b, double dt) {
-             checked(b);
-             return filter.predict(b, dt);
-           },
-           py::arg("belief"), py::arg("dt"))
-      .def("predict_with_cross_covariance",
-           [](const Filter& filter, Belief& b, double dt) {
-             checked(b);
-             MatX C;
-             const Status s = filter.predict(b, dt, &C);
-             return std::make_pair(s, C);
-           },
-           py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
+      .def(
+          "predict",
+          [](const Filter& filter, Belief& b, double dt) {
+            checked(b);
+            return filter.predict(b, dt);
+          },
+          py::arg("belief"), py::arg("dt"))
+      .def(
+          "predict_with_cross_covariance",
+          [](const Filter& filter, Belief& b, double dt) {
+            checked(b);
+            MatX C;
+            const Status s = filter.predict(b, dt, &C);
+            return std::make_pair(s, C);
+          },
+          py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
       .def(
           "update",
           [](const Filter& filter, Belief& b, py::function h, const VecX& z, const MatX& R,
@@ -183,7 +188,8 @@ py::array_t<double> quaternion_rows(const std::vector<Eigen::Quaterniond>& q) {
 }
 
 // A stream of samples as a dict of numpy arrays, one per field.
-template <class Sample> py::dict stream(const std::vector<Sample>& samples) {
+template <class Sample>
+py::dict stream(const std::vector<Sample>& samples) {
   py::dict d;
   auto column = [&](const char* name, auto get) {
     std::vector<double> v;
@@ -245,7 +251,8 @@ py::dict track_dict(const std::vector<nav::InsTrackPoint>& track) {
 }
 
 py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_range,
-                const std::vector<std::pair<double, double>>& gnss_outages, double declination_deg, bool smooth) {
+                const std::vector<std::pair<double, double>>& gnss_outages, double declination_deg,
+                bool smooth) {
   if (log.imu.empty()) throw py::value_error("replay_ins: the log has no IMU samples");
   nav::InsReplayOptions o;
   o.ins.declination_rad = declination_deg * std::numbers::pi / 180.0;
@@ -282,7 +289,8 @@ py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_ran
 }
 
 // The attitude estimators share one Python shape: update(gyro, accel, mag=None, dt) and q_nb.
-template <class Filter> void bind_complementary(py::class_<Filter>& c) {
+template <class Filter>
+void bind_complementary(py::class_<Filter>& c) {
   c.def(
        "update",
        [](Filter& f, const Vec<3>& gyro, const Vec<3>& accel, std::optional<Vec<3>> mag, double dt) {
@@ -326,35 +334,43 @@ PYBIND11_MODULE(_uavkf, m) {
 
   using PyKf = Kf<PyLinearProcess>;
   py::class_<PyKf>(m, "Kf", "The Kalman filter on x' = F x + w, z = H x + v (Joseph-form update)")
-      .def(py::init([](MatrixOfDt F, MatrixOfDt Q) { return PyKf(PyLinearProcess{std::move(F), std::move(Q)}); }),
+      .def(py::init([](MatrixOfDt F, MatrixOfDt Q) {
+             return PyKf(PyLinearProcess{std::move(F), std::move(Q)});
+           }),
            py::arg("F"), py::arg("Q"), "F, Q: arrays, or callables of dt")
-      .def("predict",
-           [](const PyKf& kf, Belief& b, double dt) {
-             kf.model.n = checked(b).mean.size();
-             return kf.predict(b, dt);
-           },
-           py::arg("belief"), py::arg("dt"))
-      .def("predict_with_cross_covariance",
-           [](const PyKf& kf, Belief& b, double dt) {
-             kf.model.n = checked(b).mean.size();
-             MatX C;
-             const Status s = kf.predict(b, dt, &C);
-             return std::make_pair(s, C);
-           },
-           py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
+      .def(
+          "predict",
+          [](const PyKf& kf, Belief& b, double dt) {
+            kf.model.n = checked(b).mean.size();
+            return kf.predict(b, dt);
+          },
+          py::arg("belief"), py::arg("dt"))
+      .def(
+          "predict_with_cross_covariance",
+          [](const PyKf& kf, Belief& b, double dt) {
+            kf.model.n = checked(b).mean.size();
+            MatX C;
+            const Status s = kf.predict(b, dt, &C);
+            return std::make_pair(s, C);
+          },
+          py::arg("belief"), py::arg("dt"), kCrossCovarianceDoc)
       .def(
           "update",
-          [](const PyKf& kf, Belief& b, const MatX& H, const VecX& z, const MatX& R, const std::string& policy) {
-            return update_with(kf, b, PyLinearMeasurement{expect_shape(H, z.size(), b.mean.size(), "H")}, z, R, policy);
+          [](const PyKf& kf, Belief& b, const MatX& H, const VecX& z, const MatX& R,
+             const std::string& policy) {
+            return update_with(kf, b, PyLinearMeasurement{expect_shape(H, z.size(), b.mean.size(), "H")}, z,
+                               R, policy);
           },
           py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), py::arg("policy") = "standard");
 
   using PyRts = RtsSmoother<VecX>;
-  py::class_<PyRts>(m, "RtsSmoother",
-                    "Fixed-interval Rauch-Tung-Striebel smoother over a Kf/Ekf/Ukf track: start(filtered_0), then "
-                    "per step add(predicted, C, filtered) with C from predict_with_cross_covariance; smooth()")
+  py::class_<PyRts>(
+      m, "RtsSmoother",
+      "Fixed-interval Rauch-Tung-Striebel smoother over a Kf/Ekf/Ukf track: start(filtered_0), then "
+      "per step add(predicted, C, filtered) with C from predict_with_cross_covariance; smooth()")
       .def(py::init<>())
-      .def("start", [](PyRts& s, const Belief& filtered) { s.start(checked(filtered)); }, py::arg("filtered"))
+      .def(
+          "start", [](PyRts& s, const Belief& filtered) { s.start(checked(filtered)); }, py::arg("filtered"))
       .def(
           "add",
           [](PyRts& s, const Belief& predicted, const MatX& C, const Belief& filtered) {
@@ -369,8 +385,9 @@ PYBIND11_MODULE(_uavkf, m) {
           [](const PyRts& s) {
             std::vector<Belief> out;
             if (const Status status = s.smooth(out); status != Status::Accepted)
-              throw py::value_error(status == Status::InvalidInput ? "RtsSmoother: nothing to smooth (start() first)"
-                                                                   : "RtsSmoother: a predicted covariance is not positive definite");
+              throw py::value_error(status == Status::InvalidInput
+                                        ? "RtsSmoother: nothing to smooth (start() first)"
+                                        : "RtsSmoother: a predicted covariance is not positive definite");
             return out;
           },
           "The smoothed beliefs, oldest first (the start's included)");
@@ -406,12 +423,13 @@ PYBIND11_MODULE(_uavkf, m) {
             }
           },
           py::arg("prior"), py::arg("probabilities"))
-      .def("predict",
-           [sized](const PyImm& imm, PyImmBelief& b, double dt) {
-             sized(imm, b);
-             return imm.predict(b, dt);
-           },
-           py::arg("belief"), py::arg("dt"))
+      .def(
+          "predict",
+          [sized](const PyImm& imm, PyImmBelief& b, double dt) {
+            sized(imm, b);
+            return imm.predict(b, dt);
+          },
+          py::arg("belief"), py::arg("dt"))
       .def(
           "update",
           [](const PyImm& imm, PyImmBelief& b, const MatX& H, const VecX& z, const MatX& R) {
@@ -419,7 +437,8 @@ PYBIND11_MODULE(_uavkf, m) {
             expect_shape(R, z.size(), z.size(), "R");
             return imm.update(b, PyLinearMeasurement{expect_shape(H, z.size(), n, "H")}, z, R).status;
           },
-          py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"), "Mode-matched update; returns its status");
+          py::arg("belief"), py::arg("H"), py::arg("z"), py::arg("R"),
+          "Mode-matched update; returns its status");
   bind_nonlinear<Ekf<PyProcess>>(m, "Ekf", "The extended Kalman filter, models as Python callables");
   bind_nonlinear<Ukf<PyProcess>>(m, "Ukf", "The unscented Kalman filter (Merwe's scaled sigma points)");
 
@@ -432,8 +451,8 @@ PYBIND11_MODULE(_uavkf, m) {
       .def_property_readonly("mag", [](const FlightLog& l) { return stream(l.mag); })
       .def_property_readonly("range", [](const FlightLog& l) { return stream(l.range); })
       .def("__repr__", [](const FlightLog& l) {
-        return "FlightLog('" + l.source + "', imu=" + std::to_string(l.imu.size()) + ", gnss=" +
-               std::to_string(l.gnss.size()) + ")";
+        return "FlightLog('" + l.source + "', imu=" + std::to_string(l.imu.size()) +
+               ", gnss=" + std::to_string(l.gnss.size()) + ")";
       });
 
   m.def(
@@ -450,26 +469,31 @@ PYBIND11_MODULE(_uavkf, m) {
       },
       py::arg("scenario"), py::arg("seed") = py::none(), py::arg("duration_s") = py::none(),
       "Flies a scenario (a .toml file or its text) in the quadrotor simulator");
-  m.def("read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); }, py::arg("dir"));
-  m.def("read_ulog", [](const std::filesystem::path& file) { return io::read_px4_log(file).log; }, py::arg("file"),
-        "A PX4 ULog file as a FlightLog");
-  m.def("read_px4_replay_csv", [](const std::filesystem::path& dir) { return io::read_px4_replay_csv(dir).log; },
-        py::arg("dir"));
-  m.def("read_broad_trial", [](const std::filesystem::path& file) { return io::read_broad_trial(file).log; },
-        py::arg("file"), "A BROAD trial (HDF5) as a FlightLog");
+  m.def(
+      "read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); },
+      py::arg("dir"));
+  m.def(
+      "read_ulog", [](const std::filesystem::path& file) { return io::read_px4_log(file).log; },
+      py::arg("file"), "A PX4 ULog file as a FlightLog");
+  m.def(
+      "read_px4_replay_csv",
+      [](const std::filesystem::path& dir) { return io::read_px4_replay_csv(dir).log; }, py::arg("dir"));
+  m.def(
+      "read_broad_trial", [](const std::filesystem::path& file) { return io::read_broad_trial(file).log; },
+      py::arg("file"), "A BROAD trial (HDF5) as a FlightLog");
   m.def("replay_ins", &replay, py::arg("log"), py::arg("mag_wind") = false, py::arg("use_flow") = true,
         py::arg("use_range") = true, py::arg("gnss_outages") = std::vector<std::pair<double, double>>{},
         py::arg("declination_deg") = 0.0, py::arg("smooth") = false,
-        "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, length) s; "
+        "The INS over a FlightLog: its track and per-sensor innovation statistics; outages as (start, "
+        "length) s; "
         "with smooth, also the RTS-smoothed track (smoothed_track, at the smoother's epochs)");
 
   py::class_<nav::AttitudeMekf>(m, "AttitudeMekf", "The multiplicative EKF AHRS (gyro bias states)")
       .def(py::init<>())
       .def(
           "update",
-          [](nav::AttitudeMekf& a, const Vec<3>& gyro, const Vec<3>& accel, std::optional<Vec<3>> mag, double dt) {
-            return a.update(gyro, accel, mag ? &*mag : nullptr, dt).status;
-          },
+          [](nav::AttitudeMekf& a, const Vec<3>& gyro, const Vec<3>& accel, std::optional<Vec<3>> mag,
+             double dt) { return a.update(gyro, accel, mag ? &*mag : nullptr, dt).status; },
           py::arg("gyro_radps"), py::arg("accel_mps2"), py::arg("mag") = py::none(), py::arg("dt_s"))
       .def_property_readonly("q_nb", [](const nav::AttitudeMekf& a) { return wxyz(a.attitude()); })
       .def_property_readonly("covariance", [](const nav::AttitudeMekf& a) { return MatX(a.belief().cov); });
@@ -477,7 +501,7 @@ PYBIND11_MODULE(_uavkf, m) {
   madgwick.def(py::init([](double beta) { return nav::Madgwick({.beta = beta}); }), py::arg("beta") = 0.12);
   bind_complementary(madgwick);
   py::class_<nav::Mahony> mahony(m, "Mahony", "Mahony's explicit complementary filter");
-  mahony.def(py::init([](double kp, double ki) { return nav::Mahony({.kp = kp, .ki = ki}); }), py::arg("kp") = 0.74,
-             py::arg("ki") = 0.0012);
+  mahony.def(py::init([](double kp, double ki) { return nav::Mahony({.kp = kp, .ki = ki}); }),
+             py::arg("kp") = 0.74, py::arg("ki") = 0.0012);
   bind_complementary(mahony);
 }

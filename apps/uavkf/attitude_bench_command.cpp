@@ -68,7 +68,8 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
       chosen.push_back(&e);
   const std::vector<fs::path> files = io::list_broad_trials(options.broad_dir);
   if (files.empty()) throw std::invalid_argument(options.broad_dir.string() + ": no *.hdf5 BROAD trials");
-  const auto madgwick = published(options.broad_dir / "baseline_results" / "results_madgwick_average_rmse.json");
+  const auto madgwick =
+      published(options.broad_dir / "baseline_results" / "results_madgwick_average_rmse.json");
   const auto mahony = published(options.broad_dir / "baseline_results" / "results_mahony_average_rmse.json");
 
   std::vector<std::string> trials;
@@ -80,10 +81,12 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
     trials.push_back(trial.name);
     if (!options.json) fmt::print(stderr, "  {} ...\n", trial.name);
     for (std::size_t e = 0; e < chosen.size(); ++e) {
-      const eval::AttitudeRmse r9 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, true).q_nb, trial.log.truth, trial.movement);
-      const eval::AttitudeRmse r6 = eval::broad_attitude_rmse(chosen[e]->run(trial.log, false).q_nb, trial.log.truth, trial.movement);
-      results[e].push_back({r9.total_rmse_deg, r9.heading_rmse_deg, r9.inclination_rmse_deg,
-                            r6.inclination_rmse_deg});
+      const eval::AttitudeRmse r9 =
+          eval::broad_attitude_rmse(chosen[e]->run(trial.log, true).q_nb, trial.log.truth, trial.movement);
+      const eval::AttitudeRmse r6 =
+          eval::broad_attitude_rmse(chosen[e]->run(trial.log, false).q_nb, trial.log.truth, trial.movement);
+      results[e].push_back(
+          {r9.total_rmse_deg, r9.heading_rmse_deg, r9.inclination_rmse_deg, r6.inclination_rmse_deg});
     }
   }
 
@@ -116,7 +119,8 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
       if (with_6d) e["average"]["inclination_6d_rmse_deg"] = average(rows, &Rmse::inclination_6d);
       return e;
     };
-    for (std::size_t e = 0; e < chosen.size(); ++e) j["estimators"][chosen[e]->name] = entry(results[e], true);
+    for (std::size_t e = 0; e < chosen.size(); ++e)
+      j["estimators"][chosen[e]->name] = entry(results[e], true);
     if (!madgwick.empty()) j["published"]["madgwick"] = entry(pub_madgwick, false);
     if (!mahony.empty()) j["published"]["mahony"] = entry(pub_mahony, false);
     fmt::print("{}\n", j.dump(2));

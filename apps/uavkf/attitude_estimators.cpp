@@ -28,7 +28,8 @@ class MagCursor {
 
 // The complementary filters start from the TRIAD attitude of the first sample (with the first
 // magnetometer reading in 9D; the Kalman AHRS initialises itself the same way).
-template <class Filter> AttitudeTrack run_complementary(Filter filter, const FlightLog& log, bool nine_d) {
+template <class Filter>
+AttitudeTrack run_complementary(Filter filter, const FlightLog& log, bool nine_d) {
   MagCursor mag(log.mag);
   bool fresh = false;
   const Vec<3>* mag0 = nine_d ? MagCursor(log.mag).at(log.imu.front().t_s, fresh) : nullptr;
@@ -53,7 +54,8 @@ template <class Filter> AttitudeTrack run_complementary(Filter filter, const Fli
   return out;
 }
 
-template <class Ahrs> AttitudeTrack run_kalman(const FlightLog& log, bool nine_d) {
+template <class Ahrs>
+AttitudeTrack run_kalman(const FlightLog& log, bool nine_d) {
   Ahrs ahrs;  // the one common parameter set
   MagCursor mag(log.mag);
   AttitudeTrack out;
@@ -73,21 +75,28 @@ template <class Ahrs> AttitudeTrack run_kalman(const FlightLog& log, bool nine_d
 
 const std::vector<AttitudeEstimator>& attitude_estimators() {
   static const std::vector<AttitudeEstimator> all = {
-      {"mekf", eval::EstimatorFamily::Ekf, "multiplicative EKF (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeMekf>},
-      {"ukf", eval::EstimatorFamily::Ukf, "quaternion UKF, same models (nav/kalman_ahrs.hpp)", run_kalman<nav::AttitudeUkf>},
-      {"madgwick", eval::EstimatorFamily::Complementary, "Madgwick, beta 0.12, the paper's magnetic reference",
+      {"mekf", eval::EstimatorFamily::Ekf, "multiplicative EKF (nav/kalman_ahrs.hpp)",
+       run_kalman<nav::AttitudeMekf>},
+      {"ukf", eval::EstimatorFamily::Ukf, "quaternion UKF, same models (nav/kalman_ahrs.hpp)",
+       run_kalman<nav::AttitudeUkf>},
+      {"madgwick", eval::EstimatorFamily::Complementary,
+       "Madgwick, beta 0.12, the paper's magnetic reference",
        [](const FlightLog& log, bool nine_d) {
-         return run_complementary(nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::Paper}),
-                                  log, nine_d);
+         return run_complementary(
+             nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::Paper}), log, nine_d);
        }},
       {"madgwick-c", eval::EstimatorFamily::Complementary,
        "Madgwick, beta 0.12, the original C code's halved reference (the published one)",
        [](const FlightLog& log, bool nine_d) {
          return run_complementary(
-             nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::HalvedAsOriginalC}), log, nine_d);
+             nav::Madgwick({.beta = 0.12, .mag_reference = nav::MadgwickMagReference::HalvedAsOriginalC}),
+             log, nine_d);
        }},
-      {"mahony", eval::EstimatorFamily::Complementary, "Mahony, Kp 0.74, Ki 0.0012 (the published common parameters)",
-       [](const FlightLog& log, bool nine_d) { return run_complementary(nav::Mahony({.kp = 0.74, .ki = 0.0012}), log, nine_d); }},
+      {"mahony", eval::EstimatorFamily::Complementary,
+       "Mahony, Kp 0.74, Ki 0.0012 (the published common parameters)",
+       [](const FlightLog& log, bool nine_d) {
+         return run_complementary(nav::Mahony({.kp = 0.74, .ki = 0.0012}), log, nine_d);
+       }},
   };
   return all;
 }

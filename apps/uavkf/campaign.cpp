@@ -33,10 +33,14 @@ ordered_json series(const std::vector<double>& v) {
 }
 
 ordered_json to_json(const RunMetrics& m) {
-  ordered_json j = {{"rmse", number(m.rmse)},          {"nees", number(m.nees)},
-                    {"nees_inside", number(m.nees_inside)}, {"nis", number(m.nis)},
-                    {"ns_per_step", number(m.ns_per_step)}, {"steps", m.steps},
-                    {"rejected", m.rejected}, {"covariance_failures", m.covariance_failures}};
+  ordered_json j = {{"rmse", number(m.rmse)},
+                    {"nees", number(m.nees)},
+                    {"nees_inside", number(m.nees_inside)},
+                    {"nis", number(m.nis)},
+                    {"ns_per_step", number(m.ns_per_step)},
+                    {"steps", m.steps},
+                    {"rejected", m.rejected},
+                    {"covariance_failures", m.covariance_failures}};
   for (const auto& [k, v] : m.extra) j["extra"][k] = number(v);
   return j;
 }
@@ -58,7 +62,8 @@ RunMetrics metrics_of(const nlohmann::json& j) {
 
 ordered_json to_json(const Trace& t) {
   ordered_json j = {{"components", t.components}, {"t_s", series(t.t_s)}};
-  for (const auto& [key, v] : {std::pair{"truth", &t.truth}, {"estimate", &t.estimate}, {"sigma", &t.sigma}}) {
+  for (const auto& [key, v] :
+       {std::pair{"truth", &t.truth}, {"estimate", &t.estimate}, {"sigma", &t.sigma}}) {
     ordered_json a = ordered_json::array();
     for (const auto& c : *v) a.push_back(series(c));
     j[key] = a;
@@ -191,7 +196,8 @@ const std::vector<ApplicationInfo>& applications() {
        "attitude RMSE (deg)", 3, 3, attitude_flight_estimators()},
       {"ins", "the INS (IMU, GNSS, baro, mag, range, flow) on a simulated flight", "position RMSE (m)", 9, 1,
        ins_flight_estimators()},
-      {"altitude", "height above ground from the range finder (and barometer) and the accelerometer: the altitude KF",
+      {"altitude",
+       "height above ground from the range finder (and barometer) and the accelerometer: the altitude KF",
        "height RMSE (m)", 2, 1, altitude_flight_estimators()},
   };
   return all;
@@ -213,7 +219,8 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
                                   [&](const EstimatorInfo& x) { return x.name == name; });
       if (e == app.estimators.end()) throw std::invalid_argument(spec.name + ": no estimator '" + name + "'");
       for (int s = 0; s < suite.seeds; ++s)
-        jobs.push_back({&spec, &*e, s, dir / "runs" / slug(spec.name) / slug(name) / fmt::format("seed-{:04d}.json", s),
+        jobs.push_back({&spec, &*e, s,
+                        dir / "runs" / slug(spec.name) / slug(name) / fmt::format("seed-{:04d}.json", s),
                         dir / "traces" / slug(spec.name) / (slug(name) + ".json")});
     }
   }
@@ -242,20 +249,24 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
       try {
         RunOutput out = job.estimator->run(*job.spec, seed_of(job.seed_index), job.seed_index == 0);
         if (out.trace) write_file(job.trace_file, to_json(*out.trace).dump());
-        const ordered_json j = {{"scenario", job.spec->name},       {"estimator", job.estimator->name},
-                                {"seed", seed_of(job.seed_index)},  {"fingerprint", fingerprint(*job.spec)},
+        const ordered_json j = {{"scenario", job.spec->name},
+                                {"estimator", job.estimator->name},
+                                {"seed", seed_of(job.seed_index)},
+                                {"fingerprint", fingerprint(*job.spec)},
                                 {"metrics", to_json(out.metrics)}};
         write_file(job.file, j.dump(1));
         metrics[todo[t]] = out.metrics;
       } catch (const std::exception& e) {
         const std::lock_guard lock(error_mutex);
-        if (first_error.empty()) first_error = fmt::format("{} / {}: {}", job.spec->name, job.estimator->name, e.what());
+        if (first_error.empty())
+          first_error = fmt::format("{} / {}: {}", job.spec->name, job.estimator->name, e.what());
         next = todo.size();  // stop handing out runs; the finished ones are kept for a resume
       }
       bar.tick(fmt::format("{} / {}", job.spec->name, job.estimator->name));
     }
   };
-  const int threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  const int threads =
+      options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   {
     std::vector<std::jthread> pool;
     for (int i = 0; i < std::min<int>(threads, std::max<int>(1, static_cast<int>(todo.size()))); ++i)
@@ -277,8 +288,9 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
   }
 
   write_file(dir / "results.json", to_json(result).dump(2));
-  std::string csv = "scenario,application,condition,estimator,family,seeds,rmse,nees,"
-                    "nees_inside,nis,ns_per_step,rejected,covariance_failures\n";
+  std::string csv =
+      "scenario,application,condition,estimator,family,seeds,rmse,nees,"
+      "nees_inside,nis,ns_per_step,rejected,covariance_failures\n";
   for (const ScenarioSummary& s : result.scenarios)
     for (const EstimatorSummary& e : s.estimators)
       csv += fmt::format("\"{}\",{},{},\"{}\",{},{},{},{},{},{},{},{},{}\n", s.spec.name, s.spec.application,
@@ -288,9 +300,9 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
   std::string runs_csv = "scenario,estimator,seed,rmse,nees,nees_inside,nis,ns_per_step,steps,rejected\n";
   for (std::size_t j = 0; j < jobs.size(); ++j) {
     const RunMetrics& m = *metrics[j];
-    runs_csv += fmt::format("\"{}\",\"{}\",{},{},{},{},{},{},{},{}\n", jobs[j].spec->name, jobs[j].estimator->name,
-                            seed_of(jobs[j].seed_index), m.rmse, m.nees, m.nees_inside, m.nis, m.ns_per_step, m.steps,
-                            m.rejected);
+    runs_csv += fmt::format("\"{}\",\"{}\",{},{},{},{},{},{},{},{}\n", jobs[j].spec->name,
+                            jobs[j].estimator->name, seed_of(jobs[j].seed_index), m.rmse, m.nees,
+                            m.nees_inside, m.nis, m.ns_per_step, m.steps, m.rejected);
   }
   write_file(dir / "runs.csv", runs_csv);
   return result;

@@ -25,14 +25,14 @@ namespace uavkf::app {
 /// What one run measured. NaN where an estimator has no such figure (a complementary filter
 /// has no covariance, hence no NEES).
 struct RunMetrics {
-  double rmse = NAN;             ///< the application's accuracy figure (ApplicationInfo::rmse_label)
-  double nees = NAN;             ///< mean NEES over the run's steps
-  double nees_inside = NAN;      ///< fraction of steps whose NEES is inside chi2(nees_dof)'s 95% interval
-  double nis = NAN;              ///< mean NIS over the updates
-  double ns_per_step = NAN;      ///< wall time of the estimator per step (filter loop only)
+  double rmse = NAN;         ///< the application's accuracy figure (ApplicationInfo::rmse_label)
+  double nees = NAN;         ///< mean NEES over the run's steps
+  double nees_inside = NAN;  ///< fraction of steps whose NEES is inside chi2(nees_dof)'s 95% interval
+  double nis = NAN;          ///< mean NIS over the updates
+  double ns_per_step = NAN;  ///< wall time of the estimator per step (filter loop only)
   int steps = 0;
-  int rejected = 0;              ///< updates gated out or refused
-  int covariance_failures = 0;   ///< scored steps whose covariance was not positive definite
+  int rejected = 0;                     ///< updates gated out or refused
+  int covariance_failures = 0;          ///< scored steps whose covariance was not positive definite
   std::map<std::string, double> extra;  ///< further RMSEs, e.g. "velocity_rmse_mps"
 };
 
@@ -64,10 +64,10 @@ struct EstimatorInfo {
 };
 
 struct ApplicationInfo {
-  std::string name;         ///< "tracking", "attitude", "ins"
+  std::string name;  ///< "tracking", "attitude", "ins"
   std::string description;
-  std::string rmse_label;   ///< what RunMetrics::rmse is, with its unit
-  int nees_dof, nis_dof;    ///< the dimensions NEES and NIS are of (their expected means)
+  std::string rmse_label;  ///< what RunMetrics::rmse is, with its unit
+  int nees_dof, nis_dof;   ///< the dimensions NEES and NIS are of (their expected means)
   std::vector<EstimatorInfo> estimators;
 };
 
@@ -92,7 +92,7 @@ struct EstimatorSummary {
   double nis = NAN;
   double ns_per_step = NAN;  ///< median over runs
   int rejected = 0;
-  int covariance_failures = 0;  ///< summed over runs: > 0 is a diverged filter
+  int covariance_failures = 0;          ///< summed over runs: > 0 is a diverged filter
   std::map<std::string, double> extra;  ///< √(mean of the runs' squares), like rmse
 };
 

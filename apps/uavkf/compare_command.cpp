@@ -21,40 +21,46 @@ eval::Verdict verdict(const EstimatorSummary& e, int dof) {
   return eval::consistency_verdict({e.nees, e.nees_inside, e.covariance_failures}, dof);
 }
 
-std::string duration(double ns) { return ns >= 1e4 ? fmt::format("{:.1f} µs", ns / 1e3) : fmt::format("{:.0f} ns", ns); }
+std::string duration(double ns) {
+  return ns >= 1e4 ? fmt::format("{:.1f} µs", ns / 1e3) : fmt::format("{:.0f} ns", ns);
+}
 
 void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   const ApplicationInfo& app = *s.app;
-  fmt::print(out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition,
-             s.spec.tracking_case.empty() ? ", flight " + s.spec.flight_source
-                                          : ", case " + s.spec.tracking_case);
+  fmt::print(
+      out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition,
+      s.spec.tracking_case.empty() ? ", flight " + s.spec.flight_source : ", case " + s.spec.tracking_case);
   std::size_t w = 9;
   for (const EstimatorSummary& e : s.estimators) w = std::max(w, e.estimator.size());
-  fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", "estimator", w, "family", "RMSE",
-             fmt::format("NEES/{}", app.nees_dof), "in 95%", fmt::format("NIS/{}", app.nis_dof), "ns/step", "rejected",
-             "consistency");
+  fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", "estimator", w, "family",
+             "RMSE", fmt::format("NEES/{}", app.nees_dof), "in 95%", fmt::format("NIS/{}", app.nis_dof),
+             "ns/step", "rejected", "consistency");
   for (const EstimatorSummary& e : s.estimators)
     fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", e.estimator, w,
                eval::to_string(e.family), cell(e.rmse), cell(e.nees / app.nees_dof),
                std::isfinite(e.nees_inside) ? fmt::format("{:.0f}%", 100 * e.nees_inside) : "n/a",
-               cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected, eval::to_string(verdict(e, app.nees_dof)));
-  fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label, s.estimators.empty() ? 0 : s.estimators.front().seeds);
+               cell(e.nis / app.nis_dof), cell(e.ns_per_step, 4), e.rejected,
+               eval::to_string(verdict(e, app.nees_dof)));
+  fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label,
+             s.estimators.empty() ? 0 : s.estimators.front().seeds);
 
   // In words. The smoothers use every measurement of the run, so the filters are ranked
   // without them; the best smoother is named after.
   std::vector<const EstimatorSummary*> by_rmse, smoothers;
   for (const EstimatorSummary& e : s.estimators)
-    if (std::isfinite(e.rmse)) (e.family == eval::EstimatorFamily::Smoother ? smoothers : by_rmse).push_back(&e);
+    if (std::isfinite(e.rmse))
+      (e.family == eval::EstimatorFamily::Smoother ? smoothers : by_rmse).push_back(&e);
   if (by_rmse.empty()) return;
   std::sort(by_rmse.begin(), by_rmse.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
   const EstimatorSummary& best = *by_rmse.front();
   const EstimatorSummary& worst = *by_rmse.back();
   std::string words = fmt::format("Most accurate: {} ({})", best.estimator, cell(best.rmse));
   if (by_rmse.size() > 1)
-    words += fmt::format("; least: {} ({}, {:.1f}x)", worst.estimator, cell(worst.rmse), worst.rmse / best.rmse);
+    words +=
+        fmt::format("; least: {} ({}, {:.1f}x)", worst.estimator, cell(worst.rmse), worst.rmse / best.rmse);
   if (!smoothers.empty()) {
-    const EstimatorSummary& smoothed =
-        **std::min_element(smoothers.begin(), smoothers.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
+    const EstimatorSummary& smoothed = **std::min_element(smoothers.begin(), smoothers.end(),
+                                                          [](auto* a, auto* b) { return a->rmse < b->rmse; });
     words += fmt::format(" (smoothed over the whole run: {} {})", smoothed.estimator, cell(smoothed.rmse));
   }
   std::vector<std::string> consistent, over;
@@ -63,7 +69,8 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
     if (v == eval::Verdict::Consistent) consistent.push_back(e.estimator);
     if (v == eval::Verdict::Overconfident) over.push_back(e.estimator);
   }
-  words += fmt::format(". Consistent: {}", consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
+  words += fmt::format(". Consistent: {}",
+                       consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
   if (!over.empty()) words += fmt::format("; overconfident: {}", fmt::join(over, ", "));
   // What the robust or adaptive filters buy against the plain one of their family.
   const auto plain = std::find_if(s.estimators.begin(), s.estimators.end(),
@@ -71,12 +78,10 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   if (plain != s.estimators.end() && best.estimator != plain->estimator && std::isfinite(plain->rmse))
     words += fmt::format(". Against {}: {} has {:.0f}% of its error", plain->estimator, best.estimator,
                          100.0 * best.rmse / plain->rmse);
-  const auto cheapest = std::min_element(s.estimators.begin(), s.estimators.end(), [](auto& a, auto& b) {
-    return a.ns_per_step < b.ns_per_step;
-  });
-  const auto dearest = std::max_element(s.estimators.begin(), s.estimators.end(), [](auto& a, auto& b) {
-    return a.ns_per_step < b.ns_per_step;
-  });
+  const auto cheapest = std::min_element(s.estimators.begin(), s.estimators.end(),
+                                         [](auto& a, auto& b) { return a.ns_per_step < b.ns_per_step; });
+  const auto dearest = std::max_element(s.estimators.begin(), s.estimators.end(),
+                                        [](auto& a, auto& b) { return a.ns_per_step < b.ns_per_step; });
   words += fmt::format(". Cheapest: {} ({}/step), dearest: {} ({}/step, {:.1f}x).", cheapest->estimator,
                        duration(cheapest->ns_per_step), dearest->estimator, duration(dearest->ns_per_step),
                        dearest->ns_per_step / cheapest->ns_per_step);
@@ -89,20 +94,23 @@ void print_comparison(std::FILE* out, const CampaignResult& result) {
   fmt::print(out, "Suite '{}': {} runs made, {} reused from an earlier run of the campaign.\n", result.suite,
              result.runs_done, result.runs_reused);
   for (const ScenarioSummary& s : result.scenarios) print_scenario(out, s);
-  fmt::print(out,
-             "\nNEES/n and NIS/m: the means over their dimensions (1 for a consistent filter); in 95%: the steps "
-             "whose NEES lies inside chi2(n)'s 95% interval (95% if consistent; 'consistent' from {:.0f}% with "
-             "NEES/n within [{:.2f}, {:.2f}]). ns/step: wall time of the estimator's loop while the campaign ran "
-             "(for clean figures: `make bench`).\n",
-             100 * eval::kConsistentInside, eval::kPessimisticRatio, eval::kOverconfidentRatio);
+  fmt::print(
+      out,
+      "\nNEES/n and NIS/m: the means over their dimensions (1 for a consistent filter); in 95%: the steps "
+      "whose NEES lies inside chi2(n)'s 95% interval (95% if consistent; 'consistent' from {:.0f}% with "
+      "NEES/n within [{:.2f}, {:.2f}]). ns/step: wall time of the estimator's loop while the campaign ran "
+      "(for clean figures: `make bench`).\n",
+      100 * eval::kConsistentInside, eval::kPessimisticRatio, eval::kOverconfidentRatio);
 }
 
 void compare_command(const CompareOptions& options) {
   const Suite suite = load_suite(options.suite);
   const CampaignResult result = run_campaign(suite, options.campaign);
   print_comparison(stdout, result);
-  fmt::print("\nResults in {} (results.json, results.csv, runs.csv, runs/, traces/); `uavkf report {}` draws them.\n",
-             options.campaign.output_dir.string(), options.campaign.output_dir.string());
+  fmt::print(
+      "\nResults in {} (results.json, results.csv, runs.csv, runs/, traces/); `uavkf report {}` draws "
+      "them.\n",
+      options.campaign.output_dir.string(), options.campaign.output_dir.string());
 }
 
 }  // namespace uavkf::app

@@ -34,7 +34,8 @@ FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfi
 
 // Walks time-stamped samples (IMU samples, INS track points) along the truth: the index of the
 // last one at or before each truth sample.
-template <class Sample> class TimeCursor {
+template <class Sample>
+class TimeCursor {
  public:
   explicit TimeCursor(const std::vector<Sample>& samples) : samples_(samples) {}
   std::optional<std::size_t> at(double t_s) {
@@ -110,7 +111,8 @@ RunOutput attitude_run(const AttitudeEstimator& estimator, const ScenarioSpec& s
   record_consistency(consistency, out.metrics);
   out.metrics.steps = static_cast<int>(log.imu.size());
   out.metrics.ns_per_step =
-      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) / log.imu.size();
+      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) /
+      log.imu.size();
   out.trace = std::move(trace);
   return out;
 }
@@ -134,16 +136,19 @@ const std::vector<InsVariant>& ins_variants() {
       {"Gated-EKF", eval::EstimatorFamily::Robust,
        [](nav::InsReplayOptions& o) { o.aids.get<nav::GnssAid>().params.accuracy_adaptive = false; }},
       {"Gated-Adaptive-EKF", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions&) {}},
-      {"EKF-24", eval::EstimatorFamily::RobustAdaptive, [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
-      {"RTS-Gated-Adaptive-EKF", eval::EstimatorFamily::Smoother, [](nav::InsReplayOptions& o) { o.smooth = true; }},
+      {"EKF-24", eval::EstimatorFamily::RobustAdaptive,
+       [](nav::InsReplayOptions& o) { o.mag_wind_states = true; }},
+      {"RTS-Gated-Adaptive-EKF", eval::EstimatorFamily::Smoother,
+       [](nav::InsReplayOptions& o) { o.smooth = true; }},
   };
   return v;
 }
 
 // An INS track (with cov_pva) against the flight's truth: RMSE of position, velocity and
 // attitude, NEES of the nine, the time per IMU sample.
-RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track, double first_gnss_fix_s,
-                          const nav::InnovationStats* gnss, std::chrono::nanoseconds elapsed, bool with_trace) {
+RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track,
+                          double first_gnss_fix_s, const nav::InnovationStats* gnss,
+                          std::chrono::nanoseconds elapsed, bool with_trace) {
   RunOutput out;
   std::optional<Trace> trace;
   if (with_trace) trace = empty_trace({"north (m)", "east (m)", "down (m)"});
@@ -209,7 +214,8 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
   variant.configure(options);
   const auto start = std::chrono::steady_clock::now();
   const nav::InsReplayResult r = nav::replay_ins(log, options);
-  const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+  const auto elapsed =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
   RunOutput out = score_ins_track(log, options.smooth ? r.smoothed_track : r.track, r.first_gnss_fix_s,
                                   r.find("gnss position"), elapsed, with_trace);
   for (const nav::InnovationStats& s : r.sensors) out.metrics.rejected += s.rejected;
@@ -248,7 +254,8 @@ RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bo
     track.push_back({s.t_s, x.mean.get<nav::kPos>(), x.mean.get<nav::kVel>(), x.mean.get<nav::kAtt>()});
     track.back().cov_pva = x.cov.topLeftCorner<9, 9>();
   }
-  const auto elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+  const auto elapsed =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
   return score_ins_track(log, track, first_fix_s, nullptr, elapsed, with_trace);
 }
 
@@ -311,7 +318,8 @@ RunOutput altitude_run(bool with_baro, const ScenarioSpec& spec, std::uint64_t s
   out.metrics.rejected = rejected;
   out.metrics.steps = static_cast<int>(log.imu.size());
   out.metrics.ns_per_step =
-      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) / log.imu.size();
+      static_cast<double>(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count()) /
+      log.imu.size();
   out.trace = std::move(trace);
   return out;
 }
@@ -320,9 +328,13 @@ RunOutput altitude_run(bool with_baro, const ScenarioSpec& spec, std::uint64_t s
 
 std::vector<EstimatorInfo> altitude_flight_estimators() {
   return {{"AltitudeKF", eval::EstimatorFamily::Kf,
-           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) { return altitude_run(false, spec, seed, trace); }},
+           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
+             return altitude_run(false, spec, seed, trace);
+           }},
           {"AltitudeKF-baro", eval::EstimatorFamily::Kf,
-           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) { return altitude_run(true, spec, seed, trace); }}};
+           [](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
+             return altitude_run(true, spec, seed, trace);
+           }}};
 }
 
 std::vector<EstimatorInfo> attitude_flight_estimators() {

@@ -2,8 +2,8 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "attitude_bench_command.hpp"
 #include "compare_command.hpp"
@@ -37,8 +37,10 @@ int main(int argc, char** argv) {
   bool no_progress = false;
   uavkf::app::CampaignOptions demo_options{.output_dir = "uavkf-demo"};
   CLI::App* demo_cmd = app.add_subcommand(
-      "demo", "A short comparison of every estimator on simulated data: the table printed, the report written");
-  demo_cmd->add_option("-o,--output", demo_options.output_dir, "Results and report folder")->capture_default_str();
+      "demo",
+      "A short comparison of every estimator on simulated data: the table printed, the report written");
+  demo_cmd->add_option("-o,--output", demo_options.output_dir, "Results and report folder")
+      ->capture_default_str();
   demo_cmd->add_option("--threads", demo_options.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 256));
   demo_cmd->add_flag("--no-progress", no_progress, "No progress bar");
@@ -50,15 +52,18 @@ int main(int argc, char** argv) {
   compare_cmd->add_option("suite", compare_options.suite, "Suite file (TOML; suites/ has the shipped ones)")
       ->required()
       ->check(CLI::ExistingFile);
-  compare_cmd->add_option("-o,--output", compare_options.campaign.output_dir,
-                          "Results folder (a campaign there is resumed)")
+  compare_cmd
+      ->add_option("-o,--output", compare_options.campaign.output_dir,
+                   "Results folder (a campaign there is resumed)")
       ->capture_default_str();
-  compare_cmd->add_option("--threads", compare_options.campaign.threads, "Worker threads (default: all cores)")
+  compare_cmd
+      ->add_option("--threads", compare_options.campaign.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 256));
   compare_cmd->add_flag("--no-progress", no_progress, "No progress bar");
 
   uavkf::app::ReportOptions report_options;
-  CLI::App* report_cmd = app.add_subcommand("report", "Write the HTML report (plots) of a comparison's results");
+  CLI::App* report_cmd =
+      app.add_subcommand("report", "Write the HTML report (plots) of a comparison's results");
   report_cmd->add_option("dir", report_options.results_dir, "The folder `uavkf compare` wrote")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -67,8 +72,7 @@ int main(int argc, char** argv) {
   uavkf::app::SimulateOptions simulate_options;
   CLI::App* simulate_cmd = app.add_subcommand(
       "simulate", "Fly a scenario file in the quadrotor simulator and write its flight log");
-  simulate_cmd->add_option("scenario", simulate_options.scenario, "Scenario file (TOML)")
-      ->required();
+  simulate_cmd->add_option("scenario", simulate_options.scenario, "Scenario file (TOML)")->required();
   simulate_cmd->add_option("-o,--output", simulate_options.output, "Flight-log directory")
       ->capture_default_str();
   simulate_cmd->add_flag("--no-progress", no_progress, "No progress bar");
@@ -95,12 +99,14 @@ int main(int argc, char** argv) {
   bool no_flow = false, no_range = false;
   replay_cmd->add_flag("--no-flow", no_flow, "Do not fuse optical flow");
   replay_cmd->add_flag("--no-range", no_range, "Do not fuse the range finder (and no flow, which needs it)");
-  replay_cmd->add_flag("--mag-wind", replay_options.mag_wind,
-                       "The 24-state INS: three-axis magnetometer with field states, wind from the multirotor's drag");
+  replay_cmd->add_flag(
+      "--mag-wind", replay_options.mag_wind,
+      "The 24-state INS: three-axis magnetometer with field states, wind from the multirotor's drag");
   replay_cmd->add_flag("--smooth", replay_options.smooth,
                        "Also smooth the track (fixed-interval RTS) and compare it with the filtered one");
   replay_cmd->add_option("--declination", replay_options.declination_deg,
-                         "Magnetic declination at the flight, degrees east of true north (default: the log's EKF2_MAG_DECL, else unknown)");
+                         "Magnetic declination at the flight, degrees east of true north (default: the log's "
+                         "EKF2_MAG_DECL, else unknown)");
 
   try {
     app.parse(argc, argv);

@@ -64,7 +64,8 @@ struct Agreement {
 
 // The track point at or last before t; nullptr before the track.
 const nav::InsTrackPoint* at_or_before(const std::vector<nav::InsTrackPoint>& track, double t) {
-  auto it = std::upper_bound(track.begin(), track.end(), t, [](double v, const nav::InsTrackPoint& p) { return v < p.t_s; });
+  auto it = std::upper_bound(track.begin(), track.end(), t,
+                             [](double v, const nav::InsTrackPoint& p) { return v < p.t_s; });
   if (it == track.begin()) return nullptr;
   return &*(it - 1);
 }
@@ -116,8 +117,8 @@ GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const
   double sp = 0.0, sv = 0.0, sn = 0.0;
   for (const GnssSample& fix : log.gnss) {
     if (fix.t_s <= r.first_gnss_fix_s || !(fix.horizontal_accuracy_m > 0.0) ||
-        !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) ||
-        !fix.p_n.allFinite() || !fix.v_n.allFinite())
+        !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite() ||
+        !fix.v_n.allFinite())
       continue;
     if (std::any_of(o.gnss_outages.begin(), o.gnss_outages.end(),
                     [&](const nav::TimeWindow& w) { return fix.t_s >= w.start_s && fix.t_s < w.end_s; }))
@@ -125,7 +126,8 @@ GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const
     const nav::InsTrackPoint* p = at_or_before(track, fix.t_s);
     if (!p) continue;
     sp += (p->p_n - fix.p_n).head<2>().squaredNorm();
-    sn += (p->p_n - fix.p_n).head<2>().squaredNorm() / (2.0 * fix.horizontal_accuracy_m * fix.horizontal_accuracy_m);
+    sn += (p->p_n - fix.p_n).head<2>().squaredNorm() /
+          (2.0 * fix.horizontal_accuracy_m * fix.horizontal_accuracy_m);
     sv += (p->v_n - fix.v_n).squaredNorm();
     ++g.fixes;
   }
@@ -211,17 +213,20 @@ void replay_command(const ReplayOptions& options) {
   ro.mag_wind_states = options.mag_wind;
   ro.smooth = options.smooth;
   if (std::isinf(options.declination_deg) || std::abs(options.declination_deg) > 180.0)
-    throw std::invalid_argument(fmt::format("--declination {}: expected degrees in [-180, 180]", options.declination_deg));
-  const double declination_deg = std::isfinite(options.declination_deg) ? options.declination_deg : l.mag_declination_deg;
+    throw std::invalid_argument(
+        fmt::format("--declination {}: expected degrees in [-180, 180]", options.declination_deg));
+  const double declination_deg =
+      std::isfinite(options.declination_deg) ? options.declination_deg : l.mag_declination_deg;
   const std::string declination_source = std::isfinite(options.declination_deg) ? "--declination"
                                          : std::isfinite(l.mag_declination_deg) ? "the log's EKF2_MAG_DECL"
-                                                                                 : "unknown";
+                                                                                : "unknown";
   // Unknown: 0. Leaving the 24-state field's direction loose for GNSS to correct was tried on
   // the PX4 replay set and did worse (it settled 21° from the best-fitting declination).
   if (std::isfinite(declination_deg)) ro.ins.declination_rad = declination_deg * std::numbers::pi / 180.0;
   for (const auto& [start, duration] : options.gnss_outages) {
     if (!(duration > 0.0) || !std::isfinite(start))
-      throw std::invalid_argument(fmt::format("--gnss-outage {} {}: the duration must be > 0 s", start, duration));
+      throw std::invalid_argument(
+          fmt::format("--gnss-outage {} {}: the duration must be > 0 s", start, duration));
     ro.gnss_outages.push_back({start, start + duration});
   }
   const nav::InsReplayResult r = nav::replay_ins(l.log, ro);
@@ -235,7 +240,8 @@ void replay_command(const ReplayOptions& options) {
   const Agreement a = agreement(r.track, l.estimate);
   // The smoothed track and the filtered one at the same epochs, against the same references.
   const std::vector<nav::InsTrackPoint> filtered_at_epochs = at_epochs(r.track, r.smoothed_track);
-  const Agreement a_filtered = agreement(filtered_at_epochs, l.estimate), a_smoothed = agreement(r.smoothed_track, l.estimate);
+  const Agreement a_filtered = agreement(filtered_at_epochs, l.estimate),
+                  a_smoothed = agreement(r.smoothed_track, l.estimate);
   const GnssResiduals g_filtered = gnss_residuals(filtered_at_epochs, l.log, r, ro),
                       g_smoothed = gnss_residuals(r.smoothed_track, l.log, r, ro);
   const double duration = l.log.imu.back().t_s - l.log.imu.front().t_s;
@@ -264,7 +270,8 @@ void replay_command(const ReplayOptions& options) {
                                    {"horizontal_innovation_at_return_m", d.at_return.horizontal_innovation_m},
                                    {"drift_at_return_m", d.drift_at_return_m},
                                    {"max_drift_m", d.max_drift_m}});
-    j["declination"] = {{"deg", std::isfinite(declination_deg) ? declination_deg : 0.0}, {"source", declination_source}};
+    j["declination"] = {{"deg", std::isfinite(declination_deg) ? declination_deg : 0.0},
+                        {"source", declination_source}};
     if (options.mag_wind) {
       j["wind_ne_mps"] = wind_summary(r);
       j["learned_declination_deg"] = learned_declination_deg(r);
@@ -282,14 +289,17 @@ void replay_command(const ReplayOptions& options) {
     return;
   }
   fmt::print("replay of {}: {:.1f} s, {} IMU samples\n", options.log.string(), duration, l.log.imu.size());
-  fmt::print("  missing: {}\n", l.missing.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(l.missing, ", ")));
+  fmt::print("  missing: {}\n",
+             l.missing.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(l.missing, ", ")));
   // Log time (some logs, e.g. PX4 SITL's, count from the Unix epoch) and time into the log.
   if (r.first_gnss_fix_s >= 0)
     fmt::print("  first GNSS fix used at {:.1f} s ({:.1f} s into the log)\n", r.first_gnss_fix_s,
                r.first_gnss_fix_s - l.log.imu.front().t_s);
   fmt::print("\n  {:<14} {:>8} {:>8} {:>8} {:>14} {:>12} {:>12} {:>10}\n", "sensor", "samples", "accepted",
              "rejected", "innov. RMS", "norm. RMS", "ratio med.", "ratio < 1");
-  auto num = [](double v, const char* format) { return std::isfinite(v) ? fmt::format(fmt::runtime(format), v) : std::string("-"); };
+  auto num = [](double v, const char* format) {
+    return std::isfinite(v) ? fmt::format(fmt::runtime(format), v) : std::string("-");
+  };
   for (const nav::InnovationStats& s : r.sensors) {
     if (s.samples == 0) continue;
     fmt::print("  {:<14} {:>8} {:>8} {:>8} {:>14} {:>12} {:>12} {:>10}\n", s.sensor, s.samples, s.accepted,
@@ -297,22 +307,29 @@ void replay_command(const ReplayOptions& options) {
                num(s.test_ratio_median(), "{:.3f}"), num(100.0 * s.fraction_test_ratio_below_1(), "{:.1f}%"));
   }
   for (const OutageDrift& d : drift)
-    fmt::print("\n  GNSS cut out {:.1f}-{:.1f} s: first fix after it at {} s, {} m from the estimate; drift from the\n"
-               "  replay with every fix {} m when it returns ({} m at most)\n",
-               d.at_return.outage.start_s, d.at_return.outage.end_s, num(d.at_return.fix_s, "{:.1f}"),
-               num(d.at_return.horizontal_innovation_m, "{:.2f}"), num(d.drift_at_return_m, "{:.2f}"),
-               num(d.max_drift_m, "{:.2f}"));
+    fmt::print(
+        "\n  GNSS cut out {:.1f}-{:.1f} s: first fix after it at {} s, {} m from the estimate; drift from "
+        "the\n"
+        "  replay with every fix {} m when it returns ({} m at most)\n",
+        d.at_return.outage.start_s, d.at_return.outage.end_s, num(d.at_return.fix_s, "{:.1f}"),
+        num(d.at_return.horizontal_innovation_m, "{:.2f}"), num(d.drift_at_return_m, "{:.2f}"),
+        num(d.max_drift_m, "{:.2f}"));
   if (options.mag_wind) {
     const nlohmann::json w = wind_summary(r);
     fmt::print("\n  declination {:.1f} deg ({}); the Earth-field state's at the end {:.1f} deg\n",
-               std::isfinite(declination_deg) ? declination_deg : 0.0, declination_source, learned_declination_deg(r));
-    fmt::print("  wind estimate (north, east) at the end {:.2f}, {:.2f} m/s; mean from the first fix {:.2f}, {:.2f} m/s\n",
-               w["end"][0].get<double>(), w["end"][1].get<double>(), w["mean_after_first_fix"][0].get<double>(),
-               w["mean_after_first_fix"][1].get<double>());
+               std::isfinite(declination_deg) ? declination_deg : 0.0, declination_source,
+               learned_declination_deg(r));
+    fmt::print(
+        "  wind estimate (north, east) at the end {:.2f}, {:.2f} m/s; mean from the first fix {:.2f}, {:.2f} "
+        "m/s\n",
+        w["end"][0].get<double>(), w["end"][1].get<double>(), w["mean_after_first_fix"][0].get<double>(),
+        w["mean_after_first_fix"][1].get<double>());
   }
   if (a.attitude_samples || a.velocity_samples)
-    fmt::print("\n  against PX4's onboard estimate: attitude {} deg RMS ({} samples), velocity {} m/s RMS ({} samples)\n",
-               num(a.attitude_deg, "{:.2f}"), a.attitude_samples, num(a.velocity_mps, "{:.3f}"), a.velocity_samples);
+    fmt::print(
+        "\n  against PX4's onboard estimate: attitude {} deg RMS ({} samples), velocity {} m/s RMS ({} "
+        "samples)\n",
+        num(a.attitude_deg, "{:.2f}"), a.attitude_samples, num(a.velocity_mps, "{:.3f}"), a.velocity_samples);
   else
     fmt::print("\n  the log has no onboard estimate to compare with\n");
   if (options.smooth) {
@@ -330,8 +347,9 @@ void replay_command(const ReplayOptions& options) {
         g_smoothed.horizontal_position_normalised, "{:.3f}");
     row("GNSS: velocity RMS (m/s)", g_filtered.velocity_mps, g_smoothed.velocity_mps, "{:.3f}");
   }
-  fmt::print("  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
-             "   RMS is 1 for a consistent filter; test ratio = innovation² / (gate² S) per scalar)\n");
+  fmt::print(
+      "  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
+      "   RMS is 1 for a consistent filter; test ratio = innovation² / (gate² S) per scalar)\n");
 }
 
 }  // namespace uavkf::app

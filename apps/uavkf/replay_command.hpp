@@ -15,8 +15,8 @@ struct ReplayOptions {
   std::filesystem::path log;
   bool json = false;
   bool use_flow = true, use_range = true;
-  bool mag_wind = false;          ///< the 24-state INS: three-axis magnetometer, wind from drag
-  bool smooth = false;            ///< also the RTS-smoothed track, against the same references
+  bool mag_wind = false;  ///< the 24-state INS: three-axis magnetometer, wind from drag
+  bool smooth = false;    ///< also the RTS-smoothed track, against the same references
   /// Magnetic declination, degrees east of true north; NaN: the log's (EKF2_MAG_DECL), else 0.
   double declination_deg = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<double, double>> gnss_outages;  ///< (start s, duration s)

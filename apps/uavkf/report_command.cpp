@@ -50,8 +50,8 @@ fs::path report_command(const ReportOptions& options) {
   for (std::string& v : env) envp.push_back(v.data());
   envp.push_back(nullptr);
 
-  std::vector<std::string> args = {UAVKF_PYTHON_EXECUTABLE, "-m", "uavkf.report", options.results_dir.string(), "-o",
-                                   output.string()};
+  std::vector<std::string> args = {UAVKF_PYTHON_EXECUTABLE,      "-m", "uavkf.report",
+                                   options.results_dir.string(), "-o", output.string()};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -27,7 +27,8 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   s.name = *name->value<std::string>();
   const toml::node* app = t.get("application");
   if (!app) t.fail(nullptr, "application", fmt::format("missing (one of: {})", fmt::join(app_names, ", ")));
-  if (!app->is_string() || std::find(app_names.begin(), app_names.end(), *app->value<std::string>()) == app_names.end())
+  if (!app->is_string() ||
+      std::find(app_names.begin(), app_names.end(), *app->value<std::string>()) == app_names.end())
     t.fail(app, "application", fmt::format("expected one of: {}", fmt::join(app_names, ", ")));
   s.application = *app->value<std::string>();
   const toml::node* condition = t.get("condition");
@@ -42,7 +43,8 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   if (s.application == "tracking") {
     const toml::node* c = t.get("case");
     const auto& cases = tracking_case_names();
-    if (!c || !c->is_string() || std::find(cases.begin(), cases.end(), *c->value<std::string>()) == cases.end())
+    if (!c || !c->is_string() ||
+        std::find(cases.begin(), cases.end(), *c->value<std::string>()) == cases.end())
       t.fail(c, "case", fmt::format("expected one of: {}", fmt::join(cases, ", ")));
     s.tracking_case = *c->value<std::string>();
   } else {
@@ -61,10 +63,12 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
       s.flight_text = text.str();
       s.flight_source = file.string();
     } else {
-      t.fail(f, "flight", "expected a scenario file (a path, relative to the suite) or a [scenario.flight] table");
+      t.fail(f, "flight",
+             "expected a scenario file (a path, relative to the suite) or a [scenario.flight] table");
     }
     try {
-      scenario::parse_scenario(s.flight_text, s.flight_source);  // a bad flight fails the suite now, not mid-campaign
+      scenario::parse_scenario(s.flight_text,
+                               s.flight_source);  // a bad flight fails the suite now, not mid-campaign
     } catch (const scenario::ScenarioError& e) {
       throw SuiteError(e.what());
     }
@@ -75,7 +79,8 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
     if (s.application != "tracking" || tracking_case_has(s.tracking_case, e.name)) names.push_back(e.name);
   s.estimators = t.strings("estimators", names);
   for (std::size_t i = 0; i < s.estimators.size(); ++i)
-    if (std::find(s.estimators.begin(), s.estimators.begin() + i, s.estimators[i]) != s.estimators.begin() + i)
+    if (std::find(s.estimators.begin(), s.estimators.begin() + i, s.estimators[i]) !=
+        s.estimators.begin() + i)
       t.fail(t.get("estimators"), "estimators", "'" + s.estimators[i] + "' is named twice");
   if (s.estimators.empty()) s.estimators = names;
   t.finish();
@@ -116,8 +121,9 @@ Suite parse_suite(const std::string& text, const std::string& source, const std:
   if (name && !name->is_string()) t.fail(name, "name", "expected a string");
   suite.name = name ? *name->value<std::string>() : std::filesystem::path(source).stem().string();
   suite.seeds = static_cast<int>(t.integer("seeds", suite.seeds, 1, 10000));
-  scenario::each_table(t, "scenario", [&](Table s) { suite.scenarios.push_back(scenario_spec(std::move(s), base_dir)); },
-                       source);
+  scenario::each_table(
+      t, "scenario", [&](Table s) { suite.scenarios.push_back(scenario_spec(std::move(s), base_dir)); },
+      source);
   if (suite.scenarios.empty()) t.fail(nullptr, "scenario", "the suite has no [[scenario]]");
   std::set<std::string> slugs;
   for (const ScenarioSpec& s : suite.scenarios)

@@ -27,8 +27,8 @@ class SuiteError : public std::runtime_error {
 
 /// What a scenario tests, the survey's comparison features.
 inline const std::vector<std::string>& suite_conditions() {
-  static const std::vector<std::string> c = {"nominal", "outliers", "model-error", "noise-error",
-                                             "data-loss", "faults"};
+  static const std::vector<std::string> c = {"nominal",     "outliers",  "model-error",
+                                             "noise-error", "data-loss", "faults"};
   return c;
 }
 
@@ -36,11 +36,11 @@ struct ScenarioSpec {
   std::string name;
   std::string application;  ///< "tracking", "attitude", "ins"
   std::string condition = "nominal";
-  std::string tracking_case;             ///< tracking only
-  std::string flight_text;    ///< attitude and ins: the flight's scenario (TOML)
-  std::string flight_source;  ///< its file, or "SUITE: scenario NAME" when inline
-  std::optional<double> duration_s;      ///< replaces the flight's duration
-  std::vector<std::string> estimators;   ///< resolved: never empty after parsing
+  std::string tracking_case;            ///< tracking only
+  std::string flight_text;              ///< attitude and ins: the flight's scenario (TOML)
+  std::string flight_source;            ///< its file, or "SUITE: scenario NAME" when inline
+  std::optional<double> duration_s;     ///< replaces the flight's duration
+  std::vector<std::string> estimators;  ///< resolved: never empty after parsing
   /// The settings a run depends on, so a resumed campaign redoes runs whose scenario changed.
   std::string fingerprint() const;
 };

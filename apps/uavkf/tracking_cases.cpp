@@ -19,7 +19,8 @@ constexpr int kAxes = 2;  // planar motion
 using Model = eval::TrackingModel;
 using State = eval::TrackingState;
 using Scenario = eval::TrackingScenario;
-template <int M> using Dataset = eval::TrackingDataset<M>;
+template <int M>
+using Dataset = eval::TrackingDataset<M>;
 using eval::EstimatorFamily;
 
 // A target ~100 m from a sensor at the origin, heading north at 5 m/s, for 200 steps of 0.1 s.
@@ -49,7 +50,8 @@ class RunScorer {
     }
   }
   /// nis: NaN when the step had no measurement.
-  void add(double t, const State& truth, const State& mean, const CovOf<State>& P, double nis, const Vec<2>& z) {
+  void add(double t, const State& truth, const State& mean, const CovOf<State>& P, double nis,
+           const Vec<2>& z) {
     const TangentOf<State> e = boxminus(truth, mean);
     position_.add(e.segment<kAxes>(Model::kPos));
     const double nees = eval::nees(e, P);
@@ -85,13 +87,23 @@ class RunScorer {
 };
 
 // What a run scores of a belief: the Gaussian itself, or an IMM's combined estimate.
-template <class Belief> const Belief& estimate_of(const Belief& b) { return b; }
-template <ManifoldState X, int K> Gaussian<X> estimate_of(const ImmBelief<X, K>& b) { return b.combined(); }
+template <class Belief>
+const Belief& estimate_of(const Belief& b) {
+  return b;
+}
+template <ManifoldState X, int K>
+Gaussian<X> estimate_of(const ImmBelief<X, K>& b) {
+  return b.combined();
+}
 
 // The NIS of an update: an IMM's is the mode-matched ones weighted by the mode probabilities
 // after the update.
-template <int M> double nis_of(const UpdateReport<M>& r, const auto&) { return r.nis; }
-template <int M, int K, ManifoldState X> double nis_of(const ImmUpdateReport<M, K>& r, const ImmBelief<X, K>& b) {
+template <int M>
+double nis_of(const UpdateReport<M>& r, const auto&) {
+  return r.nis;
+}
+template <int M, int K, ManifoldState X>
+double nis_of(const ImmUpdateReport<M, K>& r, const ImmBelief<X, K>& b) {
   double nis = 0.0;
   for (int j = 0; j < K; ++j) nis += b.probabilities(j) * r.modes[j].nis;
   return nis;
@@ -168,7 +180,8 @@ struct TrackingCase {
 
 Dataset<2> position_data(const Scenario& s, std::uint64_t seed, eval::Contamination outliers = {}) {
   return eval::simulate_tracking(s, PositionMeasurement<kAxes>{},
-                                 Mat<2, 2>(kPositionSigma * kPositionSigma * Mat<2, 2>::Identity()), 1, seed, outliers);
+                                 Mat<2, 2>(kPositionSigma * kPositionSigma * Mat<2, 2>::Identity()), 1, seed,
+                                 outliers);
 }
 
 // Nominal: the linear case where KF, EKF and UKF are one filter (the survey's baseline).
@@ -177,7 +190,9 @@ TrackingCase constant_velocity() {
   const Model m = s.truth;
   const PositionMeasurement<kAxes> h;
   auto with = [s, h](auto filter, auto prior) {
-    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, position_data(s, seed), trace); };
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter(filter, prior, h, position_data(s, seed), trace);
+    };
   };
   auto smoothed = [s, h](auto filter) {
     return [=](std::uint64_t seed, bool trace) {
@@ -288,11 +303,15 @@ TrackingCase data_loss() {
     return data;
   };
   auto with = [=](auto filter, auto prior, auto policy) {
-    return [=](std::uint64_t seed, bool trace) { return run_filter(filter, prior, h, data_of(seed), trace, policy); };
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter(filter, prior, h, data_of(seed), trace, policy);
+    };
   };
   // The smoother bridges the outage from both ends.
   auto smoothed = [=](auto filter) {
-    return [=](std::uint64_t seed, bool trace) { return run_filter<Pass::kSmooth>(filter, s.prior, h, data_of(seed), trace); };
+    return [=](std::uint64_t seed, bool trace) {
+      return run_filter<Pass::kSmooth>(filter, s.prior, h, data_of(seed), trace);
+    };
   };
   return {"data-loss",
           {{"KF", EstimatorFamily::Kf, with(Kf{m}, s.prior, Standard{})},
@@ -325,9 +344,11 @@ TrackingCase model_mismatch() {
            {"Fading-KF", EstimatorFamily::Adaptive, with(Kf{told}, AdaptiveFading<2>{})},
            {"Fading-UKF", EstimatorFamily::Adaptive, with(Ukf{told}, AdaptiveFading<2>{})},
            {"Huber-KF", EstimatorFamily::Robust, with(Kf{told}, HuberWeighting{})},
-           {"IMM-KF", EstimatorFamily::MultipleModel, [=](std::uint64_t seed, bool trace) {
+           {"IMM-KF", EstimatorFamily::MultipleModel,
+            [=](std::uint64_t seed, bool trace) {
               const Imm<Kf<Model>, 2> imm({Kf{told}, Kf{s.truth}}, Mat<2, 2>{{0.95, 0.05}, {0.05, 0.95}});
-              return run_filter(imm, imm.initial_belief(s.prior, Vec<2>(0.5, 0.5)), h, position_data(s, seed), trace);
+              return run_filter(imm, imm.initial_belief(s.prior, Vec<2>(0.5, 0.5)), h, position_data(s, seed),
+                                trace);
             }},
            {"KF (true q)", EstimatorFamily::Kf, with(Kf{s.truth}, Standard{})}}};
 }
@@ -366,36 +387,39 @@ TrackingCase parameter_uncertainty() {
     return data;
   };
   const PositionMeasurement<kAxes> h;
-  return {"parameter-uncertainty",
-          {{"KF", EstimatorFamily::Kf,
-            [=](std::uint64_t seed, bool trace) { return run_filter(Kf{m}, s.prior, h, data_of(seed), trace); }},
-           {"GuaranteedCost-KF", EstimatorFamily::RobustParameters, [=](std::uint64_t seed, bool trace) {
-              const Dataset<2> data = data_of(seed);
-              const GuaranteedCostKf<4, 2, 2> gc(sys);
-              auto b = GuaranteedCostBelief<4>::from_prior(s.prior.mean, s.prior.cov);
-              std::vector<GuaranteedCostBelief<4>> posteriors;
-              std::vector<double> nis;
-              int rejected = 0;
-              const auto start = std::chrono::steady_clock::now();
-              for (int k = 0; k < data.steps; ++k) {
-                rejected += gc.predict(b) != Status::Accepted;
-                const UpdateReport<2> r = gc.update(b, data.runs[0].z[k]);
-                rejected += r.status != Status::Accepted;
-                nis.push_back(r.nis);
-                posteriors.push_back(b);
-              }
-              const auto elapsed = std::chrono::steady_clock::now() - start;
-              RunScorer scorer(data.steps, trace);
-              for (int k = 0; k < data.steps; ++k)
-                scorer.add((k + 1) * data.dt, data.runs[0].truth[k], posteriors[k].mean, posteriors[k].covariance(),
-                           nis[k], data.runs[0].z[k]);
-              return std::move(scorer).result(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed), rejected);
-            }}}};
+  return {
+      "parameter-uncertainty",
+      {{"KF", EstimatorFamily::Kf,
+        [=](std::uint64_t seed, bool trace) { return run_filter(Kf{m}, s.prior, h, data_of(seed), trace); }},
+       {"GuaranteedCost-KF", EstimatorFamily::RobustParameters, [=](std::uint64_t seed, bool trace) {
+          const Dataset<2> data = data_of(seed);
+          const GuaranteedCostKf<4, 2, 2> gc(sys);
+          auto b = GuaranteedCostBelief<4>::from_prior(s.prior.mean, s.prior.cov);
+          std::vector<GuaranteedCostBelief<4>> posteriors;
+          std::vector<double> nis;
+          int rejected = 0;
+          const auto start = std::chrono::steady_clock::now();
+          for (int k = 0; k < data.steps; ++k) {
+            rejected += gc.predict(b) != Status::Accepted;
+            const UpdateReport<2> r = gc.update(b, data.runs[0].z[k]);
+            rejected += r.status != Status::Accepted;
+            nis.push_back(r.nis);
+            posteriors.push_back(b);
+          }
+          const auto elapsed = std::chrono::steady_clock::now() - start;
+          RunScorer scorer(data.steps, trace);
+          for (int k = 0; k < data.steps; ++k)
+            scorer.add((k + 1) * data.dt, data.runs[0].truth[k], posteriors[k].mean,
+                       posteriors[k].covariance(), nis[k], data.runs[0].z[k]);
+          return std::move(scorer).result(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed),
+                                          rejected);
+        }}}};
 }
 
 const std::vector<TrackingCase>& cases() {
-  static const std::vector<TrackingCase> all = {constant_velocity(), range_bearing(), outliers(), wrong_noise(),
-                                                data_loss(), model_mismatch(), parameter_uncertainty()};
+  static const std::vector<TrackingCase> all = {constant_velocity(),    range_bearing(), outliers(),
+                                                wrong_noise(),          data_loss(),     model_mismatch(),
+                                                parameter_uncertainty()};
   return all;
 }
 
@@ -418,19 +442,22 @@ const std::vector<std::string>& tracking_case_names() {
 
 bool tracking_case_has(const std::string& case_name, const std::string& estimator) {
   const TrackingCase& c = find_case(case_name);
-  return std::any_of(c.estimators.begin(), c.estimators.end(), [&](const auto& e) { return e.name == estimator; });
+  return std::any_of(c.estimators.begin(), c.estimators.end(),
+                     [&](const auto& e) { return e.name == estimator; });
 }
 
 std::vector<EstimatorInfo> tracking_estimators() {
   std::vector<EstimatorInfo> out;
   for (const TrackingCase& c : cases())
     for (const TrackingEstimator& e : c.estimators) {
-      if (std::any_of(out.begin(), out.end(), [&](const EstimatorInfo& x) { return x.name == e.name; })) continue;
-      out.push_back({e.name, e.family, [name = e.name](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
-                       for (const TrackingEstimator& x : find_case(spec.tracking_case).estimators)
-                         if (x.name == name) return x.run(seed, trace);
-                       throw std::invalid_argument("tracking: " + name + " does not run in case " + spec.tracking_case);
-                     }});
+      if (std::any_of(out.begin(), out.end(), [&](const EstimatorInfo& x) { return x.name == e.name; }))
+        continue;
+      out.push_back(
+          {e.name, e.family, [name = e.name](const ScenarioSpec& spec, std::uint64_t seed, bool trace) {
+             for (const TrackingEstimator& x : find_case(spec.tracking_case).estimators)
+               if (x.name == name) return x.run(seed, trace);
+             throw std::invalid_argument("tracking: " + name + " does not run in case " + spec.tracking_case);
+           }});
     }
   return out;
 }

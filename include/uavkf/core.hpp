@@ -2,9 +2,9 @@
 // uavkf::core — the filters on their own: core types, filters, policies and generic models.
 // Header-only, needs Eigen alone (find_package(uavkf COMPONENTS core), uavkf::core).
 #include "uavkf/core/chi_square.hpp"
-#include "uavkf/core/incomplete_gamma.hpp"
 #include "uavkf/core/dual.hpp"
 #include "uavkf/core/gaussian.hpp"
+#include "uavkf/core/incomplete_gamma.hpp"
 #include "uavkf/core/jacobian.hpp"
 #include "uavkf/core/manifold.hpp"
 #include "uavkf/core/model.hpp"

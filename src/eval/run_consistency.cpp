@@ -31,7 +31,9 @@ void RunConsistency::add_nis(double nis) {
   ++updates_;
 }
 
-double RunConsistency::mean_nees() const { return steps_ > failures_ ? nees_sum_ / (steps_ - failures_) : kNaN; }
+double RunConsistency::mean_nees() const {
+  return steps_ > failures_ ? nees_sum_ / (steps_ - failures_) : kNaN;
+}
 
 double RunConsistency::fraction_inside() const { return steps_ > 0 ? inside_ / steps_ : kNaN; }
 

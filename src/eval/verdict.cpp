@@ -15,12 +15,18 @@ Verdict consistency_verdict(const NeesFigures& f, int dof) {
 
 std::string_view to_string(Verdict v) {
   switch (v) {
-    case Verdict::Diverged: return "diverged";
-    case Verdict::NoCovariance: return "no covariance";
-    case Verdict::Overconfident: return "overconfident";
-    case Verdict::Pessimistic: return "pessimistic";
-    case Verdict::Consistent: return "consistent";
-    case Verdict::Inconsistent: return "inconsistent";
+    case Verdict::Diverged:
+      return "diverged";
+    case Verdict::NoCovariance:
+      return "no covariance";
+    case Verdict::Overconfident:
+      return "overconfident";
+    case Verdict::Pessimistic:
+      return "pessimistic";
+    case Verdict::Consistent:
+      return "consistent";
+    case Verdict::Inconsistent:
+      return "inconsistent";
   }
   return "?";
 }

@@ -137,9 +137,7 @@ class Reader {
   hid_t id_;
 };
 
-Vec<3> row3(const std::vector<double>& m, std::size_t k) {
-  return {m[3 * k], m[3 * k + 1], m[3 * k + 2]};
-}
+Vec<3> row3(const std::vector<double>& m, std::size_t k) { return {m[3 * k], m[3 * k + 1], m[3 * k + 2]}; }
 
 }  // namespace
 
@@ -186,23 +184,26 @@ BroadTrial read_broad_trial(const fs::path& file) {
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt;
     const Vec<3> w = row3(gyr, k), a = row3(acc, k);
-    log.imu.push_back({.t_s = t, .dt_s = dt, .gyro_radps = w, .accel_mps2 = a,
-                       .delta_angle_rad = w * dt, .delta_velocity_mps = a * dt});
+    log.imu.push_back({.t_s = t,
+                       .dt_s = dt,
+                       .gyro_radps = w,
+                       .accel_mps2 = a,
+                       .delta_angle_rad = w * dt,
+                       .delta_velocity_mps = a * dt});
     // Sampled with the IMU: no latency.
     log.mag.push_back({.t_s = t, .t_received_s = t, .field_b_gauss = row3(mag, k) / 100.0});
     const double* q = &quat[4 * k];  // w, x, y, z
     const Eigen::Quaterniond q_enu_b(q[0], q[1], q[2], q[3]);
     const Vec<3> p_enu = row3(pos, k);
-    log.truth.push_back(
-        {.t_s = t,
-         .p_n = p_enu.allFinite() ? Vec<3>{p_enu.y(), p_enu.x(), -p_enu.z()} : nan3,
-         .v_n = nan3,
-         .q_nb = q_enu_b.coeffs().allFinite() ? q_ned_enu * q_enu_b
-                                              : Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN),
-         .omega_b = nan3,
-         .specific_force_b = nan3,
-         .wind_n = nan3,
-         .battery_soc = kNaN});
+    log.truth.push_back({.t_s = t,
+                         .p_n = p_enu.allFinite() ? Vec<3>{p_enu.y(), p_enu.x(), -p_enu.z()} : nan3,
+                         .v_n = nan3,
+                         .q_nb = q_enu_b.coeffs().allFinite() ? q_ned_enu * q_enu_b
+                                                              : Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN),
+                         .omega_b = nan3,
+                         .specific_force_b = nan3,
+                         .wind_n = nan3,
+                         .battery_soc = kNaN});
   }
   return trial;
 }

@@ -14,15 +14,16 @@ namespace {
 namespace fs = std::filesystem;
 
 // Each stream: its file, its columns, and the conversion of one sample to and from a row.
-template <class T> struct Stream;
+template <class T>
+struct Stream;
 
-template <> struct Stream<TruthSample> {
+template <>
+struct Stream<TruthSample> {
   static constexpr const char* kFile = "truth.csv";
-  static constexpr std::array kColumns{"t_s", "p_n_x", "p_n_y", "p_n_z", "v_n_x", "v_n_y",
-                                       "v_n_z", "q_nb_w", "q_nb_x", "q_nb_y", "q_nb_z",
-                                       "omega_b_x", "omega_b_y", "omega_b_z", "f_b_x", "f_b_y",
-                                       "f_b_z", "wind_n_x", "wind_n_y", "wind_n_z",
-                                       "battery_soc"};
+  static constexpr std::array kColumns{
+      "t_s",    "p_n_x",  "p_n_y",  "p_n_z",    "v_n_x",     "v_n_y",     "v_n_z",
+      "q_nb_w", "q_nb_x", "q_nb_y", "q_nb_z",   "omega_b_x", "omega_b_y", "omega_b_z",
+      "f_b_x",  "f_b_y",  "f_b_z",  "wind_n_x", "wind_n_y",  "wind_n_z",  "battery_soc"};
   static void to(const TruthSample& s, double* r) {
     r[0] = s.t_s;
     for (int i = 0; i < 3; ++i) r[1 + i] = s.p_n(i), r[4 + i] = s.v_n(i);
@@ -32,17 +33,23 @@ template <> struct Stream<TruthSample> {
     r[20] = s.battery_soc;
   }
   static TruthSample from(const double* r) {
-    return {r[0], Vec<3>{r[1], r[2], r[3]}, Vec<3>{r[4], r[5], r[6]},
-            Eigen::Quaterniond(r[7], r[8], r[9], r[10]), Vec<3>{r[11], r[12], r[13]},
-            Vec<3>{r[14], r[15], r[16]}, Vec<3>{r[17], r[18], r[19]}, r[20]};
+    return {r[0],
+            Vec<3>{r[1], r[2], r[3]},
+            Vec<3>{r[4], r[5], r[6]},
+            Eigen::Quaterniond(r[7], r[8], r[9], r[10]),
+            Vec<3>{r[11], r[12], r[13]},
+            Vec<3>{r[14], r[15], r[16]},
+            Vec<3>{r[17], r[18], r[19]},
+            r[20]};
   }
 };
 
-template <> struct Stream<ImuSample> {
+template <>
+struct Stream<ImuSample> {
   static constexpr const char* kFile = "imu.csv";
-  static constexpr std::array kColumns{"t_s", "dt_s", "gyro_x", "gyro_y", "gyro_z", "accel_x",
-                                       "accel_y", "accel_z", "dangle_x", "dangle_y", "dangle_z",
-                                       "dvel_x", "dvel_y", "dvel_z"};
+  static constexpr std::array kColumns{"t_s",      "dt_s",    "gyro_x",  "gyro_y",   "gyro_z",
+                                       "accel_x",  "accel_y", "accel_z", "dangle_x", "dangle_y",
+                                       "dangle_z", "dvel_x",  "dvel_y",  "dvel_z"};
   static void to(const ImuSample& s, double* r) {
     r[0] = s.t_s, r[1] = s.dt_s;
     for (int i = 0; i < 3; ++i) {
@@ -51,16 +58,20 @@ template <> struct Stream<ImuSample> {
     }
   }
   static ImuSample from(const double* r) {
-    return {r[0], r[1], Vec<3>{r[2], r[3], r[4]}, Vec<3>{r[5], r[6], r[7]},
-            Vec<3>{r[8], r[9], r[10]}, Vec<3>{r[11], r[12], r[13]}};
+    return {r[0],
+            r[1],
+            Vec<3>{r[2], r[3], r[4]},
+            Vec<3>{r[5], r[6], r[7]},
+            Vec<3>{r[8], r[9], r[10]},
+            Vec<3>{r[11], r[12], r[13]}};
   }
 };
 
-template <> struct Stream<GnssSample> {
+template <>
+struct Stream<GnssSample> {
   static constexpr const char* kFile = "gnss.csv";
-  static constexpr std::array kColumns{"t_s", "t_received_s", "p_n_x", "p_n_y", "p_n_z",
-                                       "v_n_x", "v_n_y", "v_n_z", "h_acc_m", "v_acc_m",
-                                       "s_acc_mps"};
+  static constexpr std::array kColumns{"t_s",   "t_received_s", "p_n_x",   "p_n_y",   "p_n_z",    "v_n_x",
+                                       "v_n_y", "v_n_z",        "h_acc_m", "v_acc_m", "s_acc_mps"};
   static void to(const GnssSample& s, double* r) {
     r[0] = s.t_s, r[1] = s.t_received_s;
     for (int i = 0; i < 3; ++i) r[2 + i] = s.p_n(i), r[5 + i] = s.v_n(i);
@@ -71,19 +82,19 @@ template <> struct Stream<GnssSample> {
   }
 };
 
-template <> struct Stream<BaroSample> {
+template <>
+struct Stream<BaroSample> {
   static constexpr const char* kFile = "baro.csv";
   static constexpr std::array kColumns{"t_s", "t_received_s", "altitude_m"};
-  static void to(const BaroSample& s, double* r) {
-    r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.altitude_m;
-  }
+  static void to(const BaroSample& s, double* r) { r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.altitude_m; }
   static BaroSample from(const double* r) { return {r[0], r[1], r[2]}; }
 };
 
-template <> struct Stream<MagSample> {
+template <>
+struct Stream<MagSample> {
   static constexpr const char* kFile = "mag.csv";
-  static constexpr std::array kColumns{"t_s", "t_received_s", "field_b_x_gauss",
-                                       "field_b_y_gauss", "field_b_z_gauss"};
+  static constexpr std::array kColumns{"t_s", "t_received_s", "field_b_x_gauss", "field_b_y_gauss",
+                                       "field_b_z_gauss"};
   static void to(const MagSample& s, double* r) {
     r[0] = s.t_s, r[1] = s.t_received_s;
     for (int i = 0; i < 3; ++i) r[2 + i] = s.field_b_gauss(i);
@@ -91,22 +102,21 @@ template <> struct Stream<MagSample> {
   static MagSample from(const double* r) { return {r[0], r[1], Vec<3>{r[2], r[3], r[4]}}; }
 };
 
-template <> struct Stream<RangeSample> {
+template <>
+struct Stream<RangeSample> {
   static constexpr const char* kFile = "range.csv";
   static constexpr std::array kColumns{"t_s", "t_received_s", "range_m"};
-  static void to(const RangeSample& s, double* r) {
-    r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.range_m;
-  }
+  static void to(const RangeSample& s, double* r) { r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.range_m; }
   static RangeSample from(const double* r) { return {r[0], r[1], r[2]}; }
 };
 
-template <> struct Stream<FlowSample> {
+template <>
+struct Stream<FlowSample> {
   static constexpr const char* kFile = "flow.csv";
-  static constexpr std::array kColumns{"t_s", "t_received_s", "dt_s", "flow_x_rad", "flow_y_rad",
-                                       "gyro_x_rad", "gyro_y_rad", "gyro_z_rad", "quality"};
+  static constexpr std::array kColumns{"t_s",        "t_received_s", "dt_s",       "flow_x_rad", "flow_y_rad",
+                                       "gyro_x_rad", "gyro_y_rad",   "gyro_z_rad", "quality"};
   static void to(const FlowSample& s, double* r) {
-    r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.dt_s, r[3] = s.flow_rad.x(),
-    r[4] = s.flow_rad.y();
+    r[0] = s.t_s, r[1] = s.t_received_s, r[2] = s.dt_s, r[3] = s.flow_rad.x(), r[4] = s.flow_rad.y();
     for (int i = 0; i < 3; ++i) r[5 + i] = s.gyro_rad(i);
     r[8] = s.quality;
   }
@@ -115,19 +125,19 @@ template <> struct Stream<FlowSample> {
   }
 };
 
-template <> struct Stream<UwbAnchor> {
+template <>
+struct Stream<UwbAnchor> {
   static constexpr const char* kFile = "uwb_anchors.csv";
   static constexpr std::array kColumns{"id", "p_n_x", "p_n_y", "p_n_z"};
   static void to(const UwbAnchor& s, double* r) {
     r[0] = s.id;
     for (int i = 0; i < 3; ++i) r[1 + i] = s.p_n(i);
   }
-  static UwbAnchor from(const double* r) {
-    return {static_cast<int>(r[0]), Vec<3>{r[1], r[2], r[3]}};
-  }
+  static UwbAnchor from(const double* r) { return {static_cast<int>(r[0]), Vec<3>{r[1], r[2], r[3]}}; }
 };
 
-template <> struct Stream<UwbSample> {
+template <>
+struct Stream<UwbSample> {
   static constexpr const char* kFile = "uwb.csv";
   static constexpr std::array kColumns{"t_s", "t_received_s", "anchor", "range_m"};
   static void to(const UwbSample& s, double* r) {
@@ -136,18 +146,18 @@ template <> struct Stream<UwbSample> {
   static UwbSample from(const double* r) { return {r[0], r[1], static_cast<int>(r[2]), r[3]}; }
 };
 
-template <> struct Stream<BatterySample> {
+template <>
+struct Stream<BatterySample> {
   static constexpr const char* kFile = "battery.csv";
   static constexpr std::array kColumns{"t_s", "voltage_v", "current_a"};
-  static void to(const BatterySample& s, double* r) {
-    r[0] = s.t_s, r[1] = s.voltage_v, r[2] = s.current_a;
-  }
+  static void to(const BatterySample& s, double* r) { r[0] = s.t_s, r[1] = s.voltage_v, r[2] = s.current_a; }
   static BatterySample from(const double* r) { return {r[0], r[1], r[2]}; }
 };
 
-template <> struct Stream<MotorSample> {
+template <>
+struct Stream<MotorSample> {
   static constexpr const char* kFile = "motors.csv";
-  static constexpr std::array kColumns{"t_s", "cmd_0", "cmd_1", "cmd_2", "cmd_3",
+  static constexpr std::array kColumns{"t_s",     "cmd_0",   "cmd_1",   "cmd_2",  "cmd_3",
                                        "speed_0", "speed_1", "speed_2", "speed_3"};
   static void to(const MotorSample& s, double* r) {
     r[0] = s.t_s;
@@ -159,24 +169,34 @@ template <> struct Stream<MotorSample> {
 };
 
 // Per-stream reading rules: NaN ("not available") only where a source may lack a value (the
-// truth of a recorded dataset, a flow sensor's missing gyro axis); the column holding an integer id; whether rows are in time
-// order (the anchors are a list, not a time series).
-template <class T> inline constexpr bool kNanAllowed = false;
-template <> inline constexpr bool kNanAllowed<TruthSample> = true;
-template <> inline constexpr bool kNanAllowed<FlowSample> = true;  // e.g. a log without the flow gyro's z
-template <class T> inline constexpr int kIntegerColumn = -1;
-template <> inline constexpr int kIntegerColumn<UwbAnchor> = 0;
-template <> inline constexpr int kIntegerColumn<UwbSample> = 2;
-template <class T> inline constexpr bool kTimeOrdered = true;
-template <> inline constexpr bool kTimeOrdered<UwbAnchor> = false;
+// truth of a recorded dataset, a flow sensor's missing gyro axis); the column holding an integer id; whether
+// rows are in time order (the anchors are a list, not a time series).
+template <class T>
+inline constexpr bool kNanAllowed = false;
+template <>
+inline constexpr bool kNanAllowed<TruthSample> = true;
+template <>
+inline constexpr bool kNanAllowed<FlowSample> = true;  // e.g. a log without the flow gyro's z
+template <class T>
+inline constexpr int kIntegerColumn = -1;
+template <>
+inline constexpr int kIntegerColumn<UwbAnchor> = 0;
+template <>
+inline constexpr int kIntegerColumn<UwbSample> = 2;
+template <class T>
+inline constexpr bool kTimeOrdered = true;
+template <>
+inline constexpr bool kTimeOrdered<UwbAnchor> = false;
 
-template <class T> std::string header() {
+template <class T>
+std::string header() {
   std::string h;
   for (const char* c : Stream<T>::kColumns) h += (h.empty() ? "" : ",") + std::string(c);
   return h;
 }
 
-template <class T> void write_stream(const fs::path& dir, const std::vector<T>& samples) {
+template <class T>
+void write_stream(const fs::path& dir, const std::vector<T>& samples) {
   const fs::path file = dir / Stream<T>::kFile;
   if (samples.empty()) {
     fs::remove(file);
@@ -199,7 +219,8 @@ template <class T> void write_stream(const fs::path& dir, const std::vector<T>& 
   if (!out) throw FormatError(file.string() + ": write failed");
 }
 
-template <class T> std::vector<T> read_stream(const fs::path& dir) {
+template <class T>
+std::vector<T> read_stream(const fs::path& dir) {
   const fs::path file = dir / Stream<T>::kFile;
   std::vector<T> samples;
   if (!fs::exists(file)) return samples;  // the source lacks this stream
@@ -234,11 +255,13 @@ template <class T> std::vector<T> read_stream(const fs::path& dir) {
       ++col;
       p = r.ptr;
       if (p == end) break;
-      if (*p != ',') fail(line, "expected ',' after column '" + std::string(Stream<T>::kColumns[col - 1]) + "'");
+      if (*p != ',')
+        fail(line, "expected ',' after column '" + std::string(Stream<T>::kColumns[col - 1]) + "'");
       ++p;
     }
     if (col != n) fail(line, std::to_string(col) + " columns, expected " + std::to_string(n));
-    if (kTimeOrdered<T> && row[0] < last_t) fail(line, std::string(Stream<T>::kColumns[0]) + " goes backwards");
+    if (kTimeOrdered<T> && row[0] < last_t)
+      fail(line, std::string(Stream<T>::kColumns[0]) + " goes backwards");
     last_t = row[0];
     samples.push_back(Stream<T>::from(row.data()));
   }

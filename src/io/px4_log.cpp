@@ -13,16 +13,14 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRelativeTimestampInvalid = 2147483647.0;  // PX4's RELATIVE_TIMESTAMP_INVALID
-constexpr double kDownwardFacing = 25.0;  // distance_sensor.ROTATION_DOWNWARD_FACING
-constexpr double kWgs84A = 6378137.0;     // m, semi-major axis (NIMA TR8350.2)
+constexpr double kDownwardFacing = 25.0;                    // distance_sensor.ROTATION_DOWNWARD_FACING
+constexpr double kWgs84A = 6378137.0;                       // m, semi-major axis (NIMA TR8350.2)
 constexpr double kWgs84F = 1.0 / 298.257223563;
 constexpr double kWgs84E2 = kWgs84F * (2.0 - kWgs84F);  // first eccentricity squared
 
 using Names = std::array<std::string, 3>;
 
-Names indexed(const std::string& array) {
-  return {array + "[0]", array + "[1]", array + "[2]"};
-}
+Names indexed(const std::string& array) { return {array + "[0]", array + "[1]", array + "[2]"}; }
 
 // One topic instance's columns; a missing one is an error naming the log.
 class Columns {
@@ -96,8 +94,7 @@ const UlogTopic* first_of(const UlogFile& ulog, std::initializer_list<std::strin
 // Older sensor_combined rows repeat the latest magnetometer and barometer samples with their
 // time relative to the row's: the rows where a new sample appears, and its time in s. Summed
 // in µs, where the doubles are exact integers.
-std::vector<std::pair<std::size_t, double>> relative_samples(const Columns& c,
-                                                             std::string_view relative) {
+std::vector<std::pair<std::size_t, double>> relative_samples(const Columns& c, std::string_view relative) {
   const std::vector<double> t_us = c.timestamp_us(), rel_us = c.get(relative);
   std::vector<std::pair<std::size_t, double>> rows;
   double last_us = -std::numeric_limits<double>::infinity();
@@ -140,12 +137,14 @@ void imu(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const Columns c(*t, src);
   const std::vector<double> t_s = c.time_s(), gyro_dt = c.interval_s("gyro_integral_dt"),
                             accel_dt = c.interval_s("accelerometer_integral_dt");
-  const std::vector<Vec<3>> gyro = c.vec3(indexed("gyro_rad")),
-                            accel = c.vec3(indexed("accelerometer_m_s2"));
+  const std::vector<Vec<3>> gyro = c.vec3(indexed("gyro_rad")), accel = c.vec3(indexed("accelerometer_m_s2"));
   out.log.imu.reserve(c.size());
   for (std::size_t k = 0; k < c.size(); ++k)
-    out.log.imu.push_back({.t_s = t_s[k], .dt_s = gyro_dt[k], .gyro_radps = gyro[k],
-                           .accel_mps2 = accel[k], .delta_angle_rad = gyro[k] * gyro_dt[k],
+    out.log.imu.push_back({.t_s = t_s[k],
+                           .dt_s = gyro_dt[k],
+                           .gyro_radps = gyro[k],
+                           .accel_mps2 = accel[k],
+                           .delta_angle_rad = gyro[k] * gyro_dt[k],
                            .delta_velocity_mps = accel[k] * accel_dt[k]});
   out.sources.push_back("imu: sensor_combined");
 }
@@ -174,10 +173,8 @@ void mag(const UlogFile& ulog, const std::string& src, const Columns* combined, 
 void baro(const UlogFile& ulog, const std::string& src, const Columns* combined, Px4Log& out) {
   if (const UlogTopic* t = first_of(ulog, {"vehicle_air_data"})) {
     const Columns c(*t, src);
-    const std::vector<double> t_s = c.sample_time_s(), received = c.time_s(),
-                              alt = c.get("baro_alt_meter");
-    for (std::size_t k = 0; k < c.size(); ++k)
-      out.log.baro.push_back({t_s[k], received[k], alt[k]});
+    const std::vector<double> t_s = c.sample_time_s(), received = c.time_s(), alt = c.get("baro_alt_meter");
+    for (std::size_t k = 0; k < c.size(); ++k) out.log.baro.push_back({t_s[k], received[k], alt[k]});
     out.sources.push_back("baro: vehicle_air_data");
   } else if (combined) {
     const std::vector<double> alt = combined->get("baro_alt_meter"), received = combined->time_s();
@@ -204,10 +201,9 @@ void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const double angle_unit = degrees ? 1.0 : 1e-7, alt_unit = degrees ? 1.0 : 1e-3;
   const std::vector<double> lat = c.get(degrees ? "latitude_deg" : "lat"),
                             lon = c.get(degrees ? "longitude_deg" : "lon"),
-                            alt = c.get(degrees ? "altitude_msl_m" : "alt"),
-                            fix = c.get("fix_type"), eph = c.get("eph"), epv = c.get("epv"),
-                            s_acc = c.get("s_variance_m_s"), t_s = c.sample_time_s(),
-                            received = c.time_s();
+                            alt = c.get(degrees ? "altitude_msl_m" : "alt"), fix = c.get("fix_type"),
+                            eph = c.get("eph"), epv = c.get("epv"), s_acc = c.get("s_variance_m_s"),
+                            t_s = c.sample_time_s(), received = c.time_s();
   const std::vector<double> vel_valid =
       c.has("vel_ned_valid") ? c.get("vel_ned_valid") : std::vector<double>(c.size(), 1.0);
   const std::vector<Vec<3>> v_n = c.vec3({"vel_n_m_s", "vel_e_m_s", "vel_d_m_s"});
@@ -225,10 +221,13 @@ void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
       origin = ecef(lat_deg, lon_deg, alt_m);
       c_ne = ned_from_ecef(lat_deg, lon_deg);
     }
-    out.log.gnss.push_back({.t_s = t_s[k], .t_received_s = received[k],
+    out.log.gnss.push_back({.t_s = t_s[k],
+                            .t_received_s = received[k],
                             .p_n = c_ne * (ecef(lat_deg, lon_deg, alt_m) - origin),
-                            .v_n = v_n[k], .horizontal_accuracy_m = eph[k],
-                            .vertical_accuracy_m = epv[k], .speed_accuracy_mps = s_acc[k]});
+                            .v_n = v_n[k],
+                            .horizontal_accuracy_m = eph[k],
+                            .vertical_accuracy_m = epv[k],
+                            .speed_accuracy_mps = s_acc[k]});
   }
   if (out.log.gnss.empty()) {
     out.missing.push_back("no GNSS (" + std::to_string(c.size()) + " samples of " + c.name() +
@@ -241,12 +240,10 @@ void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
 void range(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   for (const UlogTopic* t : instances(ulog, "distance_sensor")) {
     const Columns c(*t, src);
-    const std::vector<double> orientation = c.has("orientation")
-                                                ? c.get("orientation")
-                                                : std::vector<double>(c.size(), kDownwardFacing);
+    const std::vector<double> orientation =
+        c.has("orientation") ? c.get("orientation") : std::vector<double>(c.size(), kDownwardFacing);
     const std::vector<double> d = c.get("current_distance"), lo = c.get("min_distance"),
-                              hi = c.get("max_distance"), t_s = c.sample_time_s(),
-                              received = c.time_s();
+                              hi = c.get("max_distance"), t_s = c.sample_time_s(), received = c.time_s();
     for (std::size_t k = 0; k < c.size(); ++k)
       if (orientation[k] == kDownwardFacing && d[k] >= lo[k] && d[k] <= hi[k])
         out.log.range.push_back({t_s[k], received[k], d[k]});
@@ -268,21 +265,20 @@ void flow(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const bool current = c.name() == "sensor_optical_flow";
   const std::vector<double> fx = c.get(current ? "pixel_flow[0]" : "pixel_flow_x_integral"),
                             fy = c.get(current ? "pixel_flow[1]" : "pixel_flow_y_integral"),
-                            dt = c.interval_s(current ? "integration_timespan_us"
-                                                      : "integration_timespan"),
-                            quality = c.get("quality"), t_s = c.sample_time_s(),
-                            received = c.time_s();
+                            dt = c.interval_s(current ? "integration_timespan_us" : "integration_timespan"),
+                            quality = c.get("quality"), t_s = c.sample_time_s(), received = c.time_s();
   const std::vector<Vec<3>> gyro =
       c.vec3(current ? indexed("delta_angle")
-                     : Names{"gyro_x_rate_integral", "gyro_y_rate_integral",
-                             "gyro_z_rate_integral"});
-  const std::vector<double> gyro_valid = c.has("delta_angle_available")
-                                             ? c.get("delta_angle_available")
-                                             : std::vector<double>(c.size(), 1.0);
+                     : Names{"gyro_x_rate_integral", "gyro_y_rate_integral", "gyro_z_rate_integral"});
+  const std::vector<double> gyro_valid =
+      c.has("delta_angle_available") ? c.get("delta_angle_available") : std::vector<double>(c.size(), 1.0);
   for (std::size_t k = 0; k < c.size(); ++k)
     if (dt[k] > 0.0 && gyro_valid[k] != 0.0)
-      out.log.flow.push_back({.t_s = t_s[k], .t_received_s = received[k], .dt_s = dt[k],
-                              .flow_rad = {fx[k], fy[k]}, .gyro_rad = gyro[k],
+      out.log.flow.push_back({.t_s = t_s[k],
+                              .t_received_s = received[k],
+                              .dt_s = dt[k],
+                              .flow_rad = {fx[k], fy[k]},
+                              .gyro_rad = gyro[k],
                               .quality = quality[k] / 255.0});
   if (out.log.flow.empty())
     out.missing.push_back("no optical flow (" + c.name() + " has no integrated sample)");
@@ -293,8 +289,8 @@ void flow(const UlogFile& ulog, const std::string& src, Px4Log& out) {
 void estimate(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   if (const UlogTopic* t = first_of(ulog, {"vehicle_attitude"})) {
     const Columns c(*t, src);
-    const std::vector<double> t_s = c.time_s(), w = c.get("q[0]"), x = c.get("q[1]"),
-                              y = c.get("q[2]"), z = c.get("q[3]");
+    const std::vector<double> t_s = c.time_s(), w = c.get("q[0]"), x = c.get("q[1]"), y = c.get("q[2]"),
+                              z = c.get("q[3]");
     for (std::size_t k = 0; k < c.size(); ++k)
       out.estimate.attitude.push_back({t_s[k], Eigen::Quaterniond(w[k], x[k], y[k], z[k])});
   } else {
@@ -334,7 +330,8 @@ Px4Log px4_flight_log(const UlogFile& ulog, const std::string& source) {
   range(ulog, source, out);
   flow(ulog, source, out);
   estimate(ulog, source, out);
-  if (const auto p = ulog.parameters.find("EKF2_MAG_DECL"); p != ulog.parameters.end() && std::isfinite(p->second))
+  if (const auto p = ulog.parameters.find("EKF2_MAG_DECL");
+      p != ulog.parameters.end() && std::isfinite(p->second))
     out.mag_declination_deg = p->second;
   return out;
 }

@@ -90,8 +90,11 @@ void imu(const Table& t, FlightLog& log) {
     const double* r = t.row(k);
     if (r[1] <= 0.0 || r[5] <= 0.0) t.fail(t.lines[k], "gyro_dt and accel_dt must be > 0");
     const Vec<3> d_angle{r[2], r[3], r[4]}, d_velocity{r[6], r[7], r[8]};
-    log.imu.push_back({.t_s = seconds(r[0]), .dt_s = r[1], .gyro_radps = d_angle / r[1],
-                       .accel_mps2 = d_velocity / r[5], .delta_angle_rad = d_angle,
+    log.imu.push_back({.t_s = seconds(r[0]),
+                       .dt_s = r[1],
+                       .gyro_radps = d_angle / r[1],
+                       .accel_mps2 = d_velocity / r[5],
+                       .delta_angle_rad = d_angle,
                        .delta_velocity_mps = d_velocity});
   }
 }
@@ -113,9 +116,12 @@ void gnss(const Table& t, Px4ReplayLog& out) {
   }
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double* r = t.row(k);
-    out.log.gnss.push_back({.t_s = seconds(r[0]), .t_received_s = seconds(r[0]),
-                            .p_n = {r[4], r[5], r[6]}, .v_n = {r[7], r[8], r[9]},
-                            .horizontal_accuracy_m = r[1], .vertical_accuracy_m = r[3],
+    out.log.gnss.push_back({.t_s = seconds(r[0]),
+                            .t_received_s = seconds(r[0]),
+                            .p_n = {r[4], r[5], r[6]},
+                            .v_n = {r[7], r[8], r[9]},
+                            .horizontal_accuracy_m = r[1],
+                            .vertical_accuracy_m = r[3],
                             .speed_accuracy_mps = r[2]});
   }
 }
@@ -124,9 +130,12 @@ void flow(const Table& t, FlightLog& log) {
   for (std::size_t k = 1; k < t.size(); ++k) {
     const double* r = t.row(k);
     const double dt = seconds(r[0] - t.row(k - 1)[0]);
-    log.flow.push_back({.t_s = seconds(r[0]), .t_received_s = seconds(r[0]), .dt_s = dt,
+    log.flow.push_back({.t_s = seconds(r[0]),
+                        .t_received_s = seconds(r[0]),
+                        .dt_s = dt,
                         .flow_rad = (2.0 * Vec<2>{r[4], r[5]} - Vec<2>{r[2], r[3]}) * dt,  // see the header
-                        .gyro_rad = {r[4] * dt, r[5] * dt, kNaN}, .quality = r[1]});
+                        .gyro_rad = {r[4] * dt, r[5] * dt, kNaN},
+                        .quality = r[1]});
   }
 }
 
@@ -165,9 +174,10 @@ Px4ReplayLog read_px4_replay_csv(const fs::path& dir) {
     for (std::size_t k = 0; k < t->size(); ++k)
       log.range.push_back({seconds(t->row(k)[0]), seconds(t->row(k)[0]), t->row(k)[1]});
   if (out.streams.empty())
-    throw FormatError(dir.string() + ": none of the PX4 replay files (imu_data.csv, "
-                                     "baro_data.csv, gps_data.csv, mag_data.csv, "
-                                     "flow_data.csv, rng_data.csv)");
+    throw FormatError(dir.string() +
+                      ": none of the PX4 replay files (imu_data.csv, "
+                      "baro_data.csv, gps_data.csv, mag_data.csv, "
+                      "flow_data.csv, rng_data.csv)");
   return out;
 }
 

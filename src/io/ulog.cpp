@@ -57,7 +57,8 @@ const BasicType* basic_type(std::string_view name) {
 
 std::size_t size_of(UlogType type) { return kBasicTypes[static_cast<std::size_t>(type)].size; }
 
-template <class T> T load(const std::uint8_t* p) {
+template <class T>
+T load(const std::uint8_t* p) {
   T v;
   std::memcpy(&v, p, sizeof v);
   return v;
@@ -65,18 +66,30 @@ template <class T> T load(const std::uint8_t* p) {
 
 double decode(UlogType type, const std::uint8_t* p) {
   switch (type) {
-    case UlogType::Int8: return load<std::int8_t>(p);
-    case UlogType::UInt8: return load<std::uint8_t>(p);
-    case UlogType::Int16: return load<std::int16_t>(p);
-    case UlogType::UInt16: return load<std::uint16_t>(p);
-    case UlogType::Int32: return load<std::int32_t>(p);
-    case UlogType::UInt32: return load<std::uint32_t>(p);
-    case UlogType::Int64: return static_cast<double>(load<std::int64_t>(p));
-    case UlogType::UInt64: return static_cast<double>(load<std::uint64_t>(p));
-    case UlogType::Float: return load<float>(p);
-    case UlogType::Double: return load<double>(p);
-    case UlogType::Bool: return load<std::uint8_t>(p) != 0;  // a byte other than 0/1 is no bool
-    case UlogType::Char: return static_cast<char>(load<std::uint8_t>(p));
+    case UlogType::Int8:
+      return load<std::int8_t>(p);
+    case UlogType::UInt8:
+      return load<std::uint8_t>(p);
+    case UlogType::Int16:
+      return load<std::int16_t>(p);
+    case UlogType::UInt16:
+      return load<std::uint16_t>(p);
+    case UlogType::Int32:
+      return load<std::int32_t>(p);
+    case UlogType::UInt32:
+      return load<std::uint32_t>(p);
+    case UlogType::Int64:
+      return static_cast<double>(load<std::int64_t>(p));
+    case UlogType::UInt64:
+      return static_cast<double>(load<std::uint64_t>(p));
+    case UlogType::Float:
+      return load<float>(p);
+    case UlogType::Double:
+      return load<double>(p);
+    case UlogType::Bool:
+      return load<std::uint8_t>(p) != 0;  // a byte other than 0/1 is no bool
+    case UlogType::Char:
+      return static_cast<char>(load<std::uint8_t>(p));
   }
   return 0.0;
 }
@@ -133,8 +146,7 @@ class Parser {
   UlogFile run() {
     if (b_.size() < kFileHeaderSize)
       fail("file of " + std::to_string(b_.size()) + " bytes, shorter than the 16-byte header");
-    if (!std::equal(kMagic.begin(), kMagic.end(), b_.begin()))
-      fail("not a ULog file (wrong magic bytes)");
+    if (!std::equal(kMagic.begin(), kMagic.end(), b_.begin())) fail("not a ULog file (wrong magic bytes)");
     out_.version = b_[7];  // any version is read: the spec asks parsers to try newer ones
     out_.start_us = load<std::uint64_t>(&b_[8]);
     pos_ = kFileHeaderSize;
@@ -173,10 +185,10 @@ class Parser {
       const std::size_t size = left >= kMessageHeaderSize ? load<std::uint16_t>(&b_[pos_]) : 0;
       if (left < kMessageHeaderSize || left - kMessageHeaderSize < size) {
         if (last && options_.reject_truncated)
-          fail(left < kMessageHeaderSize ? "message header runs past the end of the file"
-                                         : "message of " + std::to_string(size) +
-                                               " bytes runs past the end of the file (" +
-                                               std::to_string(b_.size()) + " bytes)");
+          fail(left < kMessageHeaderSize
+                   ? "message header runs past the end of the file"
+                   : "message of " + std::to_string(size) + " bytes runs past the end of the file (" +
+                         std::to_string(b_.size()) + " bytes)");
         if (last) out_.truncated_at = pos_;
         pos_ = end;
         return;
@@ -190,21 +202,33 @@ class Parser {
 
   void message(std::uint8_t type, Body b) {
     switch (type) {
-      case 'F': format(b); break;
+      case 'F':
+        format(b);
+        break;
       case 'I': {
         auto [key, value] = key_value(b);
         out_.info.insert_or_assign(std::move(key), std::move(value));
         break;
       }
-      case 'M': info_multi(b); break;
-      case 'P': parameter(b); break;
-      case 'Q': default_parameter(b); break;
+      case 'M':
+        info_multi(b);
+        break;
+      case 'P':
+        parameter(b);
+        break;
+      case 'Q':
+        default_parameter(b);
+        break;
       case 'A':
         in_data_ = true;
         subscribe(b);
         break;
-      case 'R': unsubscribe(b); break;
-      case 'D': data(b); break;
+      case 'R':
+        unsubscribe(b);
+        break;
+      case 'D':
+        data(b);
+        break;
       case 'L':
       case 'C':
         in_data_ = true;
@@ -219,7 +243,8 @@ class Parser {
         need(b, 2, "dropout");
         out_.dropouts.push_back({last_t_us_, load<std::uint16_t>(b.data())});
         break;
-      case 'B': fail("a flag bits message must be the first message");
+      case 'B':
+        fail("a flag bits message must be the first message");
       default:
         if (!options_.skip_unknown_types)
           fail("unknown message type " + hex(type) +
@@ -240,10 +265,9 @@ class Parser {
     for (std::size_t i = 0; i < 3; ++i) {
       const std::uint64_t offset = load<std::uint64_t>(&b[16 + 8 * i]);
       if (offset == 0) continue;
-      if (offset < previous || offset > b_.size() ||
-          (i > 0 && out_.appended_offsets.size() != i))
-        fail("appended data offset " + std::to_string(offset) +
-             " out of order or outside the file (" + std::to_string(b_.size()) + " bytes)");
+      if (offset < previous || offset > b_.size() || (i > 0 && out_.appended_offsets.size() != i))
+        fail("appended data offset " + std::to_string(offset) + " out of order or outside the file (" +
+             std::to_string(b_.size()) + " bytes)");
       out_.appended_offsets.push_back(offset);
       previous = static_cast<std::size_t>(offset);
     }
@@ -284,13 +308,11 @@ class Parser {
 
   // Appends the columns of `f`, placed at `offset`, and advances `offset` past it. The size is
   // checked before any column is made, so a huge array fails without allocating.
-  void append_field(const UlogField& f, std::size_t& offset, std::vector<UlogColumn>& columns,
-                    Stack& stack) {
+  void append_field(const UlogField& f, std::size_t& offset, std::vector<UlogColumn>& columns, Stack& stack) {
     const std::size_t size = field_size(f, stack);
     if (offset + size > kMaxRowSize)
       fail("format '" + printable(stack.empty() ? f.name : stack.back()) +
-           "' is larger than a data message can hold (" + std::to_string(kMaxRowSize) +
-           " bytes)");
+           "' is larger than a data message can hold (" + std::to_string(kMaxRowSize) + " bytes)");
     const std::size_t n = f.array_length.value_or(1);
     const auto element = [&](std::size_t i) {
       return f.array_length ? f.name + '[' + std::to_string(i) + ']' : f.name;
@@ -299,8 +321,7 @@ class Parser {
     if (f.name.starts_with("_padding") || size == 0 || (t && t->type == UlogType::Char)) {
       // no data, or a string: not a column
     } else if (t) {
-      for (std::size_t i = 0; i < n; ++i)
-        columns.push_back({element(i), t->type, offset + i * t->size});
+      for (std::size_t i = 0; i < n; ++i) columns.push_back({element(i), t->type, offset + i * t->size});
     } else {
       const Layout& l = layout(f.type, stack);
       for (std::size_t i = 0; i < n; ++i) {
@@ -319,8 +340,7 @@ class Parser {
     const auto f = out_.formats.find(type);
     if (f == out_.formats.end()) undefined(type, stack);
     if (std::find(stack.begin(), stack.end(), type) != stack.end())
-      fail("format '" + printable(type) + "' contains itself (through '" +
-           printable(stack.back()) + "')");
+      fail("format '" + printable(type) + "' contains itself (through '" + printable(stack.back()) + "')");
     if (stack.size() >= kMaxNesting)
       fail("formats nested deeper than " + std::to_string(kMaxNesting) + " levels");
     stack.push_back(f->first);
@@ -396,15 +416,18 @@ class Parser {
     need(b, 4, "subscription");
     const std::uint16_t msg_id = load<std::uint16_t>(&b[1]);
     const std::string name(text(b.subspan(3)));
-    if (state(msg_id) != kNoSubscription)
-      fail("msg_id " + std::to_string(msg_id) + " subscribed twice");
+    if (state(msg_id) != kNoSubscription) fail("msg_id " + std::to_string(msg_id) + " subscribed twice");
     const auto f = out_.formats.find(name);
-    if (f == out_.formats.end())
-      fail("subscription to undefined format '" + printable(name) + "'");
+    if (f == out_.formats.end()) fail("subscription to undefined format '" + printable(name) + "'");
     Stack stack;
     const Layout& l = layout(name, stack);
-    UlogTopic t{.name = name, .multi_id = b[0], .msg_id = msg_id, .columns = l.columns,
-                .row_size = l.size, .rows = {}, .timestamp_column = 0};
+    UlogTopic t{.name = name,
+                .multi_id = b[0],
+                .msg_id = msg_id,
+                .columns = l.columns,
+                .row_size = l.size,
+                .rows = {},
+                .timestamp_column = 0};
     const auto ts = std::find_if(t.columns.begin(), t.columns.end(),
                                  [](const UlogColumn& c) { return c.name == "timestamp"; });
     if (ts == t.columns.end() || (ts->type != UlogType::UInt64 && ts->type != UlogType::UInt32 &&
@@ -430,8 +453,7 @@ class Parser {
   void unsubscribe(Body b) {
     need(b, 2, "remove subscription");
     const std::uint16_t msg_id = load<std::uint16_t>(b.data());
-    if (state(msg_id) < 0)
-      fail("removing msg_id " + std::to_string(msg_id) + ", which has no subscription");
+    if (state(msg_id) < 0) fail("removing msg_id " + std::to_string(msg_id) + ", which has no subscription");
     subscription_[msg_id] = kUnsubscribed;
   }
 
@@ -447,14 +469,13 @@ class Parser {
     const std::size_t min = logged_size_[static_cast<std::size_t>(k)];
     if (row.size() < min || row.size() > t.row_size)
       fail("data for '" + t.name + "' of " + std::to_string(row.size()) + " bytes, its format " +
-           (min == t.row_size ? std::to_string(min) : std::to_string(min) + ".." +
-                                                          std::to_string(t.row_size)));
+           (min == t.row_size ? std::to_string(min)
+                              : std::to_string(min) + ".." + std::to_string(t.row_size)));
     const std::size_t end = t.rows.size();
     t.rows.resize(end + t.row_size);  // the padding left out reads as zeros
     std::copy(row.begin(), row.end(), t.rows.begin() + static_cast<std::ptrdiff_t>(end));
     const UlogColumn& ts = t.columns[t.timestamp_column];
-    if (ts.type == UlogType::UInt64)
-      last_t_us_ = std::max(last_t_us_, load<std::uint64_t>(&row[ts.offset]));
+    if (ts.type == UlogType::UInt64) last_t_us_ = std::max(last_t_us_, load<std::uint64_t>(&row[ts.offset]));
   }
 
   void logged(bool tagged, Body b) {
@@ -477,7 +498,7 @@ class Parser {
   bool in_data_ = false;
   std::uint64_t last_t_us_ = 0;
   std::vector<std::int32_t> subscription_;  // by msg_id: see state()
-  std::vector<std::size_t> logged_size_;  // per topic: its row without trailing padding
+  std::vector<std::size_t> logged_size_;    // per topic: its row without trailing padding
   std::unordered_map<std::string, Layout> layouts_;
 };
 
@@ -493,8 +514,7 @@ std::vector<double> UlogTopic::column(std::string_view column) const {
   const UlogColumn* c = find(column);
   if (!c) throw std::out_of_range("topic " + name + " has no column " + std::string(column));
   std::vector<double> v(size());
-  for (std::size_t k = 0; k < v.size(); ++k)
-    v[k] = decode(c->type, &rows[k * row_size + c->offset]);
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = decode(c->type, &rows[k * row_size + c->offset]);
   return v;
 }
 
@@ -530,8 +550,7 @@ UlogFile read_ulog(const fs::path& file, const UlogOptions& options) {
   return read_ulog(bytes, file.string(), options);
 }
 
-UlogFile read_ulog(std::span<const std::uint8_t> bytes, const std::string& name,
-                   const UlogOptions& options) {
+UlogFile read_ulog(std::span<const std::uint8_t> bytes, const std::string& name, const UlogOptions& options) {
   return Parser(bytes, name, options).run();
 }
 

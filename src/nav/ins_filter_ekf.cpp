@@ -4,5 +4,6 @@
 
 namespace uavkf::nav {
 template class InsCore<Ekf<InsMechanisation>>;
-template class InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid, ZeroVelocityAid>;
+template class InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
+                         ZeroVelocityAid>;
 }  // namespace uavkf::nav

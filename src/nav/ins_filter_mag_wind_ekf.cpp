@@ -4,5 +4,6 @@
 
 namespace uavkf::nav {
 template class InsCore<Ekf<InsMagWindMechanisation>>;
-template class InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
+template class InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
+                         UwbAid, ZeroVelocityAid, DragAid>;
 }  // namespace uavkf::nav

@@ -4,5 +4,6 @@
 
 namespace uavkf::nav {
 template class InsCore<Ukf<InsMagWindMechanisation>>;
-template class InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
+template class InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
+                         UwbAid, ZeroVelocityAid, DragAid>;
 }  // namespace uavkf::nav

@@ -4,5 +4,6 @@
 
 namespace uavkf::nav {
 template class InsCore<Ukf<InsMechanisation>>;
-template class InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid, ZeroVelocityAid>;
+template class InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
+                         ZeroVelocityAid>;
 }  // namespace uavkf::nav

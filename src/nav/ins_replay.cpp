@@ -22,13 +22,15 @@ double median(std::vector<double> v) {
 
 double rms(const std::vector<double>& squares) {
   if (squares.empty()) return NAN;
-  return std::sqrt(std::accumulate(squares.begin(), squares.end(), 0.0) / static_cast<double>(squares.size()));
+  return std::sqrt(std::accumulate(squares.begin(), squares.end(), 0.0) /
+                   static_cast<double>(squares.size()));
 }
 
 // Zero horizontal velocity, for the unaided phases (see the header).
 using ZeroHorizontalVelocity = LeadingRows<ZeroVelocity, 2>;
 
-template <int M> void record(InnovationStats& s, const AidingReport<M>& r) {
+template <int M>
+void record(InnovationStats& s, const AidingReport<M>& r) {
   ++s.samples;
   if (r.status == Status::Accepted) ++s.accepted;
   if (r.status == Status::GatedOut) ++s.rejected;
@@ -37,19 +39,23 @@ template <int M> void record(InnovationStats& s, const AidingReport<M>& r) {
     if (!(r.innovation_sigma(i) > 0.0)) continue;  // the range finder's ground reference: no innovation
     if (std::isfinite(r.test_ratio(i))) s.test_ratios.push_back(r.test_ratio(i));
     s.innovation_sq.push_back(r.innovation(i) * r.innovation(i));
-    s.normalised_sq.push_back(r.innovation(i) * r.innovation(i) / (r.innovation_sigma(i) * r.innovation_sigma(i)));
+    s.normalised_sq.push_back(r.innovation(i) * r.innovation(i) /
+                              (r.innovation_sigma(i) * r.innovation_sigma(i)));
   }
 }
 
 bool in_outage(const std::vector<TimeWindow>& outages, double t) {
-  return std::any_of(outages.begin(), outages.end(), [&](const TimeWindow& w) { return t >= w.start_s && t < w.end_s; });
+  return std::any_of(outages.begin(), outages.end(),
+                     [&](const TimeWindow& w) { return t >= w.start_s && t < w.end_s; });
 }
 
 // Fuses every sample of `stream` valid up to t through `fuse`, in order.
-template <InsStateLayout S> std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
+template <InsStateLayout S>
+std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
   std::vector<SmoothedEpoch<S>> epochs;
   if (smoother.smooth(epochs) != Status::Accepted)
-    throw std::runtime_error("replay: the RTS smoother failed (a predicted covariance not positive definite)");
+    throw std::runtime_error(
+        "replay: the RTS smoother failed (a predicted covariance not positive definite)");
   std::vector<InsTrackPoint> track;
   track.reserve(epochs.size());
   for (const SmoothedEpoch<S>& e : epochs) {
@@ -61,7 +67,8 @@ template <InsStateLayout S> std::vector<InsTrackPoint> smoothed_track(const InsR
   return track;
 }
 
-template <class Sample, class Fuse> void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
+template <class Sample, class Fuse>
+void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
   for (; next < stream.size() && stream[next].t_s <= t + 1e-9; ++next) fuse(stream[next]);
 }
 
@@ -73,7 +80,8 @@ double InnovationStats::test_ratio_max() const {
 }
 double InnovationStats::fraction_test_ratio_below_1() const {
   if (test_ratios.empty()) return NAN;
-  return static_cast<double>(std::count_if(test_ratios.begin(), test_ratios.end(), [](double r) { return r < 1.0; })) /
+  return static_cast<double>(
+             std::count_if(test_ratios.begin(), test_ratios.end(), [](double r) { return r < 1.0; })) /
          static_cast<double>(test_ratios.size());
 }
 double InnovationStats::normalised_innovation_rms() const { return rms(normalised_sq); }
@@ -88,7 +96,8 @@ const InnovationStats* InsReplayResult::find(const std::string& sensor) const {
 namespace {
 
 // The options that leave a sensor's stream out.
-template <class A> bool stream_used(const InsReplayOptions& o) {
+template <class A>
+bool stream_used(const InsReplayOptions& o) {
   if constexpr (std::is_same_v<A, RangeAid>)
     return o.use_range;
   else if constexpr (std::is_same_v<A, FlowAid>)
@@ -101,7 +110,8 @@ template <class A> bool stream_used(const InsReplayOptions& o) {
 
 // A sample's reports into the statistics of its source's channels (consecutive from `first`);
 // a channel not used (OutsideValidity: beyond a sensor's limits) is not counted.
-template <class Report> void record_channels(InnovationStats* first, const Report& r) {
+template <class Report>
+void record_channels(InnovationStats* first, const Report& r) {
   std::apply(
       [&](const auto&... channel) {
         InnovationStats* s = first;
@@ -110,7 +120,8 @@ template <class Report> void record_channels(InnovationStats* first, const Repor
       r.channels());
 }
 
-template <class Ins> InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
+template <class Ins>
+InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
   constexpr bool kMagWind = kHasMagWind<typename Ins::State>;
   InsReplayResult result;
   InsAids{}.for_each([&](const auto& a) {
@@ -135,9 +146,11 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
     smoother->start(ins.belief(), log.imu.front().t_s);
   }
   double imu_t_s = log.imu.front().t_s;  // the IMU sample being processed
-  const Mat<2, 2> R_unaided = Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
+  const Mat<2, 2> R_unaided =
+      Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
   RestDetector rest(o.rest);
-  std::array<std::size_t, std::tuple_size_v<decltype(ins.sources().sources)>> next{};  // per source: its stream's next sample
+  std::array<std::size_t, std::tuple_size_v<decltype(ins.sources().sources)>>
+      next{};  // per source: its stream's next sample
   double last_horizontal_aiding_s = -1e300, last_unaided_s = -1e300;
   std::optional<RangeSample> last_range;
   const double start_down_m = ins.belief().mean.template get<kPos>().z();
@@ -146,18 +159,21 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
   // The replay's own use of GNSS: placeholder and cut-out fixes left out, the first fix sets
   // the position (and only that), the first after an outage measures the drift. True: fuse it.
   auto gnss_fix_to_fuse = [&](const GnssSample& fix) {
-    if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite()) return false;
+    if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite())
+      return false;
     if (in_outage(o.gnss_outages, fix.t_s)) return false;
     if (result.first_gnss_fix_s < 0.0) {
       result.first_gnss_fix_s = fix.t_s;
-      ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m, ins.template source<GnssAid>().params.height);
+      ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m,
+                         ins.template source<GnssAid>().params.height);
       if (smoother) smoother->restart(ins.belief(), imu_t_s);
       return false;
     }
     for (OutageReturn& r : result.outage_returns)
       if (std::isnan(r.fix_s) && fix.t_s >= r.outage.end_s) {
         r.fix_s = fix.t_s;
-        r.horizontal_innovation_m = (fix.p_n - ins.belief().mean.template get<kPos>()).template head<2>().norm();
+        r.horizontal_innovation_m =
+            (fix.p_n - ins.belief().mean.template get<kPos>()).template head<2>().norm();
       }
     return true;
   };
@@ -193,8 +209,10 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
         });
       }
     });
-    const bool still = rest.update(Vec<3>(s.delta_angle_rad / s.dt_s), Vec<3>(s.delta_velocity_mps / s.dt_s), s.dt_s);
-    const bool on_ground = last_range && s.t_s - last_range->t_s < 0.5 && last_range->range_m < o.on_ground_range_m;
+    const bool still =
+        rest.update(Vec<3>(s.delta_angle_rad / s.dt_s), Vec<3>(s.delta_velocity_mps / s.dt_s), s.dt_s);
+    const bool on_ground =
+        last_range && s.t_s - last_range->t_s < 0.5 && last_range->range_m < o.on_ground_range_m;
     if constexpr (Ins::template kHas<DragAid>) {
       drag_sum.dt_s += s.dt_s;
       drag_sum.delta_velocity_mps += s.delta_velocity_mps;
@@ -204,7 +222,8 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
         const bool ranged = last_range && s.t_s - last_range->t_s < 0.5;
         const double climbed_m = start_down_m - ins.belief().mean.template get<kPos>().z();
         const bool airborne = ranged ? !on_ground : climbed_m > o.airborne_height_m;
-        if (!still && airborne) record_channels(stats_of.template operator()<DragAid>(), ins.fuse(DragSample{drag_sum}));
+        if (!still && airborne)
+          record_channels(stats_of.template operator()<DragAid>(), ins.fuse(DragSample{drag_sum}));
         drag_sum.dt_s = 0.0;
         drag_sum.delta_velocity_mps.setZero();
       }
@@ -213,7 +232,8 @@ template <class Ins> InsReplayResult replay_with(const FlightLog& log, const Ins
       record_channels(stats_of.template operator()<ZeroVelocityAid>(), ins.fuse(ZeroVelocityTag{}));
       last_horizontal_aiding_s = s.t_s;
     }
-    if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s && s.t_s - last_unaided_s >= o.unaided_interval_s) {
+    if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s &&
+        s.t_s - last_unaided_s >= o.unaided_interval_s) {
       ins.fuse(ZeroHorizontalVelocity{}, Vec<2>::Zero(), R_unaided);
       last_unaided_s = s.t_s;
     }

@@ -5,11 +5,13 @@
 namespace uavkf::nav {
 
 template <InsStateLayout S>
-InsRtsSmoother<S>::InsRtsSmoother(double gravity_mps2, bool keep_covariance) : keep_covariance_(keep_covariance) {
+InsRtsSmoother<S>::InsRtsSmoother(double gravity_mps2, bool keep_covariance)
+    : keep_covariance_(keep_covariance) {
   mechanisation_.gravity_mps2 = gravity_mps2;
 }
 
-template <InsStateLayout S> void InsRtsSmoother<S>::start(const Belief& filtered, double t_s) {
+template <InsStateLayout S>
+void InsRtsSmoother<S>::start(const Belief& filtered, double t_s) {
   epochs_.clear();
   filtered_cov_.clear();
   predicted_cov_.clear();
@@ -18,7 +20,8 @@ template <InsStateLayout S> void InsRtsSmoother<S>::start(const Belief& filtered
   start_segment(filtered, t_s);
 }
 
-template <InsStateLayout S> void InsRtsSmoother<S>::start_segment(const Belief& b, double t_s) {
+template <InsStateLayout S>
+void InsRtsSmoother<S>::start_segment(const Belief& b, double t_s) {
   epochs_.push_back({t_s, b.mean, b.mean, Cov::Zero(), false});
   if (keep_covariance_) {
     filtered_cov_.push_back(b.cov);
@@ -31,7 +34,8 @@ template <InsStateLayout S> void InsRtsSmoother<S>::start_segment(const Belief& 
   ++segments_;
 }
 
-template <InsStateLayout S> void InsRtsSmoother<S>::predicted(const ImuSample& imu, const Belief& predicted) {
+template <InsStateLayout S>
+void InsRtsSmoother<S>::predicted(const ImuSample& imu, const Belief& predicted) {
   mechanisation_.delta_angle = imu.delta_angle_rad;
   mechanisation_.delta_velocity = imu.delta_velocity_mps;
   Cov F;
@@ -44,7 +48,8 @@ template <InsStateLayout S> void InsRtsSmoother<S>::predicted(const ImuSample& i
   last_mean_ = predicted.mean;
 }
 
-template <InsStateLayout S> void InsRtsSmoother<S>::filtered(const Belief& filtered, double t_s) {
+template <InsStateLayout S>
+void InsRtsSmoother<S>::filtered(const Belief& filtered, double t_s) {
   last_mean_ = filtered.mean;
   if (filtered.cov == pending_.cov) return;  // nothing fused: the interval goes on
   // G_k = P_k Φᵀ (P⁻)⁻¹, i.e. Gᵀ = (P⁻)⁻¹ Φ P_k (P⁻ and P_k symmetric).
@@ -62,13 +67,15 @@ template <InsStateLayout S> void InsRtsSmoother<S>::filtered(const Belief& filte
   phi_.setIdentity();
 }
 
-template <InsStateLayout S> Status InsRtsSmoother<S>::smooth(std::vector<SmoothedEpoch<S>>& out) const {
+template <InsStateLayout S>
+Status InsRtsSmoother<S>::smooth(std::vector<SmoothedEpoch<S>>& out) const {
   if (epochs_.empty()) return Status::InvalidInput;
   if (status_ != Status::Accepted) return status_;
   const std::size_t n = epochs_.size();
   const Cov unknown = Cov::Constant(std::numeric_limits<double>::quiet_NaN());
   std::vector<SmoothedEpoch<S>> s(n);
-  s.back() = {epochs_.back().t_s, {epochs_.back().filtered_mean, keep_covariance_ ? filtered_cov_.back() : unknown}};
+  s.back() = {epochs_.back().t_s,
+              {epochs_.back().filtered_mean, keep_covariance_ ? filtered_cov_.back() : unknown}};
   for (std::size_t k = n - 1; k-- > 0;) {
     const Epoch& e = epochs_[k];
     const Epoch& next = epochs_[k + 1];
@@ -77,9 +84,11 @@ template <InsStateLayout S> Status InsRtsSmoother<S>::smooth(std::vector<Smoothe
       s[k].belief = {e.filtered_mean, keep_covariance_ ? filtered_cov_[k] : unknown};
       continue;
     }
-    s[k].belief.mean = boxplus(e.filtered_mean, TangentOf<S>(e.gain * boxminus(s[k + 1].belief.mean, next.predicted_mean)));
+    s[k].belief.mean =
+        boxplus(e.filtered_mean, TangentOf<S>(e.gain * boxminus(s[k + 1].belief.mean, next.predicted_mean)));
     if (keep_covariance_) {
-      s[k].belief.cov = filtered_cov_[k] + e.gain * (s[k + 1].belief.cov - predicted_cov_[k + 1]) * e.gain.transpose();
+      s[k].belief.cov =
+          filtered_cov_[k] + e.gain * (s[k + 1].belief.cov - predicted_cov_[k + 1]) * e.gain.transpose();
       symmetrize(s[k].belief.cov);
       if (!all_finite(s[k].belief.cov)) return Status::NumericalFailure;
     } else {

@@ -41,8 +41,7 @@ void battery(Table t, sim::BatteryParams& b) {
 }
 
 sim::Trajectory trajectory(Table t) {
-  const std::string kind =
-      t.text("kind", "hover", {"hover", "step", "circle", "figure_eight", "waypoints"});
+  const std::string kind = t.text("kind", "hover", {"hover", "step", "circle", "figure_eight", "waypoints"});
   sim::Trajectory out;
   if (kind == "hover") {
     out = sim::Hover{t.vec3("position_n", Vec<3>{0, 0, -2}), t.number("yaw_deg", 0.0) * kDeg};
@@ -72,12 +71,15 @@ sim::SensorFault sensor_fault(Table t) {
   static const std::pair<const char*, sim::SensorChannel> kChannels[] = {
       {"gyro", sim::SensorChannel::Gyro}, {"accel", sim::SensorChannel::Accel},
       {"gnss", sim::SensorChannel::Gnss}, {"baro", sim::SensorChannel::Baro},
-      {"mag", sim::SensorChannel::Mag}, {"range", sim::SensorChannel::Range},
+      {"mag", sim::SensorChannel::Mag},   {"range", sim::SensorChannel::Range},
       {"flow", sim::SensorChannel::Flow}, {"uwb", sim::SensorChannel::Uwb}};
   static const std::pair<const char*, sim::SensorFaultKind> kKinds[] = {
-      {"dropout", sim::SensorFaultKind::Dropout}, {"stuck", sim::SensorFaultKind::Stuck},
-      {"bias_step", sim::SensorFaultKind::BiasStep}, {"drift", sim::SensorFaultKind::Drift},
-      {"noise_increase", sim::SensorFaultKind::NoiseIncrease}, {"spike", sim::SensorFaultKind::Spike}};
+      {"dropout", sim::SensorFaultKind::Dropout},
+      {"stuck", sim::SensorFaultKind::Stuck},
+      {"bias_step", sim::SensorFaultKind::BiasStep},
+      {"drift", sim::SensorFaultKind::Drift},
+      {"noise_increase", sim::SensorFaultKind::NoiseIncrease},
+      {"spike", sim::SensorFaultKind::Spike}};
   sim::SensorFault f;
   const std::string channel =
       t.text("sensor", "", {"gyro", "accel", "gnss", "baro", "mag", "range", "flow", "uwb"});
@@ -85,8 +87,10 @@ sim::SensorFault sensor_fault(Table t) {
       t.text("kind", "", {"dropout", "stuck", "bias_step", "drift", "noise_increase", "spike"});
   if (channel.empty()) t.fail(nullptr, "sensor", "missing");
   if (kind.empty()) t.fail(nullptr, "kind", "missing");
-  for (const auto& [n, c] : kChannels) if (channel == n) f.channel = c;
-  for (const auto& [n, k] : kKinds) if (kind == n) f.kind = k;
+  for (const auto& [n, c] : kChannels)
+    if (channel == n) f.channel = c;
+  for (const auto& [n, k] : kKinds)
+    if (kind == n) f.kind = k;
   f.start_s = t.number("start_s", 0.0, 0.0);
   f.end_s = t.number("end_s", 1e300, 0.0);
   if (!(f.end_s > f.start_s)) t.fail(t.get("end_s"), "end_s", "must be after start_s");
@@ -116,7 +120,6 @@ sim::ActuatorFault actuator_fault(Table t) {
   return f;
 }
 
-
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& source) {
@@ -143,15 +146,22 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     c.wind.mean_n_mps = w.vec3("mean_n", c.wind.mean_n_mps);
     // Dryden intensity as MIL-F-8785C gives it: the wind speed at 20 ft, or a named level.
     const std::string level = w.text("turbulence", "none", {"none", "light", "moderate", "severe"});
-    const double by_level = level == "light" ? 7.7 : level == "moderate" ? 15.4 : level == "severe" ? 23.1 : 0.0;
+    const double by_level = level == "light"      ? 7.7
+                            : level == "moderate" ? 15.4
+                            : level == "severe"   ? 23.1
+                                                  : 0.0;
     if (w.get("turbulence") && w.get("turbulence_w20_mps"))
-      w.fail(w.get("turbulence_w20_mps"), "turbulence_w20_mps", "give either turbulence or turbulence_w20_mps");
+      w.fail(w.get("turbulence_w20_mps"), "turbulence_w20_mps",
+             "give either turbulence or turbulence_w20_mps");
     c.wind.turbulence.wind_speed_20ft_mps = w.number("turbulence_w20_mps", by_level, 0.0, 50.0);
-    each_table(w, "gusts", [&](Table g) {
-      c.wind.gusts.push_back({g.number("start_s", 0.0, 0.0), g.positive("duration_s", 1.0),
-                              g.vec3("amplitude_n", Vec<3>::Zero())});
-      g.finish();
-    }, source);
+    each_table(
+        w, "gusts",
+        [&](Table g) {
+          c.wind.gusts.push_back({g.number("start_s", 0.0, 0.0), g.positive("duration_s", 1.0),
+                                  g.vec3("amplitude_n", Vec<3>::Zero())});
+          g.finish();
+        },
+        source);
     w.finish();
   }
   {
@@ -172,8 +182,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     c.gnss.horizontal_sigma_m = g.number("horizontal_sigma_m", c.gnss.horizontal_sigma_m, 0.0);
     c.gnss.vertical_sigma_m = g.number("vertical_sigma_m", c.gnss.vertical_sigma_m, 0.0);
     c.gnss.velocity_sigma_mps = g.number("velocity_sigma_mps", c.gnss.velocity_sigma_mps, 0.0);
-    c.gnss.multipath_probability =
-        g.number("multipath_probability", c.gnss.multipath_probability, 0.0, 1.0);
+    c.gnss.multipath_probability = g.number("multipath_probability", c.gnss.multipath_probability, 0.0, 1.0);
     c.gnss.multipath_sigma_m = g.number("multipath_sigma_m", c.gnss.multipath_sigma_m, 0.0);
     g.finish();
   }
@@ -194,11 +203,14 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     c.mag.declination_rad = m.number("declination_deg", c.mag.declination_rad / kDeg, -180, 180) * kDeg;
     c.mag.hard_iron_gauss = m.vec3("hard_iron_gauss", c.mag.hard_iron_gauss);
     c.mag.noise_sigma_gauss = m.number("noise_sigma_gauss", c.mag.noise_sigma_gauss, 0.0);
-    each_table(m, "disturbances", [&](Table d) {
-      c.mag.disturbances.push_back({d.vec3("position_n", Vec<3>::Zero()),
-                                    d.vec3("moment_n_am2", Vec<3>::Zero())});
-      d.finish();
-    }, source);
+    each_table(
+        m, "disturbances",
+        [&](Table d) {
+          c.mag.disturbances.push_back(
+              {d.vec3("position_n", Vec<3>::Zero()), d.vec3("moment_n_am2", Vec<3>::Zero())});
+          d.finish();
+        },
+        source);
     m.finish();
   }
   {
@@ -238,20 +250,27 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     c.uwb.nlos_probability = u.number("nlos_probability", c.uwb.nlos_probability, 0.0, 1.0);
     c.uwb.nlos_bias_mean_m = u.positive("nlos_bias_mean_m", c.uwb.nlos_bias_mean_m);
     int index = 0;
-    each_table(u, "anchors", [&](Table a) {
-      const int id = static_cast<int>(a.integer("id", index, 0.0, 1e6));
-      for (const UwbAnchor& other : c.uwb.anchors)
-        if (other.id == id) a.fail(a.get("id"), "id", "anchor id " + std::to_string(id) + " is used twice");
-      c.uwb.anchors.push_back({id, a.vec3("position_n", Vec<3>::Zero())});
-      ++index;
-      a.finish();
-    }, source);
+    each_table(
+        u, "anchors",
+        [&](Table a) {
+          const int id = static_cast<int>(a.integer("id", index, 0.0, 1e6));
+          for (const UwbAnchor& other : c.uwb.anchors)
+            if (other.id == id)
+              a.fail(a.get("id"), "id", "anchor id " + std::to_string(id) + " is used twice");
+          c.uwb.anchors.push_back({id, a.vec3("position_n", Vec<3>::Zero())});
+          ++index;
+          a.finish();
+        },
+        source);
     if (c.uwb.enabled && c.uwb.anchors.empty())
       u.fail(u.get("enabled"), "enabled", "UWB needs at least one [[uwb.anchors]]");
     u.finish();
   }
-  each_table(t, "faults", [&](Table f) { c.sensor_faults.push_back(sensor_fault(std::move(f))); }, source);
-  each_table(t, "actuator_faults", [&](Table f) { c.actuator_faults.push_back(actuator_fault(std::move(f))); }, source);
+  each_table(
+      t, "faults", [&](Table f) { c.sensor_faults.push_back(sensor_fault(std::move(f))); }, source);
+  each_table(
+      t, "actuator_faults", [&](Table f) { c.actuator_faults.push_back(actuator_fault(std::move(f))); },
+      source);
   t.finish();
   return s;
 }

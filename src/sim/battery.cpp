@@ -10,8 +10,8 @@ namespace uavkf::sim {
 
 OcvTable lipo_ocv_chen_rincon_mora_2006() {
   // Denser below 15% SOC, where the e^(−35 SOC) term bends the curve.
-  return {{0.0, 0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1,
-           0.125, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0},
+  return {{0.0,   0.005, 0.01, 0.015, 0.02, 0.03, 0.04, 0.05, 0.06, 0.08, 0.1,
+           0.125, 0.15,  0.2,  0.3,   0.4,  0.5,  0.6,  0.7,  0.8,  0.9,  1.0},
           {2.6540, 2.8206, 2.9606, 3.0783, 3.1773, 3.3306, 3.4392, 3.5164, 3.5713, 3.6390, 3.6746,
            3.6978, 3.7104, 3.7250, 3.7477, 3.7729, 3.8034, 3.8411, 3.8880, 3.9460, 4.0170, 4.1029}};
 }
@@ -98,9 +98,7 @@ void Battery::set_state(const BatteryState& s) {
   state_ = s;
 }
 
-double Battery::open_circuit_voltage_v() const {
-  return params_.cells * cell_ocv_v(params_.ocv, state_.soc);
-}
+double Battery::open_circuit_voltage_v() const { return params_.cells * cell_ocv_v(params_.ocv, state_.soc); }
 
 double Battery::terminal_voltage_v() const {
   return open_circuit_voltage_v() - state_.current_a * params_.r0_ohm - state_.v1_v;

@@ -16,8 +16,8 @@ FlightController::FlightController(const QuadrotorDynamics& vehicle, ControllerG
   Eigen::Matrix4d A;
   for (int i = 0; i < 4; ++i) {
     const Vec3 r = vehicle.rotor_position_b(i);
-    A.col(i) << p.thrust_coefficient, -r.y() * p.thrust_coefficient,
-        r.x() * p.thrust_coefficient, vehicle.spin_sign(i) * p.torque_coefficient;
+    A.col(i) << p.thrust_coefficient, -r.y() * p.thrust_coefficient, r.x() * p.thrust_coefficient,
+        vehicle.spin_sign(i) * p.torque_coefficient;
   }
   mixer_inverse_ = A.inverse();  // 4×4, constant, well conditioned for an X layout
 }

@@ -64,8 +64,11 @@ Vec<3> Imu::apply(const InertialSensorParams& p, const Vec<3>& truth, Vec<3>& bi
 
 ImuSample Imu::measure(double t_s, const Vec<3>& omega_b, const Vec<3>& specific_force_b) {
   const double dt = 1.0 / params_.rate_hz;
-  ImuSample s{t_s, dt, apply(params_.gyro, omega_b, gyro_bias_),
-              apply(params_.accel, specific_force_b, accel_bias_), Vec<3>::Zero(),
+  ImuSample s{t_s,
+              dt,
+              apply(params_.gyro, omega_b, gyro_bias_),
+              apply(params_.accel, specific_force_b, accel_bias_),
+              Vec<3>::Zero(),
               Vec<3>::Zero()};
   s.delta_angle_rad = s.gyro_radps * dt;
   s.delta_velocity_mps = s.accel_mps2 * dt;

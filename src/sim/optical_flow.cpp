@@ -20,8 +20,9 @@ void OpticalFlowSensor::integrate(double dt_s, const Vec<3>& p_n, const Vec<3>& 
 
 FlowSample OpticalFlowSensor::measure(double t_s) {
   const Vec<2> noise{normal_(rng_), normal_(rng_)};
-  FlowSample s{t_s, t_s + p_.latency_s, dt_, flow_ + p_.flow_noise_radps * dt_ * noise, gyro_,
-               dt_ > 0.0 ? textured_dt_ / dt_ : 0.0};
+  FlowSample s{t_s,   t_s + p_.latency_s,
+               dt_,   flow_ + p_.flow_noise_radps * dt_ * noise,
+               gyro_, dt_ > 0.0 ? textured_dt_ / dt_ : 0.0};
   flow_.setZero();
   gyro_.setZero();
   dt_ = textured_dt_ = 0.0;

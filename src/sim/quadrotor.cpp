@@ -22,19 +22,18 @@ QuadrotorParams crazyflie_2_1() {
   // Förster's drag F = −K_aero (Σ ωᵢ) v_b with K_aero = diag(9.1785, 9.1785, 10.311)e-7 kg/rad:
   // in-plane it is our rotor drag; the vertical part is linearised at the hover rotor speed.
   p.rotor_drag_nspmrad = 9.1785e-7;
-  const double hover_speed_sum =
-      4.0 * std::sqrt(p.mass_kg * p.gravity_mps2 / (4.0 * p.thrust_coefficient));
+  const double hover_speed_sum = 4.0 * std::sqrt(p.mass_kg * p.gravity_mps2 / (4.0 * p.thrust_coefficient));
   p.linear_drag_nspm = Vec3{0.0, 0.0, 10.311e-7 * hover_speed_sum};
   return p;
 }
 
 QuadrotorDynamics::QuadrotorDynamics(QuadrotorParams params) : params_(std::move(params)) {
-  if (!(params_.mass_kg > 0.0) || !(params_.inertia_kgm2.array() > 0.0).all() ||
-      !(params_.arm_m > 0.0) || !(params_.thrust_coefficient > 0.0) ||
-      !(params_.motor_time_constant_s > 0.0) ||
+  if (!(params_.mass_kg > 0.0) || !(params_.inertia_kgm2.array() > 0.0).all() || !(params_.arm_m > 0.0) ||
+      !(params_.thrust_coefficient > 0.0) || !(params_.motor_time_constant_s > 0.0) ||
       !(params_.rotor_speed_max_radps > params_.rotor_speed_min_radps))
-    throw std::invalid_argument("quadrotor parameters: masses, inertias, arm, k_T, motor time "
-                                "constant must be > 0 and the rotor speed range non-empty");
+    throw std::invalid_argument(
+        "quadrotor parameters: masses, inertias, arm, k_T, motor time "
+        "constant must be > 0 and the rotor speed range non-empty");
   const double a = params_.arm_m / std::sqrt(2.0);
   rotor_b_ = {Vec3{a, a, 0.0}, Vec3{-a, -a, 0.0}, Vec3{a, -a, 0.0}, Vec3{-a, a, 0.0}};
 }
@@ -47,7 +46,8 @@ double QuadrotorDynamics::hover_rotor_speed() const {
 }
 
 double QuadrotorDynamics::momentum_drag_per_s() const {
-  return (params_.linear_drag_nspm.x() + params_.rotor_drag_nspmrad * 4.0 * hover_rotor_speed()) / params_.mass_kg;
+  return (params_.linear_drag_nspm.x() + params_.rotor_drag_nspmrad * 4.0 * hover_rotor_speed()) /
+         params_.mass_kg;
 }
 
 Wrench QuadrotorDynamics::wrench(const QuadrotorState& x, const Vec3& wind_n) const {
@@ -56,8 +56,7 @@ Wrench QuadrotorDynamics::wrench(const QuadrotorState& x, const Vec3& wind_n) co
   Wrench w{Vec3::Zero(), Vec3::Zero()};
   double speed_sum = 0.0;
   for (int i = 0; i < 4; ++i) {
-    const double omega2 =
-        x.rotor_effectiveness(i) * x.rotor_speed_radps(i) * x.rotor_speed_radps(i);
+    const double omega2 = x.rotor_effectiveness(i) * x.rotor_speed_radps(i) * x.rotor_speed_radps(i);
     const Vec3 thrust{0.0, 0.0, -p.thrust_coefficient * omega2};
     w.force_b += thrust;
     w.torque_b += rotor_b_[i].cross(thrust);
@@ -71,8 +70,7 @@ Wrench QuadrotorDynamics::wrench(const QuadrotorState& x, const Vec3& wind_n) co
 
 Vec<17> pack(const QuadrotorState& x) {
   Vec<17> s;
-  s << x.p_n, x.v_n, x.q_nb.w(), x.q_nb.x(), x.q_nb.y(), x.q_nb.z(), x.omega_b,
-      x.rotor_speed_radps;
+  s << x.p_n, x.v_n, x.q_nb.w(), x.q_nb.x(), x.q_nb.y(), x.q_nb.z(), x.omega_b, x.rotor_speed_radps;
   return s;
 }
 
@@ -87,8 +85,7 @@ QuadrotorState unpack(const Vec<17>& s) {
 }
 
 QuadrotorDynamics::Packed QuadrotorDynamics::derivative(const Packed& s, const Vec4& command,
-                                                        const Vec3& wind_n,
-                                                        const Vec4& effectiveness) const {
+                                                        const Vec3& wind_n, const Vec4& effectiveness) const {
   const QuadrotorParams& p = params_;
   QuadrotorState x = unpack(s);
   x.rotor_effectiveness = effectiveness;
@@ -105,8 +102,7 @@ QuadrotorDynamics::Packed QuadrotorDynamics::derivative(const Packed& s, const V
   const Vec3 J = p.inertia_kgm2;
   const Vec3 Jw = J.cwiseProduct(x.omega_b);
   d.segment<3>(10) = (w.torque_b - x.omega_b.cross(Jw)).cwiseQuotient(J);
-  const Vec4 target =
-      command.cwiseMax(p.rotor_speed_min_radps).cwiseMin(p.rotor_speed_max_radps);
+  const Vec4 target = command.cwiseMax(p.rotor_speed_min_radps).cwiseMin(p.rotor_speed_max_radps);
   d.segment<4>(13) = (target - x.rotor_speed_radps) / p.motor_time_constant_s;
   return d;
 }

@@ -19,8 +19,7 @@ std::optional<RangeSample> RangeFinder::measure(double t_s, const Vec<3>& p_n,
   const bool dropped = uniform_(rng_) < p_.dropout_probability;
   const std::optional<double> d = distance_to_ground(p_.ground_z_n_m, p_n, q_nb);
   const bool too_tilted = (q_nb * Vec<3>::UnitZ()).z() < std::cos(p_.max_tilt_rad);
-  if (dropped || !d || too_tilted || *d < p_.min_range_m || *d > p_.max_range_m)
-    return std::nullopt;
+  if (dropped || !d || too_tilted || *d < p_.min_range_m || *d > p_.max_range_m) return std::nullopt;
   return RangeSample{t_s, t_s + p_.latency_s, *d + noise};
 }
 

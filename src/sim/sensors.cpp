@@ -11,8 +11,8 @@ Vec<3> earth_field_n(const MagParams& p) {
 }
 
 GnssSample GnssReceiver::measure(double t_s, const Vec<3>& p_n, const Vec<3>& v_n) {
-  GnssSample s{t_s, t_s + p_.latency_s, p_n, v_n, p_.horizontal_sigma_m, p_.vertical_sigma_m,
-               p_.velocity_sigma_mps};
+  GnssSample s{
+      t_s, t_s + p_.latency_s, p_n, v_n, p_.horizontal_sigma_m, p_.vertical_sigma_m, p_.velocity_sigma_mps};
   s.p_n.x() += p_.horizontal_sigma_m * normal_(rng_);
   s.p_n.y() += p_.horizontal_sigma_m * normal_(rng_);
   s.p_n.z() += p_.vertical_sigma_m * normal_(rng_);
@@ -35,8 +35,7 @@ Vec<3> dipole_field_n(const MagneticDipole& d, const Vec<3>& p_n) {
   if (dist < 1e-3) return Vec<3>::Zero();  // inside the source: the model does not apply
   const Vec<3> u = r / dist;
   constexpr double kMu0Over4PiGauss = 1e-7 * 1e4;
-  return kMu0Over4PiGauss * (3.0 * d.moment_n_am2.dot(u) * u - d.moment_n_am2) /
-         (dist * dist * dist);
+  return kMu0Over4PiGauss * (3.0 * d.moment_n_am2.dot(u) * u - d.moment_n_am2) / (dist * dist * dist);
 }
 
 MagSample Magnetometer::measure(double t_s, const Vec<3>& p_n, const Eigen::Quaterniond& q_nb) {

@@ -35,8 +35,7 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
   if (!(c.physics_rate_hz > 0.0) || !(c.duration_s > 0.0))
     throw std::invalid_argument("simulation: physics rate and duration must be > 0");
   const Schedule truth_due("truth", c.truth_rate_hz, c.physics_rate_hz),
-      imu_due("IMU", c.imu.rate_hz, c.physics_rate_hz),
-      gnss_due("GNSS", c.gnss.rate_hz, c.physics_rate_hz),
+      imu_due("IMU", c.imu.rate_hz, c.physics_rate_hz), gnss_due("GNSS", c.gnss.rate_hz, c.physics_rate_hz),
       baro_due("barometer", c.baro.rate_hz, c.physics_rate_hz),
       mag_due("magnetometer", c.mag.rate_hz, c.physics_rate_hz),
       range_due("range finder", c.range.rate_hz, c.physics_rate_hz, c.range.enabled),
@@ -101,8 +100,7 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
     force_sum += specific_force;
     ++imu_steps;
     if (truth_due.due(k)) {  // truth and the motors at the truth rate
-      log.truth.push_back({t, x.p_n, x.v_n, x.q_nb, x.omega_b, specific_force, wind_n,
-                           battery.state().soc});
+      log.truth.push_back({t, x.p_n, x.v_n, x.q_nb, x.omega_b, specific_force, wind_n, battery.state().soc});
       log.motors.push_back({t, command, x.rotor_speed_radps});
     }
     if (imu_due.due(k)) {  // the mean true rate and specific force over the interval

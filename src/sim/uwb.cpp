@@ -8,8 +8,7 @@ namespace uavkf::sim {
 
 UwbRadio::UwbRadio(UwbParams p, std::uint64_t seed)
     : p_(std::move(p)), rng_(seed), nlos_(1.0 / std::max(p_.nlos_bias_mean_m, 1e-9)) {
-  if (p_.enabled && p_.anchors.empty())
-    throw std::invalid_argument("UWB: enabled without anchors");
+  if (p_.enabled && p_.anchors.empty()) throw std::invalid_argument("UWB: enabled without anchors");
 }
 
 UwbSample UwbRadio::measure(double t_s, const Vec<3>& p_n) {

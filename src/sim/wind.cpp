@@ -63,8 +63,7 @@ Vec3 gust_velocity(const Gust& g, double t_s) {
 }  // namespace
 
 DrydenScales dryden_scales(const DrydenTurbulence& p, double altitude_m) {
-  const double h_ft =
-      std::min(std::max(altitude_m, p.min_altitude_m), kLowAltitudeCeilingM) / kMetresPerFoot;
+  const double h_ft = std::min(std::max(altitude_m, p.min_altitude_m), kLowAltitudeCeilingM) / kMetresPerFoot;
   const double k = 0.177 + 0.000823 * h_ft;
   const double sigma_w = 0.1 * p.wind_speed_20ft_mps;  // a ratio: any unit of W20
   const double sigma_uv = sigma_w / std::pow(k, 0.4);
@@ -72,8 +71,7 @@ DrydenScales dryden_scales(const DrydenTurbulence& p, double altitude_m) {
   return {Vec3{sigma_uv, sigma_uv, sigma_w}, Vec3{length_uv_m, length_uv_m, h_ft * kMetresPerFoot}};
 }
 
-WindField::WindField(WindParams params, std::uint64_t seed)
-    : params_(std::move(params)), rng_(seed) {
+WindField::WindField(WindParams params, std::uint64_t seed) : params_(std::move(params)), rng_(seed) {
   const DrydenTurbulence& d = params_.turbulence;
   if (!(d.wind_speed_20ft_mps >= 0.0) || !(d.min_altitude_m > 0.0) || !(d.min_airspeed_mps > 0.0))
     throw std::invalid_argument("wind: W20 must be >= 0, the altitude and airspeed floors > 0");
@@ -104,8 +102,7 @@ Vec3 WindField::step(double t_s, double dt_s, double altitude_m, double airspeed
   u_ = std::exp(-beta(0)) * u_ + std::sqrt(-std::expm1(-2.0 * beta(0))) * draw();
   advance_lateral(v_, beta(1), draw);
   advance_lateral(w_, beta(2), draw);
-  const Vec3 turbulence_t =
-      k.sigma_mps.cwiseProduct(Vec3{u_, lateral_output(v_), lateral_output(w_)});
+  const Vec3 turbulence_t = k.sigma_mps.cwiseProduct(Vec3{u_, lateral_output(v_), lateral_output(w_)});
   Vec3 wind_n = params_.mean_n_mps + R_nt_ * turbulence_t;
   for (const Gust& g : params_.gusts) wind_n += gust_velocity(g, t_s);
   return wind_n;

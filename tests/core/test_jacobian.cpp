@@ -31,7 +31,8 @@ struct Pendulum {
   using State = Vec<2>;
   double g_over_l = 9.81;  ///< 1/s²
   double damping = 0.1;    ///< 1/s
-  template <class T> VecT<T, 2> operator()(const VecT<T, 2>& x, double dt) const {
+  template <class T>
+  VecT<T, 2> operator()(const VecT<T, 2>& x, double dt) const {
     using std::sin;
     return VecT<T, 2>(x(0) + dt * x(1), x(1) - dt * (g_over_l * sin(x(0)) + damping * x(1)));
   }

@@ -25,8 +25,7 @@ TEST(So3, ExpOfRotationVectorMatchesAngleAxis) {
 TEST(So3, LogInvertsExpIncludingNearZeroAndNearPi) {
   for (double angle : {0.0, 1e-12, 1e-6, 0.5, 2.0, std::numbers::pi - 1e-9}) {
     const Vec<3> phi = angle * Vec<3>(1.0, -2.0, 0.5).normalized();
-    EXPECT_LT(test::max_abs_diff(so3::log<double>(so3::exp<double>(phi)), phi), 1e-12)
-        << "angle " << angle;
+    EXPECT_LT(test::max_abs_diff(so3::log<double>(so3::exp<double>(phi)), phi), 1e-12) << "angle " << angle;
   }
 }
 
@@ -60,8 +59,7 @@ TEST(So3, RightJacobianMatchesFiniteDifferences) {
   for (const Vec<3>& phi : {Vec<3>(0.3, -0.2, 0.9), Vec<3>(1e-8, 0.0, 0.0), Vec<3>(2.0, 1.0, -1.0)}) {
     const Quat q0 = so3::exp<double>(phi);
     const Mat<3, 3> numeric = numeric_jacobian(
-        [&](const Vec<3>& p) { return Vec<3>(so3::log<double>(q0.conjugate() * so3::exp<double>(p))); },
-        phi);
+        [&](const Vec<3>& p) { return Vec<3>(so3::log<double>(q0.conjugate() * so3::exp<double>(p))); }, phi);
     EXPECT_LT(test::max_abs_diff(so3::right_jacobian(phi), numeric), 1e-8) << phi.transpose();
     EXPECT_LT(test::max_abs_diff(so3::right_jacobian_inverse(phi) * so3::right_jacobian(phi),
                                  Mat<3, 3>::Identity()),

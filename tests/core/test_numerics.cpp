@@ -78,10 +78,9 @@ TEST(ChiSquare, QuantilesMatchTabulatedValues) {
   struct Row {
     double p, dof, value;
   };
-  for (const Row& r : {Row{0.95, 1, 3.841}, Row{0.95, 2, 5.991}, Row{0.95, 3, 7.815},
-                       Row{0.95, 4, 9.488}, Row{0.95, 6, 12.592}, Row{0.95, 10, 18.307},
-                       Row{0.99, 2, 9.210}, Row{0.975, 4, 11.143}, Row{0.025, 4, 0.484},
-                       Row{0.05, 100, 77.929}}) {
+  for (const Row& r : {Row{0.95, 1, 3.841}, Row{0.95, 2, 5.991}, Row{0.95, 3, 7.815}, Row{0.95, 4, 9.488},
+                       Row{0.95, 6, 12.592}, Row{0.95, 10, 18.307}, Row{0.99, 2, 9.210},
+                       Row{0.975, 4, 11.143}, Row{0.025, 4, 0.484}, Row{0.05, 100, 77.929}}) {
     EXPECT_NEAR(chi_square_quantile(r.p, r.dof), r.value, 1e-3) << r.p << " " << r.dof;
   }
   EXPECT_NEAR(chi_square_cdf(chi_square_quantile(0.3, 7.0), 7.0), 0.3, 1e-12);

@@ -60,7 +60,8 @@ TEST(Nees, AveragesToTheDimensionOverGaussianErrors) {
   const ChiSquareInterval grand = average_chi_square_interval(0.999, kDim, kRuns * kSteps);
   EXPECT_GE(c.mean, grand.lower);
   EXPECT_LE(c.mean, grand.upper);
-  EXPECT_GE(c.inside, 43) << "of " << c.steps << " inside [" << c.interval.lower << ", " << c.interval.upper << "]";
+  EXPECT_GE(c.inside, 43) << "of " << c.steps << " inside [" << c.interval.lower << ", " << c.interval.upper
+                          << "]";
   EXPECT_EQ(c.steps, kSteps);
 
   // A covariance twice too small doubles the NEES: far outside at every step.

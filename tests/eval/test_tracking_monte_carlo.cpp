@@ -12,8 +12,10 @@ namespace uavkf::eval {
 namespace {
 
 TrackingScenario scenario() {
-  return {TrackingModel{.q = 0.5}, {TrackingState{100.0, 0.0, 0.0, 5.0}, Vec<4>{25.0, 25.0, 4.0, 4.0}.asDiagonal()},
-          0.1, 100};
+  return {TrackingModel{.q = 0.5},
+          {TrackingState{100.0, 0.0, 0.0, 5.0}, Vec<4>{25.0, 25.0, 4.0, 4.0}.asDiagonal()},
+          0.1,
+          100};
 }
 
 const PositionMeasurement<2> kH;

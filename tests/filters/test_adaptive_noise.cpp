@@ -43,15 +43,14 @@ AdaptiveResult run_adaptive(const Filter& filter, double told_scale, MakePolicy 
   double last_sq = 0.0;
   bool pd = true;
   const auto n = static_cast<double>(runs.size());
-  const auto scores = test::run_tracking(
-      filter, s, runs, Mat<2, 2>(told_scale * Mat<2, 2>::Identity()), make_policy,
-      [&](int k, const auto& policy) {
-        const Mat<2, 2> R = estimate(policy);
-        mean00[k] += R(0, 0) / n;
-        mean11[k] += R(1, 1) / n;
-        pd = pd && R.llt().info() == Eigen::Success && R(0, 0) > 0.0;
-        if (k == kSteps - 1) last_sq += R(0, 0) * R(0, 0) / n;
-      });
+  const auto scores = test::run_tracking(filter, s, runs, Mat<2, 2>(told_scale * Mat<2, 2>::Identity()),
+                                         make_policy, [&](int k, const auto& policy) {
+                                           const Mat<2, 2> R = estimate(policy);
+                                           mean00[k] += R(0, 0) / n;
+                                           mean11[k] += R(1, 1) / n;
+                                           pd = pd && R.llt().info() == Eigen::Success && R(0, 0) > 0.0;
+                                           if (k == kSteps - 1) last_sq += R(0, 0) * R(0, 0) / n;
+                                         });
   AdaptiveResult out;
   out.always_psd = scores.always_psd;
   out.estimate_always_pd = pd;
@@ -67,8 +66,7 @@ AdaptiveResult run_adaptive(const Filter& filter, double told_scale, MakePolicy 
 
 void expect_adapts(const AdaptiveResult& r, int within_steps, const std::string& name) {
   std::printf("%-22s within 10%% from step %3d, final R̂ %.3f ± %.3f (runs), ANEES inside %d/100\n",
-              name.c_str(), r.within_10_percent_at, r.final_mean, r.final_spread,
-              r.anees_inside);
+              name.c_str(), r.within_10_percent_at, r.final_mean, r.final_spread, r.anees_inside);
   EXPECT_GT(r.within_10_percent_at, 0) << name;
   EXPECT_LE(r.within_10_percent_at, within_steps) << name;
   EXPECT_GE(r.anees_inside, 85) << name;
@@ -108,12 +106,13 @@ INSTANTIATE_TEST_SUITE_P(TenTimesWrong, AdaptiveNoise, ::testing::Values(10.0, 0
 TEST(RobustAdaptive, LearnsRDespiteOutliers) {
   const Kf kf{kModel};
   using Policy = RobustAdaptive<SageHusaNoise<2>, HuberWeighting>;
-  const auto robust = run_adaptive(kf, 10.0, [] { return Policy(); },
-                                   [](const Policy& p) { return p.adaptive().estimate(); }, 0.1);
+  const auto robust = run_adaptive(
+      kf, 10.0, [] { return Policy(); }, [](const Policy& p) { return p.adaptive().estimate(); }, 0.1);
   const auto plain = run_adaptive(kf, 10.0, sage_husa, estimate_of, 0.1);
-  std::printf("with 10%% outliers: Huber-SageHusa R̂ %.3f (within 10%% from step %d), "
-              "SageHusa R̂ %.3f (truth 1)\n",
-              robust.final_mean, robust.within_10_percent_at, plain.final_mean);
+  std::printf(
+      "with 10%% outliers: Huber-SageHusa R̂ %.3f (within 10%% from step %d), "
+      "SageHusa R̂ %.3f (truth 1)\n",
+      robust.final_mean, robust.within_10_percent_at, plain.final_mean);
   EXPECT_GT(plain.final_mean, 5.0);
   EXPECT_NEAR(robust.final_mean, 1.0, 0.1);
   EXPECT_GT(robust.within_10_percent_at, 0);
@@ -131,8 +130,7 @@ TEST(SageHusaNoise, SafeguardKeepsTheEstimatePositiveDefinite) {
   const PositionMeasurement<2> h;
   for (int k = 0; k < 50; ++k) {
     ASSERT_EQ(kf.predict(b, 0.1), Status::Accepted);
-    ASSERT_EQ(kf.update(b, h, test::randn<2>(2, g), Mat<2, 2>::Identity(), policy).status,
-              Status::Accepted);
+    ASSERT_EQ(kf.update(b, h, test::randn<2>(2, g), Mat<2, 2>::Identity(), policy).status, Status::Accepted);
     EXPECT_EQ(policy.estimate().llt().info(), Eigen::Success) << "step " << k;
   }
   EXPECT_GT(policy.safeguard_fallbacks(), 0);
@@ -150,8 +148,8 @@ TEST(CovarianceMatchingNoise, IsTheWindowAverageOfInnovationMinusPredictedCovari
   for (int k = 0; k < 30; ++k) {
     ASSERT_EQ(kf.predict(b, 1.0), Status::Accepted);
     const Mat<1, 1> R_used = k < 8 ? Mat<1, 1>{4.0} : policy.estimate();
-    const auto report = kf.update(b, LinearObservation<1, 1>{Mat<1, 1>::Identity()}, Vec<1>{3.0 * test::randn<1>(1, g)(0)},
-                                  Mat<1, 1>{4.0}, policy);
+    const auto report = kf.update(b, LinearObservation<1, 1>{Mat<1, 1>::Identity()},
+                                  Vec<1>{3.0 * test::randn<1>(1, g)(0)}, Mat<1, 1>{4.0}, policy);
     d.push_back(report.innovation(0) * report.innovation(0) - (report.S(0, 0) - R_used(0, 0)));
     if (k >= 7) {
       double avg = 0.0;
@@ -256,7 +254,8 @@ TEST(SequentialAdaptive, PerRowSageHusaLearnsAWrongScaleOfR) {
     }
     for (int i = 0; i < 2; ++i) mean_scale(i) += rows[i].estimate()(0, 0) / static_cast<double>(runs.size());
   }
-  std::printf("per-row Sage-Husa scale on the told R: %.4f, %.4f (truth 0.1)\n", mean_scale(0), mean_scale(1));
+  std::printf("per-row Sage-Husa scale on the told R: %.4f, %.4f (truth 0.1)\n", mean_scale(0),
+              mean_scale(1));
   EXPECT_NEAR(mean_scale(0), 0.1, 0.01);
   EXPECT_NEAR(mean_scale(1), 0.1, 0.01);
   EXPECT_TRUE(psd);

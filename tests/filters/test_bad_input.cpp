@@ -10,7 +10,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <class C> class BadInput : public test::FilterTest<C> {
+template <class C>
+class BadInput : public test::FilterTest<C> {
  protected:
   using Z = typename test::FilterTest<C>::Z;
   using R = typename test::FilterTest<C>::R;
@@ -46,8 +47,7 @@ TYPED_TEST(BadInput, NonFiniteNoiseIsInvalidInput) {
 TYPED_TEST(BadInput, NonPositiveDefiniteInnovationCovarianceIsNumericalFailure) {
   auto r = this->r;
   r(0, 0) = -100.0;  // S = HPHᵀ + R has a negative eigenvalue
-  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, r).status,
-            Status::NumericalFailure);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, r).status, Status::NumericalFailure);
   this->expect_untouched();
 }
 
@@ -55,8 +55,7 @@ TYPED_TEST(BadInput, NanMeanIsInvalidInputNotPropagated) {
   this->belief.mean(1) = kNaN;
   const auto corrupt = this->belief;
   EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
-  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status,
-            Status::InvalidInput);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status, Status::InvalidInput);
   EXPECT_EQ(this->filter.update_sequential(this->belief, this->h, this->z, this->r).status,
             Status::InvalidInput);
   EXPECT_EQ(this->belief.covariance(), corrupt.covariance());
@@ -74,8 +73,7 @@ TYPED_TEST(BadInput, CorruptBeliefIsRejectedNotPropagated) {
   P(2, 2) = kNaN;
   const auto corrupt = this->belief;
   EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
-  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status,
-            Status::InvalidInput);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status, Status::InvalidInput);
   EXPECT_TRUE(covariance_storage(this->belief).hasNaN());
   EXPECT_EQ(this->belief.mean, corrupt.mean);
 }
@@ -102,8 +100,8 @@ TEST(BadInputModel, NonFiniteJacobianIsNumericalFailure) {
   const Ekf ekf{ConstantVelocity<2>{}};
   Gaussian<Vec<4>> belief{Vec<4>::Zero(), Mat<4, 4>::Identity()};
   const auto original = belief;
-  const auto report = ekf.update(belief, RangeBearing{}, Vec<2>(1.0, 0.1),
-                                 Mat<2, 2>(0.01 * Mat<2, 2>::Identity()));
+  const auto report =
+      ekf.update(belief, RangeBearing{}, Vec<2>(1.0, 0.1), Mat<2, 2>(0.01 * Mat<2, 2>::Identity()));
   EXPECT_EQ(report.status, Status::NumericalFailure);
   EXPECT_EQ(belief.mean, original.mean);
   EXPECT_EQ(belief.cov, original.cov);

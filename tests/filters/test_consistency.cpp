@@ -49,7 +49,8 @@ Consistency monte_carlo(const Filter& filter, const Truth& f, const Hm& h, const
 
 void expect_consistent(const eval::MonteCarloAverage& average, int dof, const std::string& what) {
   const eval::AverageConsistency c = average.check(0.95, dof);
-  EXPECT_GE(c.inside, 90) << what << ": steps inside [" << c.interval.lower << ", " << c.interval.upper << "]";
+  EXPECT_GE(c.inside, 90) << what << ": steps inside [" << c.interval.lower << ", " << c.interval.upper
+                          << "]";
   EXPECT_NEAR(c.mean, dof, 0.1 * dof) << what;
 }
 

@@ -51,8 +51,7 @@ std::vector<Gaussian<Vec<N>>> run(const Filter& f, Belief b, const LinearProblem
   return out;
 }
 
-void expect_same(const std::vector<Gaussian<Vec<N>>>& a, const std::vector<Gaussian<Vec<N>>>& b,
-                 double tol) {
+void expect_same(const std::vector<Gaussian<Vec<N>>>& a, const std::vector<Gaussian<Vec<N>>>& b, double tol) {
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     ASSERT_LT(test::max_abs_diff(a[k].mean, b[k].mean), tol) << "step " << k;
@@ -67,8 +66,8 @@ TEST(Equivalence, EkfEqualsKfOnLinearModel) {
 
 TEST(Equivalence, IteratedEkfEqualsKfOnLinearModel) {
   const LinearProblem p = make_linear_problem(100);
-  expect_same(run(Ekf{p.process, EkfOptions{.iterations = 5}}, p.prior, p),
-              run(Kf{p.process}, p.prior, p), 1e-12);
+  expect_same(run(Ekf{p.process, EkfOptions{.iterations = 5}}, p.prior, p), run(Kf{p.process}, p.prior, p),
+              1e-12);
 }
 
 TEST(Equivalence, UkfEqualsKfOnLinearModelForEverySigmaScheme) {
@@ -143,7 +142,10 @@ TEST(Equivalence, SrUkfEqualsUkfOnNonlinearRangeBearing) {
 struct PositionVelocity {
   static constexpr int kDim = 4;
   Mat<4, 4> H() const { return Mat<4, 4>::Identity(); }
-  template <class T> VecT<T, 4> operator()(const VecT<T, 4>& x) const { return x; }
+  template <class T>
+  VecT<T, 4> operator()(const VecT<T, 4>& x) const {
+    return x;
+  }
 };
 
 TEST(Equivalence, MeasurementSizeMayChangeBetweenCalls) {
@@ -160,10 +162,10 @@ TEST(Equivalence, MeasurementSizeMayChangeBetweenCalls) {
     if (with_velocity)
       ASSERT_EQ(kf.update(fixed, PositionVelocity{}, z, R4).status, Status::Accepted);
     else
-      ASSERT_EQ(kf.update(fixed, PositionMeasurement<2>{}, Vec<2>(z.head<2>()),
-                          Mat<2, 2>(R4.topLeftCorner<2, 2>()))
-                    .status,
-                Status::Accepted);
+      ASSERT_EQ(
+          kf.update(fixed, PositionMeasurement<2>{}, Vec<2>(z.head<2>()), Mat<2, 2>(R4.topLeftCorner<2, 2>()))
+              .status,
+          Status::Accepted);
     // ...equal one Dynamic-size model whose number of rows changes per call.
     const int m = with_velocity ? 4 : 2;
     const LinearObservation<Dynamic, 4> h{MatX(Mat<4, 4>::Identity()).topRows(m)};

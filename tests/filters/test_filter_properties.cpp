@@ -4,7 +4,8 @@
 namespace uavkf {
 namespace {
 
-template <class C> class FilterProperties : public test::FilterTest<C> {};
+template <class C>
+class FilterProperties : public test::FilterTest<C> {};
 TYPED_TEST_SUITE(FilterProperties, test::FilterCases, test::CaseNames);
 
 TYPED_TEST(FilterProperties, CovarianceStaysSymmetricPsdOverALongRun) {
@@ -57,8 +58,7 @@ TYPED_TEST(FilterProperties, GateRejectsTwentySigmaOutlierAndKeepsBelief) {
   EXPECT_EQ(this->belief.mean, before.mean);
   EXPECT_EQ(this->belief.covariance(), before.covariance());
   // A consistent measurement passes the same gate.
-  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r, gate).status,
-            Status::Accepted);
+  EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r, gate).status, Status::Accepted);
 }
 
 TYPED_TEST(FilterProperties, SequentialUpdateGatesRowByRowAndReportsEachRow) {

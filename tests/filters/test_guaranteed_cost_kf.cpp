@@ -26,7 +26,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-template <class Mx> bool same_bits(const Mx& a, const Mx& b) {
+template <class Mx>
+bool same_bits(const Mx& a, const Mx& b) {
   return std::memcmp(a.data(), b.data(), sizeof(double) * a.size()) == 0;
 }
 template <int N>
@@ -104,13 +105,15 @@ struct Excess {
   double sigmas() const { return lambda / se; }
 };
 
-template <int D> Mat<D, D> second_moment(const std::vector<Vec<D>>& e) {
+template <int D>
+Mat<D, D> second_moment(const std::vector<Vec<D>>& e) {
   Mat<D, D> S = Mat<D, D>::Zero();
   for (const auto& ei : e) S += ei * ei.transpose();
   return S / static_cast<double>(e.size());
 }
 
-template <int D> Excess excess_over(const std::vector<Vec<D>>& e, const Mat<D, D>& B) {
+template <int D>
+Excess excess_over(const std::vector<Vec<D>>& e, const Mat<D, D>& B) {
   const Mat<D, D> diff = second_moment(e) - B;
   Excess x;
   Vec<D> v = Vec<D>::Ones();
@@ -134,7 +137,8 @@ template <int D> Excess excess_over(const std::vector<Vec<D>>& e, const Mat<D, D
   return x;
 }
 
-template <int M, int P> struct Scenario {
+template <int M, int P>
+struct Scenario {
   UncertainLinearSystem<2, M, P> system;
   Vec<2> x0;
   Mat<2, 2> P0;
@@ -142,7 +146,8 @@ template <int M, int P> struct Scenario {
 
 // F_k, given the true state x_k: constant, or chosen adversarially from x_k. The same F_k acts
 // on the measurement z_k and on the transition to x_k+1, as [ΔA_k; ΔC_k] = [H1; H2] F_k E.
-template <int P> using Uncertainty = std::function<Mat<P, P>(const Vec<2>&)>;
+template <int P>
+using Uncertainty = std::function<Mat<P, P>(const Vec<2>&)>;
 
 struct Summary {
   double worst_margin = -kInf;             // max over steps of Excess::margin() for P (≤ 0: holds)
@@ -156,7 +161,8 @@ struct Summary {
 // The update is x̂ ← x̂ + K (z − C x̂) with K independent of the data (like a KF gain), so all
 // runs share it: read it off a filter once per step, as the posterior mean of a zero-mean copy
 // of the belief given unit measurements, instead of recomputing the same bound in every run.
-template <int M, class Update> Mat<2, M> gain_of(Update&& update_from_zero) {
+template <int M, class Update>
+Mat<2, M> gain_of(Update&& update_from_zero) {
   Mat<2, M> K;
   for (int j = 0; j < M; ++j) K.col(j) = update_from_zero(Vec<M>(Vec<M>::Unit(j)));
   return K;
@@ -212,8 +218,7 @@ Summary monte_carlo(const Scenario<M, P>& sc, const Uncertainty<P>& F, std::uint
       ek[r] = x[r] - xk[r];
     }
     check_bound();
-    out.worst_innovation_margin =
-        std::max(out.worst_innovation_margin, excess_over(nu, report.S).margin());
+    out.worst_innovation_margin = std::max(out.worst_innovation_margin, excess_over(nu, report.S).margin());
     if (k >= kSteadyFrom) {
       constexpr double kSteady = kSteps - kSteadyFrom;
       out.trace_ratio += second_moment(eg).trace() / b.error_bound.trace() / kSteady;
@@ -280,9 +285,10 @@ Mat<2, 2> random_contraction(double norm, std::mt19937_64& g) {
 }
 
 void print(const char* name, const Summary& s) {
-  std::printf("%-22s tr ensemble/bound %.3f (closest %+.1f SE)   nominal KF: tr ensemble/P %.3f "
-              "(worst %+.1f SE)\n",
-              name, s.trace_ratio, s.worst_sigmas, s.kf_trace_ratio, s.kf_worst_sigmas);
+  std::printf(
+      "%-22s tr ensemble/bound %.3f (closest %+.1f SE)   nominal KF: tr ensemble/P %.3f "
+      "(worst %+.1f SE)\n",
+      name, s.trace_ratio, s.worst_sigmas, s.kf_trace_ratio, s.kf_worst_sigmas);
 }
 
 TEST(GuaranteedCostKf, BoundHoldsForEveryAdmissibleScalarUncertainty) {
@@ -290,9 +296,7 @@ TEST(GuaranteedCostKf, BoundHoldsForEveryAdmissibleScalarUncertainty) {
   std::mt19937_64 g(11);  // its own generator: the draws do not depend on which tests run
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   const double f1 = uniform(g), f2 = uniform(g);
-  auto constant = [](double f) -> Uncertainty<1> {
-    return [f](const Vec<2>&) { return Mat<1, 1>(f); };
-  };
+  auto constant = [](double f) -> Uncertainty<1> { return [f](const Vec<2>&) { return Mat<1, 1>(f); }; };
   struct Case {
     const char* name;
     Uncertainty<1> F;
@@ -328,9 +332,7 @@ TEST(GuaranteedCostKf, BoundHoldsForEveryAdmissibleScalarUncertainty) {
 TEST(GuaranteedCostKf, BoundHoldsForEveryAdmissibleMatrixUncertainty) {
   const Scenario<2, 2> sc = vector_scenario();
   std::mt19937_64 g(12);
-  auto constant = [](const Mat<2, 2>& F) -> Uncertainty<2> {
-    return [F](const Vec<2>&) { return F; };
-  };
+  auto constant = [](const Mat<2, 2>& F) -> Uncertainty<2> { return [F](const Vec<2>&) { return F; }; };
   struct Case {
     const char* name;
     Uncertainty<2> F;
@@ -381,10 +383,10 @@ std::pair<double, double> exact_excess(const Scenario<M, P>& sc, const Mat<P, P>
   Z << sc.P0 + sc.x0 * sc.x0.transpose(), sc.P0, sc.P0, sc.P0;
   std::pair<double, double> worst{-kInf, -kInf};
   auto check = [&] {
-    worst.first = std::max(worst.first, lambda_max(Mat<2, 2>(Z.bottomRightCorner<2, 2>()) -
-                                                   b.error_bound) / lambda_max(b.error_bound));
-    worst.second = std::max(worst.second, lambda_max(Mat<2, 2>(Z.topLeftCorner<2, 2>()) -
-                                                     b.state_bound) / lambda_max(b.state_bound));
+    worst.first = std::max(worst.first, lambda_max(Mat<2, 2>(Z.bottomRightCorner<2, 2>()) - b.error_bound) /
+                                            lambda_max(b.error_bound));
+    worst.second = std::max(worst.second, lambda_max(Mat<2, 2>(Z.topLeftCorner<2, 2>()) - b.state_bound) /
+                                              lambda_max(b.state_bound));
   };
   for (int k = 0; k < 200; ++k) {
     const Mat<2, M> K = gain_of<M>([&](const Vec<M>& z) {
@@ -424,8 +426,8 @@ TEST(GuaranteedCostKf, ExactSecondMomentStaysBelowTheBound) {
     EXPECT_LE(e, 1e-12) << f;
     EXPECT_LE(x, 1e-12) << f;
   }
-  for (const Mat<2, 2>& F : {Mat<2, 2>(Mat<2, 2>::Identity()), Mat<2, 2>(-Mat<2, 2>::Identity()),
-                             random_contraction(1.0, g)}) {
+  for (const Mat<2, 2>& F :
+       {Mat<2, 2>(Mat<2, 2>::Identity()), Mat<2, 2>(-Mat<2, 2>::Identity()), random_contraction(1.0, g)}) {
     const auto [e, x] = exact_excess<2, 2>(vector_scenario(), F);
     std::printf("matrix F: max lmax(Z_ee - P)/lmax(P) %+.4f, state %+.1e\n", e, x);
     EXPECT_LE(e, 1e-12) << F;

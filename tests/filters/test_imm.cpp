@@ -34,7 +34,8 @@ Mat<2, 2> sticky(double stay) {
   return T;
 }
 
-template <class Belief> void expect_identical(const Belief& a, const Belief& b) {
+template <class Belief>
+void expect_identical(const Belief& a, const Belief& b) {
   for (std::size_t j = 0; j < a.modes.size(); ++j) {
     EXPECT_EQ(a.modes[j].mean, b.modes[j].mean) << "mode " << j;
     EXPECT_EQ(a.modes[j].cov, b.modes[j].cov) << "mode " << j;
@@ -45,7 +46,8 @@ template <class Belief> void expect_identical(const Belief& a, const Belief& b) 
 // Rejects when the NIS exceeds a threshold; stateless, so one object may serve every mode.
 struct NisGate {
   double threshold;
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>&) const {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>&) const {
     if (in.nis > threshold) return {false, 0.0};
     return {};
   }
@@ -129,14 +131,14 @@ constexpr int kSwitch = 100;  // first step of the second regime
 // `noise(k)` is the R measurements are drawn with at step k. Returns, per step, μ_j of mode
 // `watched` averaged over the runs, and checks that every step is accepted.
 template <class ImmT, class TruthStep, class Noise, class RPerMode>
-std::vector<double> average_probability(const ImmT& imm, const RPerMode& R_per_mode,
-                                        TruthStep&& truth_step, Noise&& noise, int watched) {
+std::vector<double> average_probability(const ImmT& imm, const RPerMode& R_per_mode, TruthStep&& truth_step,
+                                        Noise&& noise, int watched) {
   std::vector<double> average(kSteps, 0.0);
   std::mt19937_64 g(2024);
   for (int run = 0; run < kRuns; ++run) {
     Vec<4> x(0.0, 0.0, 10.0, 0.0);
-    auto b = imm.initial_belief({x, Vec<4>(1.0, 1.0, 1.0, 1.0).asDiagonal()},
-                                ImmT::Probabilities::Constant(0.5));
+    auto b =
+        imm.initial_belief({x, Vec<4>(1.0, 1.0, 1.0, 1.0).asDiagonal()}, ImmT::Probabilities::Constant(0.5));
     for (int k = 0; k < kSteps; ++k) {
       x = truth_step(x, k, g);
       const Vec<2> z = test::sample<2>(Pos{}(x), noise(k), g);
@@ -175,9 +177,7 @@ TEST(Imm, DegradedSensorModeTakesOverWithinThreeStepsOfTheSwitch) {
   const std::array<Mat<2, 2>, 2> R_per_mode{kR, 25.0 * kR};
   const auto mu_degraded = average_probability(
       imm, R_per_mode,
-      [&cv](const Vec<4>& x, int, std::mt19937_64& g) {
-        return test::sample<4>(cv(x, kDt), cv.Q(kDt), g);
-      },
+      [&cv](const Vec<4>& x, int, std::mt19937_64& g) { return test::sample<4>(cv(x, kDt), cv.Q(kDt), g); },
       [](int k) { return k < kSwitch ? kR : Mat<2, 2>(25.0 * kR); }, 1);
 
   const double before = mean_over(mu_degraded, 0, kSwitch);
@@ -231,7 +231,8 @@ TEST(Imm, ManoeuvreModeRisesDuringAPullAndFallsAfterIt) {
 // steps of 0.5 s. Range noise alone puts a raw fix ~1.3 m off; the filtered position error is
 // required below 1.5 m RMS over the last 50 steps and its NEES below the 0.999 chi-square(2)
 // quantile at the end.
-template <class Filter> void expect_tracks_range_bearing(const Filter& low, const Filter& high) {
+template <class Filter>
+void expect_tracks_range_bearing(const Filter& low, const Filter& high) {
   const CV truth_model{.q = 0.1};
   const RangeBearing h;
   const double bearing_sigma = 0.5 * std::numbers::pi / 180.0;
@@ -324,8 +325,7 @@ TEST(Imm, GatedModeKeepsItsPriorAndIsWeighedByItsLikelihood) {
 
   // Gated in every mode: the measurement is an outlier for the IMM, which stays as it was.
   const auto gated = b;
-  EXPECT_EQ(imm.update(b, Pos{}, Vec<2>(30.0, 30.0), R_per_mode, NisGate{10.0}).status,
-            Status::GatedOut);
+  EXPECT_EQ(imm.update(b, Pos{}, Vec<2>(30.0, 30.0), R_per_mode, NisGate{10.0}).status, Status::GatedOut);
   expect_identical(b, gated);
 }
 
@@ -355,8 +355,7 @@ TEST(Imm, NumericallyFailedModeKeepsItsPriorAndItsProbability) {
 
 TEST(Imm, BadInputLeavesTheBeliefBitIdentical) {
   const Imm imm{std::array{Kf{CV{.q = 0.1}}, Kf{CV{.q = 10.0}}}, sticky(0.95)};
-  auto b = imm.initial_belief({Vec<4>(1.0, 2.0, 0.5, -0.5), Mat<4, 4>::Identity()},
-                              Vec<2>(0.5, 0.5));
+  auto b = imm.initial_belief({Vec<4>(1.0, 2.0, 0.5, -0.5), Mat<4, 4>::Identity()}, Vec<2>(0.5, 0.5));
   ASSERT_EQ(imm.predict(b, kDt), Status::Accepted);
   ASSERT_EQ(imm.update(b, Pos{}, Vec<2>(1.1, 2.0), kR).status, Status::Accepted);
   const auto original = b;
@@ -366,8 +365,7 @@ TEST(Imm, BadInputLeavesTheBeliefBitIdentical) {
     Mat<2, 2> R_bad = kR;
     R_bad(0, 1) = R_bad(1, 0) = bad;
     // The bad R is mode 1's: mode 0 must not have been updated either.
-    EXPECT_EQ(imm.update(b, Pos{}, Vec<2>(1.0, 2.0), std::array{kR, R_bad}).status,
-              Status::InvalidInput);
+    EXPECT_EQ(imm.update(b, Pos{}, Vec<2>(1.0, 2.0), std::array{kR, R_bad}).status, Status::InvalidInput);
     EXPECT_EQ(imm.predict(b, bad), Status::InvalidInput);
     expect_identical(b, original);
   }
@@ -376,10 +374,8 @@ TEST(Imm, BadInputLeavesTheBeliefBitIdentical) {
 
   // Wrong sizes need a Dynamic-size measurement model.
   const LinearObservation<Dynamic, 4> h_dynamic{Pos{}.H()};
-  EXPECT_EQ(imm.update(b, h_dynamic, VecX::Zero(3), MatX::Identity(3, 3)).status,
-            Status::InvalidInput);
-  EXPECT_EQ(imm.update(b, h_dynamic, VecX::Zero(2), MatX::Identity(3, 3)).status,
-            Status::InvalidInput);
+  EXPECT_EQ(imm.update(b, h_dynamic, VecX::Zero(3), MatX::Identity(3, 3)).status, Status::InvalidInput);
+  EXPECT_EQ(imm.update(b, h_dynamic, VecX::Zero(2), MatX::Identity(3, 3)).status, Status::InvalidInput);
   expect_identical(b, original);
   ASSERT_EQ(imm.update(b, h_dynamic, VecX(Vec<2>(1.0, 2.0)), MatX(kR)).status, Status::Accepted);
 
@@ -388,8 +384,7 @@ TEST(Imm, BadInputLeavesTheBeliefBitIdentical) {
   bad_probabilities.probabilities = Vec<2>(0.7, 0.7);
   const auto kept = bad_probabilities;
   EXPECT_EQ(imm.predict(bad_probabilities, kDt), Status::InvalidInput);
-  EXPECT_EQ(imm.update(bad_probabilities, Pos{}, Vec<2>(1.0, 2.0), kR).status,
-            Status::InvalidInput);
+  EXPECT_EQ(imm.update(bad_probabilities, Pos{}, Vec<2>(1.0, 2.0), kR).status, Status::InvalidInput);
   expect_identical(bad_probabilities, kept);
   auto corrupt = original;
   corrupt.modes[1].cov(2, 2) = kNaN;
@@ -412,10 +407,8 @@ TEST(Imm, ConstructionRejectsAnInvalidTransitionMatrixOrFloor) {
   not_finite(0, 0) = kNaN;
   for (const Mat<2, 2>& T : {row_sum, negative, unreachable, not_finite})
     EXPECT_THROW((Imm{modes, T}), std::invalid_argument) << T;
-  EXPECT_THROW((Imm{modes, sticky(0.9), ImmOptions{.probability_floor = 0.0}}),
-               std::invalid_argument);
-  EXPECT_THROW((Imm{modes, sticky(0.9), ImmOptions{.probability_floor = 0.5}}),
-               std::invalid_argument);
+  EXPECT_THROW((Imm{modes, sticky(0.9), ImmOptions{.probability_floor = 0.0}}), std::invalid_argument);
+  EXPECT_THROW((Imm{modes, sticky(0.9), ImmOptions{.probability_floor = 0.5}}), std::invalid_argument);
   const Imm imm{modes, sticky(0.9)};
   const Gaussian<Vec<4>> prior{Vec<4>::Zero(), Mat<4, 4>::Identity()};
   EXPECT_THROW(imm.initial_belief(prior, Vec<2>(0.5, 0.6)), std::invalid_argument);

@@ -16,7 +16,9 @@ struct GyroAttitude {
   using State = Quat;
   Vec<3> omega_b = Vec<3>(0.1, -0.2, 0.3);
   double sigma_g = 0.01;
-  Quat operator()(const Quat& q, double dt) const { return (q * so3::exp<double>(Vec<3>(omega_b * dt))).normalized(); }
+  Quat operator()(const Quat& q, double dt) const {
+    return (q * so3::exp<double>(Vec<3>(omega_b * dt))).normalized();
+  }
   Mat<3, 3> Q(double dt) const { return sigma_g * sigma_g * dt * Mat<3, 3>::Identity(); }
 };
 
@@ -30,7 +32,8 @@ struct VectorObservations {
   }
 };
 
-template <class Filter> void expect_attitude_converges(const Filter& filter) {
+template <class Filter>
+void expect_attitude_converges(const Filter& filter) {
   const GyroAttitude f;
   const VectorObservations h;
   const Mat<6, 6> R = 1e-4 * Mat<6, 6>::Identity();

@@ -10,7 +10,10 @@ namespace {
 
 // Status checks allocate nothing: each test counts the calls that were not accepted.
 bool accepted(Status s) { return s == Status::Accepted; }
-template <class Report> bool accepted(const Report& r) { return r.status == Status::Accepted; }
+template <class Report>
+bool accepted(const Report& r) {
+  return r.status == Status::Accepted;
+}
 
 using test::allocations_during;
 
@@ -30,7 +33,7 @@ TEST(NoAllocation, CountingAllocatorSeesHeapUse) {
 TEST(NoAllocation, CountingSeesEigenHeapUse) {
   MatX m = MatX::Identity(8, 8);
   const long n = allocations_during([&](int) { m = m * m; });  // a dynamic temporary
-  EXPECT_GE(n, 100);  // proves Eigen's malloc path is watched
+  EXPECT_GE(n, 100);                                           // proves Eigen's malloc path is watched
 }
 
 TEST(NoAllocation, KfPredictUpdate) {

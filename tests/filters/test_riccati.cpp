@@ -15,7 +15,8 @@ const LinearObservation<1, 1> direct{Mat<1, 1>(1.0)};
 
 double predicted_steady_state() { return 0.5 * (q + std::sqrt(q * q + 4.0 * q * r)); }
 
-template <class Filter, class Belief> void expect_riccati(const Filter& f, Belief b) {
+template <class Filter, class Belief>
+void expect_riccati(const Filter& f, Belief b) {
   const double p_pred = predicted_steady_state();
   const double p_filt = p_pred * r / (p_pred + r);
   double last_pred = 0.0;

@@ -125,8 +125,7 @@ TEST(HuberWeighting, PosteriorMinimisesTheHuberCost) {
   const Mat<2, 4> H = kH.H();
   for (const Vec<2>& z : {Vec<2>{1.5, -1.0}, Vec<2>{25.0, -2.0}, Vec<2>{-30.0, 40.0}}) {
     auto b = prior;
-    const auto report =
-        kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12}));
+    const auto report = kf.update(b, kH, z, R, HuberWeighting({.max_iterations = 100, .tolerance = 1e-12}));
     ASSERT_EQ(report.status, Status::Accepted);
     const Vec<2> e = L.triangularView<Eigen::Lower>().solve(z - H * b.mean);
     const Vec<2> psi = e.array().max(-1.345).min(1.345);
@@ -154,7 +153,8 @@ TEST(StudentTWeighting, InfiniteDegreesOfFreedomIsTheGaussianUpdate) {
   auto a = some_prior(), b = some_prior();
   const Vec<2> z{8.0, -5.0};
   ASSERT_EQ(ukf.update(a, kH, z, Mat<2, 2>::Identity()).status, Status::Accepted);
-  ASSERT_EQ(ukf.update(b, kH, z, Mat<2, 2>::Identity(), StudentTWeighting({.dof = 1e12})).status, Status::Accepted);
+  ASSERT_EQ(ukf.update(b, kH, z, Mat<2, 2>::Identity(), StudentTWeighting({.dof = 1e12})).status,
+            Status::Accepted);
   EXPECT_LT(test::max_abs_diff(a.mean, b.mean), 1e-9);  // E[λ] = 1 + O(1/ν)
   EXPECT_LT(test::max_abs_diff(a.cov, b.cov), 1e-9);
 }

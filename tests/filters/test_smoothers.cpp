@@ -58,7 +58,8 @@ struct Pass {
   std::vector<Belief> filtered, smoothed;
 };
 
-template <class Filter> Pass filter_and_smooth(const Filter& f, const Problem& p) {
+template <class Filter>
+Pass filter_and_smooth(const Filter& f, const Problem& p) {
   Pass out;
   Belief b = p.prior;
   EXPECT_EQ(f.update(b, p.h, p.z[0], p.R).status, Status::Accepted);

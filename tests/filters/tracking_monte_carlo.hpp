@@ -18,7 +18,7 @@ namespace uavkf::test {
 
 struct TrackingSetup {
   ConstantVelocity<2> model{.q = 0.5};
-  double dt = 0.1;          ///< s
+  double dt = 0.1;  ///< s
   int steps = 200;
   int runs = 100;
   double sigma = 1.0;       ///< m, true measurement noise per axis

@@ -22,8 +22,7 @@ namespace fs = std::filesystem;
 
 // Per process, so concurrent test runs do not share a directory.
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -41,8 +40,7 @@ struct Fixture {
 void write_matrix(hid_t file, const char* name, hsize_t rows, hsize_t cols, double fill) {
   const hsize_t dims[2] = {rows, cols};
   const hid_t space = H5Screate_simple(2, dims, nullptr);
-  const hid_t d = H5Dcreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT);
+  const hid_t d = H5Dcreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   std::vector<double> v(rows * cols, fill);
   if (std::string(name) == "opt_quat") {  // rows: identity, NaN (markers lost), identity, ...
     for (hsize_t r = 0; r < rows; ++r)
@@ -75,8 +73,7 @@ fs::path write_trial(const fs::path& file, const Fixture& f = {}) {
   H5Tclose(boolean);
   if (f.with_rate) {
     const hid_t scalar = H5Screate(H5S_SCALAR);
-    const hid_t a =
-        H5Acreate2(h, "sampling_rate", H5T_IEEE_F64LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t a = H5Acreate2(h, "sampling_rate", H5T_IEEE_F64LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
     const double rate = 100.0;
     H5Awrite(a, H5T_NATIVE_DOUBLE, &rate);
     H5Aclose(a);
@@ -123,8 +120,8 @@ TEST(BroadReader, AValidFileBecomesAFlightLogInNed) {
   EXPECT_TRUE((r.q_nb * Vec<3>::UnitX()).isApprox(Vec<3>::UnitY()));
   EXPECT_TRUE((r.q_nb * Vec<3>::UnitZ()).isApprox(-Vec<3>::UnitZ()));
   EXPECT_EQ(r.p_n, Vec<3>(2.0, 1.0, -3.0));  // ENU (1, 2, 3) -> NED (2, 1, -3)
-  EXPECT_TRUE(std::isnan(r.v_n.x()) && std::isnan(r.omega_b.y()) &&
-              std::isnan(r.specific_force_b.z()) && std::isnan(r.wind_n.x()));
+  EXPECT_TRUE(std::isnan(r.v_n.x()) && std::isnan(r.omega_b.y()) && std::isnan(r.specific_force_b.z()) &&
+              std::isnan(r.wind_n.x()));
   EXPECT_TRUE(std::isnan(t.log.truth[1].q_nb.w()));  // markers lost
 }
 

@@ -19,8 +19,7 @@ namespace fs = std::filesystem;
 
 // Per process, so concurrent test runs (two build trees, ctest -j) do not share a directory.
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   return dir;
 }
@@ -135,7 +134,8 @@ TEST(FlightLogCsv, AnchorsAreAListWithIntegerIds) {
     read_flight_log(dir);
     ADD_FAILURE() << "no error";
   } catch (const FormatError& e) {
-    EXPECT_NE(std::string(e.what()).find("uwb.csv:2: column 'anchor' is not an integer"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("uwb.csv:2: column 'anchor' is not an integer"), std::string::npos)
+        << e.what();
   }
 }
 
@@ -145,12 +145,10 @@ TEST(FlightLogCsv, MalformedFilesNameFileLineAndReason) {
   EXPECT_NE(error_for(h + "0.1,0.1,2\n0.2,0.2,x\n").find("baro.csv:3: column 'altitude_m' is not a number"),
             std::string::npos);
   EXPECT_NE(error_for(h + "0.1\n").find("baro.csv:2: 1 columns, expected 3"), std::string::npos);
-  EXPECT_NE(error_for(h + "0.1,0.1,2,3\n").find("baro.csv:2: more than 3 columns"),
-            std::string::npos);
+  EXPECT_NE(error_for(h + "0.1,0.1,2,3\n").find("baro.csv:2: more than 3 columns"), std::string::npos);
   EXPECT_NE(error_for(h + "0.2,0.2,2\n0.1,0.1,2\n").find("baro.csv:3: t_s goes backwards"),
             std::string::npos);
-  EXPECT_NE(error_for(h + "0.1,0.1,inf\n").find("baro.csv:2: column 'altitude_m'"),
-            std::string::npos);
+  EXPECT_NE(error_for(h + "0.1,0.1,inf\n").find("baro.csv:2: column 'altitude_m'"), std::string::npos);
   EXPECT_NE(error_for(h + "nan,0.1,2\n").find("baro.csv:2: column 't_s' is not a number (finite)"),
             std::string::npos);
   EXPECT_NE(error_for(h + "0.1,0.1,nan\n").find("baro.csv:2: column 'altitude_m' is not a number (finite)"),

@@ -20,18 +20,21 @@ namespace fs = std::filesystem;
 
 const fs::path kData = UAVKF_PX4_REPLAY_DIR;
 
-#define SKIP_WITHOUT_DATA()                                                                  \
-  do {                                                                                       \
-    if (!fs::is_directory(kData))                                                            \
-      GTEST_SKIP() << kData << " not found (PX4 ecl's EKF replay sample data, see "          \
-                               "../shared/data/README.md)";                                  \
+#define SKIP_WITHOUT_DATA()                                                \
+  do {                                                                     \
+    if (!fs::is_directory(kData))                                          \
+      GTEST_SKIP() << kData                                                \
+                   << " not found (PX4 ecl's EKF replay sample data, see " \
+                      "../shared/data/README.md)";                         \
   } while (false)
 
-template <class S> double rate_hz(const std::vector<S>& s) {
+template <class S>
+double rate_hz(const std::vector<S>& s) {
   return (static_cast<double>(s.size()) - 1.0) / (s.back().t_s - s.front().t_s);
 }
 
-template <class S> bool time_ordered(const std::vector<S>& s) {
+template <class S>
+bool time_ordered(const std::vector<S>& s) {
   return std::is_sorted(s.begin(), s.end(), [](const S& a, const S& b) { return a.t_s < b.t_s; });
 }
 
@@ -60,8 +63,8 @@ TEST(Px4ReplayCsv, RealFlightStreamsRatesAndUnits) {
 
   ASSERT_EQ(log.gnss.size(), 1634u);
   EXPECT_NEAR(rate_hz(log.gnss), 5.0, 0.05);
-  const auto fix = std::find_if(log.gnss.begin(), log.gnss.end(),
-                                [](const GnssSample& g) { return !g.p_n.isZero(0.0); });
+  const auto fix =
+      std::find_if(log.gnss.begin(), log.gnss.end(), [](const GnssSample& g) { return !g.p_n.isZero(0.0); });
   ASSERT_NE(fix, log.gnss.end());
   EXPECT_NEAR(fix->t_s, 202.5, 0.1);
   EXPECT_EQ(log.gnss.front().horizontal_accuracy_m, 4294970.0);  // placeholder before a fix
@@ -93,8 +96,7 @@ TEST(Px4ReplayCsv, RealFlightStreamsRatesAndUnits) {
 
 // Per process, so concurrent test runs do not share a directory.
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
+  const fs::path dir = fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

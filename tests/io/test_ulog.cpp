@@ -28,7 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-template <class T> std::string raw(T v) {
+template <class T>
+std::string raw(T v) {
   std::string s(sizeof v, '\0');
   std::memcpy(s.data(), &v, sizeof v);
   return s;
@@ -40,8 +41,7 @@ struct UlogBuilder {
   std::vector<std::size_t> starts;
 
   explicit UlogBuilder(std::uint8_t version = 1) {
-    bytes = std::string("\x55\x4c\x6f\x67\x01\x12\x35", 7) + char(version) +
-            raw<std::uint64_t>(1000);
+    bytes = std::string("\x55\x4c\x6f\x67\x01\x12\x35", 7) + char(version) + raw<std::uint64_t>(1000);
   }
   UlogBuilder& message(char type, const std::string& body) {
     starts.push_back(bytes.size());
@@ -55,9 +55,7 @@ struct UlogBuilder {
   UlogBuilder& subscribe(std::uint8_t multi_id, std::uint16_t msg_id, const std::string& name) {
     return message('A', char(multi_id) + raw(msg_id) + name);
   }
-  UlogBuilder& data(std::uint16_t msg_id, const std::string& row) {
-    return message('D', raw(msg_id) + row);
-  }
+  UlogBuilder& data(std::uint16_t msg_id, const std::string& row) { return message('D', raw(msg_id) + row); }
 };
 
 // A log written to a file for read_px4_log, removed again when this goes out of scope. Per
@@ -65,8 +63,7 @@ struct UlogBuilder {
 class TempLog {
  public:
   TempLog(const std::string& bytes, const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("uavkf_test_" + std::to_string(::getpid()) + "_" + name)) {
+      : path_(fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_" + name)) {
     std::ofstream(path_, std::ios::binary) << bytes;
   }
   ~TempLog() { fs::remove(path_); }
@@ -128,8 +125,7 @@ UlogBuilder rich_log() {
 }
 
 UlogFile read_bytes(const std::string& bytes, const UlogOptions& options = {}) {
-  return read_ulog({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, "test.ulg",
-                   options);
+  return read_ulog({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, "test.ulg", options);
 }
 
 // The offset a FormatError names ("FILE: offset N: reason"); fails the test if there is none.
@@ -166,8 +162,8 @@ TEST(Ulog, ReadsEveryMessageType) {
   EXPECT_EQ(outer->row_size, 46u);
   std::vector<std::string> names;
   for (const UlogColumn& c : outer->columns) names.push_back(c.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"timestamp", "in[0].v[0]", "in[0].v[1]",
-                                             "in[1].v[0]", "in[1].v[1]", "k", "flag"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"timestamp", "in[0].v[0]", "in[0].v[1]", "in[1].v[0]",
+                                             "in[1].v[1]", "k", "flag"}));
   EXPECT_EQ(outer->find("in[1].v[0]")->offset, 23u);  // 8 + (8 + 3 + 4)
   ASSERT_EQ(outer->size(), 2u);
   EXPECT_EQ(outer->timestamp_us(), (std::vector<double>{100, 200}));
@@ -266,19 +262,15 @@ TEST(Ulog, MalformedInputIsAnErrorAtItsOffset) {
   EXPECT_NO_THROW(read_bytes(with('Z', "xyz"), {.skip_unknown_types = true}));
   expect_error(with('D', raw<std::uint16_t>(9) + "12345678"), at,
                "data for msg_id 9, which has no subscription");
-  expect_error(with('D', raw<std::uint16_t>(1) + outer_row(300, 0, 0)), at,
-               "which was unsubscribed");
+  expect_error(with('D', raw<std::uint16_t>(1) + outer_row(300, 0, 0)), at, "which was unsubscribed");
   expect_error(with('D', raw<std::uint16_t>(0) + outer_row(300, 0, 0).substr(0, 40)), at,
                "data for 'outer' of 40 bytes, its format 41..46");
-  expect_error(with('D', raw<std::uint16_t>(0) + outer_row(300, 0, 0, true) + "x"), at,
-               "of 47 bytes");
+  expect_error(with('D', raw<std::uint16_t>(0) + outer_row(300, 0, 0, true) + "x"), at, "of 47 bytes");
   expect_error(with('D', "\1"), at, "data message of 1 bytes, needs 2");
-  expect_error(with('A', char(0) + raw<std::uint16_t>(0) + "tick"), at,
-               "msg_id 0 subscribed twice");
+  expect_error(with('A', char(0) + raw<std::uint16_t>(0) + "tick"), at, "msg_id 0 subscribed twice");
   expect_error(with('A', char(0) + raw<std::uint16_t>(5) + "nosuch"), at,
                "subscription to undefined format 'nosuch'");
-  expect_error(with('A', std::string("\0\5", 2)), at,
-               "subscription message of 2 bytes, needs 4");
+  expect_error(with('A', std::string("\0\5", 2)), at, "subscription message of 2 bytes, needs 4");
   expect_error(with('R', raw<std::uint16_t>(77)), at, "removing msg_id 77");
   expect_error(with('S', "\x2f\x73\x13\x20\x25\x0c\xbb\x13"), at, "without the sync magic");
   expect_error(with('L', 'x' + raw<std::uint64_t>(5) + "hi"), at, "log level 0x78");
@@ -307,8 +299,7 @@ TEST(Ulog, BadFormatsFailAtTheirSubscription) {
     b.subscribe(0, 0, "top");
     expect_error(b.bytes, at, reason);
   };
-  expect_subscription_error({"top:uint64_t timestamp;nosuch x;"},
-                            "undefined type 'nosuch' in format 'top'");
+  expect_subscription_error({"top:uint64_t timestamp;nosuch x;"}, "undefined type 'nosuch' in format 'top'");
   expect_subscription_error({"top:uint64_t timestamp;a x;", "a:b y;", "b:a z;"},
                             "format 'a' contains itself (through 'b')");
   expect_subscription_error({"top:uint64_t timestamp;top[2] x;"}, "format 'top' contains itself");
@@ -319,11 +310,9 @@ TEST(Ulog, BadFormatsFailAtTheirSubscription) {
   expect_subscription_error(chain, "formats nested deeper than 32 levels");
   expect_subscription_error({"top:uint64_t timestamp;uint8_t[40000] a;uint8_t[40000] b;"},
                             "'top' is larger than a data message can hold");
-  expect_subscription_error(
-      {"m0:uint8_t[65535] a;", "m1:m0[65535] x;", "top:uint64_t timestamp;m1 y;"},
-      "larger than a data message can hold");
-  expect_subscription_error({"top:float timestamp;"},
-                            "'top' has no unsigned integer timestamp field");
+  expect_subscription_error({"m0:uint8_t[65535] a;", "m1:m0[65535] x;", "top:uint64_t timestamp;m1 y;"},
+                            "larger than a data message can hold");
+  expect_subscription_error({"top:float timestamp;"}, "'top' has no unsigned integer timestamp field");
   // A zero-length array of an undefined type still names it.
   expect_subscription_error({"top:uint64_t timestamp;nosuch[0] x;"}, "undefined type");
 }
@@ -343,8 +332,8 @@ TEST(Ulog, EveryPrefixReadsOrFailsAtTheCutMessage) {
     std::optional<std::size_t> cut;
     for (const std::size_t s : b.starts)
       if (s < n) cut = s;
-    const bool whole = n == b.bytes.size() || std::find(b.starts.begin(), b.starts.end(), n) !=
-                                                  b.starts.end();
+    const bool whole =
+        n == b.bytes.size() || std::find(b.starts.begin(), b.starts.end(), n) != b.starts.end();
     if (whole) cut.reset();
     SCOPED_TRACE("prefix of " + std::to_string(n) + " bytes");
     const UlogFile u = read_bytes(prefix);
@@ -395,8 +384,7 @@ TEST(Ulog, RandomByteFlipsReadOrFailWithAnOffset) {
   for (int trial = 0; trial < 3000; ++trial) {
     std::string bytes = b.bytes;
     const int flips = 1 + static_cast<int>(rng() % 4);
-    for (int i = 0; i < flips; ++i)
-      bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
+    for (int i = 0; i < flips; ++i) bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
     random.add(bytes, {.reject_truncated = trial % 2 == 0});
   }
   // Every byte of every message header (size and type), set to a few values.
@@ -415,15 +403,14 @@ TEST(Ulog, RandomByteFlipsReadOrFailWithAnOffset) {
 
 // ---- the real logs --------------------------------------------------------------------------
 
-fs::path data_file(const char* name) {
-  return fs::path(UAVKF_PX4_ULOG_DIR) / name;
-}
+fs::path data_file(const char* name) { return fs::path(UAVKF_PX4_ULOG_DIR) / name; }
 
-#define SKIP_WITHOUT(file)                                                                     \
-  do {                                                                                         \
-    if (!fs::exists(file))                                                                     \
-      GTEST_SKIP() << (file) << " not found (../shared/data/px4_ulog: pyulog's test data, "    \
-                                "github.com/PX4/pyulog)";                                      \
+#define SKIP_WITHOUT(file)                                                        \
+  do {                                                                            \
+    if (!fs::exists(file))                                                        \
+      GTEST_SKIP() << (file)                                                      \
+                   << " not found (../shared/data/px4_ulog: pyulog's test data, " \
+                      "github.com/PX4/pyulog)";                                   \
   } while (false)
 
 double rate_hz(const std::vector<double>& t_us) {
@@ -618,9 +605,8 @@ TEST(Px4Log, EventsLogGnssAgreesWithPx4LocalPosition) {
   ASSERT_FALSE(lpos.empty());
   std::vector<Vec<3>> diff;
   for (const GnssSample& g : log.gnss) {
-    const auto it =
-        std::lower_bound(lpos.begin(), lpos.end(), g.t_s,
-                         [](const Px4PositionSample& s, double t) { return s.t_s < t; });
+    const auto it = std::lower_bound(lpos.begin(), lpos.end(), g.t_s,
+                                     [](const Px4PositionSample& s, double t) { return s.t_s < t; });
     if (it != lpos.end() && std::abs(it->t_s - g.t_s) < 0.06 && it->p_n.allFinite())
       diff.push_back(g.p_n - it->p_n);
   }
@@ -635,15 +621,15 @@ TEST(Px4Log, EventsLogGnssAgreesWithPx4LocalPosition) {
 
 TEST(Px4Log, GnssInDegreesAndATopicWithoutAField) {
   UlogBuilder b;
-  b.message('F', "vehicle_gps_position:uint64_t timestamp;uint64_t timestamp_sample;"
-                 "double latitude_deg;double longitude_deg;double altitude_msl_m;float eph;"
-                 "float epv;float s_variance_m_s;float vel_n_m_s;float vel_e_m_s;float vel_d_m_s;"
-                 "uint8_t fix_type;bool vel_ned_valid;uint8_t[6] _padding0;");
+  b.message('F',
+            "vehicle_gps_position:uint64_t timestamp;uint64_t timestamp_sample;"
+            "double latitude_deg;double longitude_deg;double altitude_msl_m;float eph;"
+            "float epv;float s_variance_m_s;float vel_n_m_s;float vel_e_m_s;float vel_d_m_s;"
+            "uint8_t fix_type;bool vel_ned_valid;uint8_t[6] _padding0;");
   b.subscribe(0, 0, "vehicle_gps_position");
   const auto fix = [&](std::uint64_t t, double lat, double lon, std::uint8_t type) {
-    b.data(0, raw(t) + raw<std::uint64_t>(t - 100) + raw(lat) + raw(lon) + raw(500.0) +
-                  raw(1.5f) + raw(2.5f) + raw(0.3f) + raw(1.0f) + raw(2.0f) + raw(3.0f) +
-                  char(type) + char(1));
+    b.data(0, raw(t) + raw<std::uint64_t>(t - 100) + raw(lat) + raw(lon) + raw(500.0) + raw(1.5f) +
+                  raw(2.5f) + raw(0.3f) + raw(1.0f) + raw(2.0f) + raw(3.0f) + char(type) + char(1));
   };
   fix(1'000'000, 10.0, 10.0, 0);  // no fix: left out
   fix(2'000'000, 47.0, 8.0, 3);
@@ -661,8 +647,7 @@ TEST(Px4Log, GnssInDegreesAndATopicWithoutAField) {
   EXPECT_GT(p.log.gnss[1].p_n.z(), 0.05);  // the tangent plane leaves the curved Earth
   EXPECT_LT(p.log.gnss[1].p_n.z(), 0.15);
   EXPECT_NEAR(p.log.gnss[2].p_n.y(),
-              0.01 * std::numbers::pi / 180 * (n + 500) * std::cos(47 * std::numbers::pi / 180),
-              0.01);
+              0.01 * std::numbers::pi / 180 * (n + 500) * std::cos(47 * std::numbers::pi / 180), 0.01);
   EXPECT_EQ(p.log.gnss[2].v_n, Vec<3>(1.0, 2.0, 3.0));
   EXPECT_EQ(p.log.gnss[2].vertical_accuracy_m, 2.5);
   EXPECT_TRUE(p.log.imu.empty());

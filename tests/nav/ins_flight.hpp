@@ -17,7 +17,8 @@ namespace uavkf::nav::testing {
 using Quat = Eigen::Quaterniond;
 
 struct NoHook {
-  template <class... A> void operator()(A&&...) const {}
+  template <class... A>
+  void operator()(A&&...) const {}
 };
 
 struct Flight {

@@ -10,8 +10,8 @@
 #include <new>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "uavkf/core/chi_square.hpp"
 #include "uavkf/io/px4_replay_csv.hpp"
@@ -66,7 +66,8 @@ TEST(RangeAltitudeKf, ConstantClimbAccelerationIntegratesExactly) {
   RangeAltitudeKf::Belief b = kf.belief();
   b.mean(kClimbAccelBias) = 0.2;
   ASSERT_EQ(kf.set_belief(b), Status::Accepted);
-  for (int k = 0; k < 100; ++k) ASSERT_EQ(kf.predict(Vec<3>(0, 0, -kG * 0.01), 0.01, Quat::Identity()), Status::Accepted);
+  for (int k = 0; k < 100; ++k)
+    ASSERT_EQ(kf.predict(Vec<3>(0, 0, -kG * 0.01), 0.01, Quat::Identity()), Status::Accepted);
   EXPECT_NEAR(kf.height_m(), 10.0 - 0.1, 1e-12);
 }
 
@@ -146,7 +147,8 @@ TEST(RangeAltitudeKf, SteadyStateMatchesTheDiscreteRiccatiSolution) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) {
       EXPECT_NEAR(last_pred(i, j), P_pred(i, j), 1e-8 * std::sqrt(P_pred(i, i) * P_pred(j, j))) << i << j;
-      EXPECT_NEAR(kf.belief().cov(i, j), P_filt(i, j), 1e-8 * std::sqrt(P_filt(i, i) * P_filt(j, j))) << i << j;
+      EXPECT_NEAR(kf.belief().cov(i, j), P_filt(i, j), 1e-8 * std::sqrt(P_filt(i, i) * P_filt(j, j)))
+          << i << j;
     }
 }
 
@@ -229,7 +231,7 @@ double climb_accel(const ImuSample& s, const Quat& q) {
 }
 
 struct Flight {
-  std::vector<Vec<3>> error;      ///< estimate − truth where IMU and truth samples coincide (50 Hz, after 5 s)
+  std::vector<Vec<3>> error;  ///< estimate − truth where IMU and truth samples coincide (50 Hz, after 5 s)
   std::vector<double> error_t;
   std::vector<double> sigma_h;    ///< the filter's σ_h at the same times
   std::vector<double> nees;       ///< of the 3 states (when the bias truth is given)
@@ -324,15 +326,17 @@ RangeAltitudeParams true_attitude_params() {
 // accelerometer smooths the range noise; the error stays below 10 cm at every 50 Hz check
 // after 5 s (measured at most 4.4 cm, in the climb's transients).
 TEST(RangeAltitudeKf, BeatsTheRawRangeInSimulatedFlights) {
-  for (const auto& [name, config] : {std::pair{"step", height_step(1, 60.0)}, std::pair{"figure-eight", figure_eight(1, 60.0)}}) {
+  for (const auto& [name, config] :
+       {std::pair{"step", height_step(1, 60.0)}, std::pair{"figure-eight", figure_eight(1, 60.0)}}) {
     const FlightLog log = sim::simulate(config);
     const Flight f = fly(log, true_attitude_params());
     std::vector<double> h;
     for (const Vec<3>& e : f.error) h.push_back(e(0));
     const double kf_rmse = rms(f.kf_error), raw_rmse = rms(f.raw_error);
-    std::printf("%s: height RMSE %.4f m after range readings (raw r·cos θ %.4f m), %.4f m over all truth "
-                "samples, max |error| %.4f m\n",
-                name, kf_rmse, raw_rmse, rms(h), f.max_abs_error);
+    std::printf(
+        "%s: height RMSE %.4f m after range readings (raw r·cos θ %.4f m), %.4f m over all truth "
+        "samples, max |error| %.4f m\n",
+        name, kf_rmse, raw_rmse, rms(h), f.max_abs_error);
     EXPECT_LT(kf_rmse, 0.02) << name;
     EXPECT_LT(kf_rmse, 0.7 * raw_rmse) << name;
     EXPECT_LT(f.max_abs_error, 0.10) << name;
@@ -393,8 +397,8 @@ TEST(RangeAltitudeKf, NeesInsideChiSquareBoundsOverFortyFlights) {
     mean += s / kRuns;
   }
   mean /= static_cast<double>(sum.size());
-  std::printf("altitude NEES (3 dof) over %d flights: mean %.3f, %d of %zu steps inside [%.3f, %.3f]\n", kRuns,
-              mean, inside, sum.size(), bounds.lower, bounds.upper);
+  std::printf("altitude NEES (3 dof) over %d flights: mean %.3f, %d of %zu steps inside [%.3f, %.3f]\n",
+              kRuns, mean, inside, sum.size(), bounds.lower, bounds.upper);
   EXPECT_GE(inside, 0.9 * static_cast<double>(sum.size()));
   EXPECT_NEAR(mean / 3.0, 1.0, 0.15);
 }
@@ -413,11 +417,19 @@ TEST(RangeAltitudeKf, RejectsSpikesAndOutOfRangeReadingsAndBridgesADropout) {
   const sim::SimulationConfig clean = height_step(7, 60.0);
   sim::SimulationConfig faulty = clean;
   faulty.sensor_faults = {
-      {.channel = sim::SensorChannel::Range, .kind = sim::SensorFaultKind::Spike, .start_s = 5.0,
-       .magnitude = Vec<3>(1.0, 0.0, 0.0), .probability = 0.05},
-      {.channel = sim::SensorChannel::Range, .kind = sim::SensorFaultKind::BiasStep, .start_s = 20.0,
-       .end_s = 21.0, .magnitude = Vec<3>(300.0, 0.0, 0.0)},
-      {.channel = sim::SensorChannel::Range, .kind = sim::SensorFaultKind::Dropout, .start_s = 30.0,
+      {.channel = sim::SensorChannel::Range,
+       .kind = sim::SensorFaultKind::Spike,
+       .start_s = 5.0,
+       .magnitude = Vec<3>(1.0, 0.0, 0.0),
+       .probability = 0.05},
+      {.channel = sim::SensorChannel::Range,
+       .kind = sim::SensorFaultKind::BiasStep,
+       .start_s = 20.0,
+       .end_s = 21.0,
+       .magnitude = Vec<3>(300.0, 0.0, 0.0)},
+      {.channel = sim::SensorChannel::Range,
+       .kind = sim::SensorFaultKind::Dropout,
+       .start_s = 30.0,
        .end_s = 33.0},
   };
   const Flight f_clean = fly(sim::simulate(clean), true_attitude_params());
@@ -456,11 +468,13 @@ TEST(RangeAltitudeKf, RejectsSpikesAndOutOfRangeReadingsAndBridgesADropout) {
       h_clean.push_back(f_clean.error[i](0));
     }
   }
-  std::printf("faults: %d/%d spikes gated, %d/%d +300 m readings out of range, %d/%d clean readings gated; "
-              "height RMSE %.4f m (clean flight %.4f m) outside the outage; error at the end of the 3 s outage %.4f m "
-              "(filter σ_h %.4f m)\n",
-              spikes_rejected, spikes, far_refused, far, good_gated, good, rms(h), rms(h_clean), outage_error,
-              outage_sigma);
+  std::printf(
+      "faults: %d/%d spikes gated, %d/%d +300 m readings out of range, %d/%d clean readings gated; "
+      "height RMSE %.4f m (clean flight %.4f m) outside the outage; error at the end of the 3 s outage %.4f "
+      "m "
+      "(filter σ_h %.4f m)\n",
+      spikes_rejected, spikes, far_refused, far, good_gated, good, rms(h), rms(h_clean), outage_error,
+      outage_sigma);
   EXPECT_GT(spikes, 50);
   EXPECT_EQ(spikes_rejected, spikes);
   EXPECT_EQ(far, 20);
@@ -479,7 +493,8 @@ TEST(RangeAltitudeKf, RejectsSpikesAndOutOfRangeReadingsAndBridgesADropout) {
 // over again.
 TEST(RangeAltitudeKf, BarometerCarriesTheHeightBeyondTheSonarsReach) {
   sim::SimulationConfig c;
-  c.trajectory = sim::Waypoints{{Vec<3>{0, 0, -2}, Vec<3>{0, 0, -12}, Vec<3>{0, 0, -12}, Vec<3>{0, 0, -2}}, 1.0};
+  c.trajectory =
+      sim::Waypoints{{Vec<3>{0, 0, -2}, Vec<3>{0, 0, -12}, Vec<3>{0, 0, -12}, Vec<3>{0, 0, -2}}, 1.0};
   c.initial.p_n = Vec<3>{0.0, 0.0, -2.0};
   c.duration_s = 40.0;
   c.flow.enabled = false;
@@ -523,8 +538,8 @@ TEST(RangeAltitudeKf, InnovationStatisticsOnAPx4Flight) {
   // vibration, four times the simulator default.
   p.accel_noise_density = 0.02;
   p.range_noise_sigma_m = 0.03;
-  p.attitude_sigma_rad = 0.02;        // Mahony's tilt
-  p.min_range_m = 0.1;                // 0 m: "no echo" while on the ground, as logged
+  p.attitude_sigma_rad = 0.02;  // Mahony's tilt
+  p.min_range_m = 0.1;          // 0 m: "no echo" while on the ground, as logged
   Mahony ahrs(MahonyParams{.kp = 0.5, .ki = 0.01});
   RangeAltitudeKf kf(p);
   bool started = false;
@@ -557,15 +572,15 @@ TEST(RangeAltitudeKf, InnovationStatisticsOnAPx4Flight) {
   }
   const double mean_nis = nis_sum / reached;
   const double share_95 = static_cast<double>(nis_below_3_84) / reached;
-  std::printf("PX4 flight: %d readings reached the gate in flight, %d gated (%.2f%%); mean NIS %.3f, "
-              "%.1f%% below χ²₁(0.95) = 3.84; refused: %d zero readings, %d beyond 250 m; final h %.2f m\n",
-              reached, gated, 100.0 * gated / reached, mean_nis, 100.0 * share_95, zeros, beyond,
-              kf.height_m());
+  std::printf(
+      "PX4 flight: %d readings reached the gate in flight, %d gated (%.2f%%); mean NIS %.3f, "
+      "%.1f%% below χ²₁(0.95) = 3.84; refused: %d zero readings, %d beyond 250 m; final h %.2f m\n",
+      reached, gated, 100.0 * gated / reached, mean_nis, 100.0 * share_95, zeros, beyond, kf.height_m());
   ASSERT_TRUE(started);
   EXPECT_GT(reached, 4000);
   EXPECT_LT(gated, 0.02 * reached);
-  EXPECT_GT(zeros, 500);   // the logged "no echo" readings were refused as out of range,
-  EXPECT_GT(beyond, 40);   // not fed to the gate
+  EXPECT_GT(zeros, 500);  // the logged "no echo" readings were refused as out of range,
+  EXPECT_GT(beyond, 40);  // not fed to the gate
   // A consistent filter has mean NIS 1 and 95% of NIS below 3.84. The readings are real
   // (correlated innovations, a sensor quantised to 1 cm, an AHRS attitude), so the bands check
   // that the statistics hold on real data, not the 0.02 standard error of 4900 independent

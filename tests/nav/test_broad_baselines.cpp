@@ -83,10 +83,9 @@ void compare_with_published(const std::string& name, MakeFilter make_filter) {
     SCOPED_TRACE(trial.name);
     const nlohmann::json& p = published.at("trials").at(trial.name).at("tagp_parameters");
     const eval::AttitudeRmse r = run(make_filter(), trial);
-    std::printf("%-46s %8.4f %8.4f %8.4f   %8.4f %8.4f %8.4f\n", trial.name.c_str(),
-                r.total_rmse_deg, r.heading_rmse_deg, r.inclination_rmse_deg,
-                p.at("total_rmse_deg").get<double>(), p.at("heading_rmse_deg").get<double>(),
-                p.at("inclination_rmse_deg").get<double>());
+    std::printf("%-46s %8.4f %8.4f %8.4f   %8.4f %8.4f %8.4f\n", trial.name.c_str(), r.total_rmse_deg,
+                r.heading_rmse_deg, r.inclination_rmse_deg, p.at("total_rmse_deg").get<double>(),
+                p.at("heading_rmse_deg").get<double>(), p.at("inclination_rmse_deg").get<double>());
     EXPECT_NEAR(r.total_rmse_deg, p.at("total_rmse_deg").get<double>(), kToleranceDeg);
     EXPECT_NEAR(r.heading_rmse_deg, p.at("heading_rmse_deg").get<double>(), kToleranceDeg);
     EXPECT_NEAR(r.inclination_rmse_deg, p.at("inclination_rmse_deg").get<double>(), kToleranceDeg);
@@ -117,8 +116,7 @@ TEST_F(BroadBaselines, MahonyReproducesThePublishedRmse) {
 TEST_F(BroadBaselines, ThePaperReferenceDoesNotReproduceThem) {
   const io::BroadTrial trial = io::read_broad_trial(io::list_broad_trials(kDataDir).front());
   const nlohmann::json published = nlohmann::json::parse(std::ifstream(baseline_file("madgwick")));
-  const double total =
-      published.at("trials").at(trial.name).at("tagp_parameters").at("total_rmse_deg");
+  const double total = published.at("trials").at(trial.name).at("tagp_parameters").at("total_rmse_deg");
   const eval::AttitudeRmse r = run(Madgwick({.beta = 0.12}), trial);
   EXPECT_GT(std::abs(r.total_rmse_deg - total), 10 * kToleranceDeg) << trial.name;
 }
@@ -145,8 +143,8 @@ TEST_F(BroadBaselines, KalmanAhrsIsFortyPercentBelowThePublishedMadgwick) {
     theirs += published.at("trials").at(trial.name).at("tagp_parameters").at("total_rmse_deg").get<double>();
     ++n;
   }
-  std::printf("MEKF 9D total %.3f deg vs published Madgwick %.3f deg (%.0f%% below)\n", ours / n,
-              theirs / n, 100.0 * (1.0 - ours / theirs));
+  std::printf("MEKF 9D total %.3f deg vs published Madgwick %.3f deg (%.0f%% below)\n", ours / n, theirs / n,
+              100.0 * (1.0 - ours / theirs));
   EXPECT_LE(ours, 0.6 * theirs);
 }
 

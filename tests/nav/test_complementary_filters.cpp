@@ -23,7 +23,7 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const Vec<3> kField_n{0.2, 0.0, 0.45};  // gauss, NED (dip ≈ 66°)
+const Vec<3> kField_n{0.2, 0.0, 0.45};         // gauss, NED (dip ≈ 66°)
 const Vec<3> kAccelAtRest_n{0.0, 0.0, -9.81};  // what an accelerometer at rest reads, in NED
 
 Eigen::Quaterniond attitude(double roll_deg, double pitch_deg, double yaw_deg) {
@@ -59,8 +59,8 @@ TEST(MadgwickGradient, IsJacobianTransposeTimesResidual) {
 // 100-300 Hz (random sample spacing) THEN its q_nb (NED) is returned. Had a filter a frame
 // wrong, it would leave the truth rather than converge to it.
 template <class Filter>
-Eigen::Quaterniond settle(Filter filter, const Eigen::Quaterniond& truth, bool with_mag,
-                          double seconds, const Vec<3>& gyro_bias = Vec<3>::Zero()) {
+Eigen::Quaterniond settle(Filter filter, const Eigen::Quaterniond& truth, bool with_mag, double seconds,
+                          const Vec<3>& gyro_bias = Vec<3>::Zero()) {
   auto start = filter.state();
   const Eigen::AngleAxisd offset(30 * kDeg, Vec<3>::Ones().normalized());
   start.q_nb = truth * Eigen::Quaterniond(offset);
@@ -70,8 +70,8 @@ Eigen::Quaterniond settle(Filter filter, const Eigen::Quaterniond& truth, bool w
   const Vec<3> accel = truth.conjugate() * kAccelAtRest_n, mag = truth.conjugate() * kField_n;
   for (double t = 0; t < seconds;) {
     const double h = dt(rng);
-    const AttitudeUpdate r = with_mag ? filter.update(gyro_bias, accel, mag, h)
-                                      : filter.update(gyro_bias, accel, h);
+    const AttitudeUpdate r =
+        with_mag ? filter.update(gyro_bias, accel, mag, h) : filter.update(gyro_bias, accel, h);
     EXPECT_TRUE(r.status == Status::Accepted && r.accel_used && r.mag_used == with_mag);
     t += h;
   }
@@ -98,8 +98,7 @@ TEST(ComplementaryFilters, NineDConvergesToTheTrueNedAttitude) {
   EXPECT_LT(error_deg(settle(Madgwick({.beta = 0.1}), truth, true, 60), truth), 0.15);
   // The halved reference has the same minimiser but leaves a radial gradient there, so its
   // step shrinks with the error; its heading is slow (τ ≈ 50 s at β = 0.1), hence β = 1.
-  const MadgwickParams halved{.beta = 1.0,
-                              .mag_reference = MadgwickMagReference::HalvedAsOriginalC};
+  const MadgwickParams halved{.beta = 1.0, .mag_reference = MadgwickMagReference::HalvedAsOriginalC};
   EXPECT_LT(error_deg(settle(Madgwick(halved), truth, true, 60), truth), 1e-3);
   EXPECT_LT(error_deg(settle(Mahony({.kp = 5.0}), truth, true, 60), truth), 1e-6);
 }
@@ -136,7 +135,8 @@ TEST(ComplementaryFilters, WithoutTheAccelerometerTheyIntegrateTheGyro) {
   EXPECT_LT(h.q_nb().angularDistance(attitude(0, 0, 90)) / kDeg, 0.01);
 }
 
-template <class Filter> void check_bad_input() {
+template <class Filter>
+void check_bad_input() {
   Filter f;
   const Vec<3> w(0.1, -0.2, 0.3), a(0.3, -0.2, -9.7), m = kField_n;
   f.update(w, a, m, 0.01);

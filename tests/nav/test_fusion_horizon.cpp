@@ -142,10 +142,13 @@ TEST(RingBuffer, SortedInsertSortsRandomPermutationsAtEveryOffset) {
 TEST(OutputPredictor, ConvergesOnTheDelayedStateSmoothly) {
   constexpr double dt = 0.004, g = 9.80665;
   OutputPredictor<80> op;
-  op.align(0.0, InsState(Vec<3>::Zero(), Vec<3>::Zero(), Quat::Identity(), Vec<3>::Zero(), Vec<3>::Zero(), Vec<1>::Zero()));
+  op.align(0.0, InsState(Vec<3>::Zero(), Vec<3>::Zero(), Quat::Identity(), Vec<3>::Zero(), Vec<3>::Zero(),
+                         Vec<1>::Zero()));
   const Quat yawed(Eigen::AngleAxisd(0.1, Vec<3>::UnitZ()));
-  const InsState target(Vec<3>(1.0, 0.0, 0.0), Vec<3>::Zero(), yawed, Vec<3>::Zero(), Vec<3>::Zero(), Vec<1>::Zero());
-  double overshoot = 0.0, max_step = 0.0, at2 = 0.0, at4 = 0.0, at10 = 0.0, yaw1 = 0.0, yaw4 = 0.0, last_x = 0.0;
+  const InsState target(Vec<3>(1.0, 0.0, 0.0), Vec<3>::Zero(), yawed, Vec<3>::Zero(), Vec<3>::Zero(),
+                        Vec<1>::Zero());
+  double overshoot = 0.0, max_step = 0.0, at2 = 0.0, at4 = 0.0, at10 = 0.0, yaw1 = 0.0, yaw4 = 0.0,
+         last_x = 0.0;
   for (int k = 1; k <= 2500; ++k) {
     const double t = k * dt;
     ImuSample imu{t, dt, Vec<3>::Zero(), Vec<3>(0, 0, -g), Vec<3>::Zero(), Vec<3>(0.0, 0.0, -g * dt)};
@@ -163,9 +166,10 @@ TEST(OutputPredictor, ConvergesOnTheDelayedStateSmoothly) {
     if (k == 1000) at4 = std::abs(o.p_n.x() - 1.0), yaw4 = yaw;
     if (k == 2500) at10 = std::abs(o.p_n.x() - 1.0);
   }
-  std::printf("output predictor step: |e_p| %.4f m at 2 s, %.4f m at 4 s, %.5f m at 10 s, overshoot %.3f m, "
-              "max step %.4f m; yaw error %.2e rad at 1 s, %.2e rad at 4 s\n",
-              at2, at4, at10, overshoot, max_step, yaw1, yaw4);
+  std::printf(
+      "output predictor step: |e_p| %.4f m at 2 s, %.4f m at 4 s, %.5f m at 10 s, overshoot %.3f m, "
+      "max step %.4f m; yaw error %.2e rad at 1 s, %.2e rad at 4 s\n",
+      at2, at4, at10, overshoot, max_step, yaw1, yaw4);
   EXPECT_LT(at2, 0.1);
   EXPECT_LT(at4, 0.05);
   EXPECT_LT(at10, 0.005);
@@ -233,10 +237,14 @@ std::vector<Arrival> arrivals(const FlightLog& log) {
 
 double validity(const FlightLog& log, const Arrival& a) {
   switch (a.kind) {
-    case Kind::Gnss: return log.gnss[a.index].t_s;
-    case Kind::Baro: return log.baro[a.index].t_s;
-    case Kind::Mag: return log.mag[a.index].t_s;
-    case Kind::Range: return log.range[a.index].t_s;
+    case Kind::Gnss:
+      return log.gnss[a.index].t_s;
+    case Kind::Baro:
+      return log.baro[a.index].t_s;
+    case Kind::Mag:
+      return log.mag[a.index].t_s;
+    case Kind::Range:
+      return log.range[a.index].t_s;
   }
   return 0.0;
 }
@@ -299,12 +307,20 @@ Vec<17> flatten(const InsState& x) {
   return f;
 }
 
-template <class H> void deliver(H& h, const FlightLog& log, const Arrival& a) {
+template <class H>
+void deliver(H& h, const FlightLog& log, const Arrival& a) {
   switch (a.kind) {
-    case Kind::Gnss: h.push(log.gnss[a.index]); break;
-    case Kind::Baro: h.push(log.baro[a.index]); break;
-    case Kind::Mag: h.push(log.mag[a.index]); break;
-    case Kind::Range: break;  // not a sample type of the default horizon
+    case Kind::Gnss:
+      h.push(log.gnss[a.index]);
+      break;
+    case Kind::Baro:
+      h.push(log.baro[a.index]);
+      break;
+    case Kind::Mag:
+      h.push(log.mag[a.index]);
+      break;
+    case Kind::Range:
+      break;  // not a sample type of the default horizon
   }
 }
 
@@ -315,7 +331,7 @@ struct HorizonRun {
   double max_mean_deviation = 0.0;  ///< estimator vs the offline filter, max |coefficient|
   double max_cov_deviation = 0.0;
   double max_tracking_m = 0.0, mean_tracking_m = 0.0;  ///< output vs delayed state at each correction
-  std::vector<Vec<27>> trace;  ///< output (p, v, q) and delayed state, every IMU step
+  std::vector<Vec<27>> trace;                          ///< output (p, v, q) and delayed state, every IMU step
   SampleCounters gnss, baro, mag;
   std::size_t imu_overflows = 0;
   double final_lag_s = 0.0;
@@ -325,7 +341,8 @@ struct HorizonRun {
 // lockstep, the offline filter of test_ins_ekf.cpp (fuses each sample at the IMU step that
 // follows its validity time, GNSS first, then baro, then mag), skipping the GNSS samples
 // `skip_gnss` marks, is stepped to the horizon's delayed time and compared.
-HorizonRun run_horizon(const FlightLog& log, const std::vector<Arrival>& arr, const std::vector<bool>& skip_gnss = {}) {
+HorizonRun run_horizon(const FlightLog& log, const std::vector<Arrival>& arr,
+                       const std::vector<bool>& skip_gnss = {}) {
   FusionHorizon<InsEkf> h(initialised_ins(log), FusionHorizonParams{.horizon_s = kHorizon, .output = {}});
   InsEkf offline = initialised_ins(log);
   HorizonRun out;
@@ -346,8 +363,10 @@ HorizonRun run_horizon(const FlightLog& log, const std::vector<Arrival>& arr, co
     }
     const InsEkf::Belief& est = h.estimator().belief();
     if (std::isfinite(td)) {
-      out.max_mean_deviation = std::max(out.max_mean_deviation, (flatten(est.mean) - flatten(offline.belief().mean)).cwiseAbs().maxCoeff());
-      out.max_cov_deviation = std::max(out.max_cov_deviation, (est.cov - offline.belief().cov).cwiseAbs().maxCoeff());
+      out.max_mean_deviation = std::max(
+          out.max_mean_deviation, (flatten(est.mean) - flatten(offline.belief().mean)).cwiseAbs().maxCoeff());
+      out.max_cov_deviation =
+          std::max(out.max_cov_deviation, (est.cov - offline.belief().cov).cwiseAbs().maxCoeff());
     }
     const NavOutput& o = h.output();
     Vec<27> tr;
@@ -372,9 +391,12 @@ HorizonRun run_horizon(const FlightLog& log, const std::vector<Arrival>& arr, co
   out.imu_overflows = h.imu_overflows();
   out.final_lag_s = h.current_time_s() - h.delayed_time_s();
   // Conservation: every sample received is fused, dropped or still waiting.
-  EXPECT_EQ(out.gnss.received, out.gnss.fused + out.gnss.too_late + out.gnss.overflowed + h.buffered<GnssSample>());
-  EXPECT_EQ(out.baro.received, out.baro.fused + out.baro.too_late + out.baro.overflowed + h.buffered<BaroSample>());
-  EXPECT_EQ(out.mag.received, out.mag.fused + out.mag.too_late + out.mag.overflowed + h.buffered<MagSample>());
+  EXPECT_EQ(out.gnss.received,
+            out.gnss.fused + out.gnss.too_late + out.gnss.overflowed + h.buffered<GnssSample>());
+  EXPECT_EQ(out.baro.received,
+            out.baro.fused + out.baro.too_late + out.baro.overflowed + h.buffered<BaroSample>());
+  EXPECT_EQ(out.mag.received,
+            out.mag.fused + out.mag.too_late + out.mag.overflowed + h.buffered<MagSample>());
   return out;
 }
 
@@ -450,11 +472,16 @@ TEST(FusionHorizon, OutputPredictorIsFarBetterThanFusingOnArrival) {
   const HorizonRun& run = in_order_run();
   const Rms naive = run_on_arrival(log60(), arrivals(log60()));
   std::printf("RMSE after 10 s         position    velocity   attitude\n");
-  std::printf("  output predictor   %8.3f m %8.3f m/s %8.3f deg  (current time)\n", run.output.pos(), run.output.vel(), run.output.att_deg());
-  std::printf("  delayed estimate   %8.3f m %8.3f m/s %8.3f deg  (at the delayed time)\n", run.delayed.pos(), run.delayed.vel(), run.delayed.att_deg());
-  std::printf("  delayed as current %8.3f m %8.3f m/s %8.3f deg\n", run.stale.pos(), run.stale.vel(), run.stale.att_deg());
-  std::printf("  fused on arrival   %8.3f m %8.3f m/s %8.3f deg  (naive)\n", naive.pos(), naive.vel(), naive.att_deg());
-  std::printf("output tracking error at corrections: mean %.4f m, max %.4f m\n", run.mean_tracking_m, run.max_tracking_m);
+  std::printf("  output predictor   %8.3f m %8.3f m/s %8.3f deg  (current time)\n", run.output.pos(),
+              run.output.vel(), run.output.att_deg());
+  std::printf("  delayed estimate   %8.3f m %8.3f m/s %8.3f deg  (at the delayed time)\n", run.delayed.pos(),
+              run.delayed.vel(), run.delayed.att_deg());
+  std::printf("  delayed as current %8.3f m %8.3f m/s %8.3f deg\n", run.stale.pos(), run.stale.vel(),
+              run.stale.att_deg());
+  std::printf("  fused on arrival   %8.3f m %8.3f m/s %8.3f deg  (naive)\n", naive.pos(), naive.vel(),
+              naive.att_deg());
+  std::printf("output tracking error at corrections: mean %.4f m, max %.4f m\n", run.mean_tracking_m,
+              run.max_tracking_m);
   EXPECT_LT(run.output.pos(), 0.5 * naive.pos());
   EXPECT_LT(run.output.vel(), 0.5 * naive.vel());
   EXPECT_LT(run.output.pos(), run.delayed.pos() + 0.1);
@@ -476,9 +503,12 @@ TEST(FusionHorizon, OutputPredictorBeatsFusingOnArrivalAtTheSmallerLatency) {
   const HorizonRun run = run_horizon(log, arrivals(log));
   const Rms naive = run_on_arrival(log, arrivals(log));
   std::printf("GNSS 0.1 s late, RMSE after 10 s   position    velocity   attitude\n");
-  std::printf("  output predictor   %8.3f m %8.3f m/s %8.3f deg\n", run.output.pos(), run.output.vel(), run.output.att_deg());
-  std::printf("  delayed estimate   %8.3f m %8.3f m/s %8.3f deg\n", run.delayed.pos(), run.delayed.vel(), run.delayed.att_deg());
-  std::printf("  fused on arrival   %8.3f m %8.3f m/s %8.3f deg\n", naive.pos(), naive.vel(), naive.att_deg());
+  std::printf("  output predictor   %8.3f m %8.3f m/s %8.3f deg\n", run.output.pos(), run.output.vel(),
+              run.output.att_deg());
+  std::printf("  delayed estimate   %8.3f m %8.3f m/s %8.3f deg\n", run.delayed.pos(), run.delayed.vel(),
+              run.delayed.att_deg());
+  std::printf("  fused on arrival   %8.3f m %8.3f m/s %8.3f deg\n", naive.pos(), naive.vel(),
+              naive.att_deg());
   EXPECT_EQ(run.max_mean_deviation, 0.0);
   EXPECT_LT(run.output.pos(), 0.9 * naive.pos());
   EXPECT_LT(run.output.vel(), 0.6 * naive.vel());
@@ -494,7 +524,8 @@ TEST(FusionHorizon, OutputPredictorBeatsFusingOnArrivalAtTheSmallerLatency) {
 TEST(FusionHorizon, OutOfOrderArrivalWithinTheHorizonGivesTheIdenticalResult) {
   const FlightLog& log = log60();
   const std::vector<Arrival> arr = shuffled_arrivals(log, kHorizon - 0.01, 42);
-  const int gi = inversions(log, arr, Kind::Gnss), bi = inversions(log, arr, Kind::Baro), mi = inversions(log, arr, Kind::Mag);
+  const int gi = inversions(log, arr, Kind::Gnss), bi = inversions(log, arr, Kind::Baro),
+            mi = inversions(log, arr, Kind::Mag);
   std::printf("out-of-order arrivals: GNSS %d, baro %d, mag %d\n", gi, bi, mi);
   EXPECT_GT(gi, 0);  // at 5 Hz a fix overtakes the previous one only if 0.2 s later: rare
   EXPECT_GT(bi, 100);
@@ -530,7 +561,8 @@ TEST(FusionHorizon, SamplesArrivingAfterTheHorizonAreDroppedAndCounted) {
   }
   std::stable_sort(arr.begin(), arr.end(), [](const Arrival& x, const Arrival& y) { return x.t_s < y.t_s; });
   const HorizonRun run = run_horizon(log, arr, late);
-  std::printf("too late: GNSS %zu dropped (expected %zu), %zu fused\n", run.gnss.too_late, expected, run.gnss.fused);
+  std::printf("too late: GNSS %zu dropped (expected %zu), %zu fused\n", run.gnss.too_late, expected,
+              run.gnss.fused);
   EXPECT_EQ(run.gnss.too_late, expected);
   EXPECT_GT(expected, 20u);
   EXPECT_EQ(run.baro.too_late + run.mag.too_late, 0u);
@@ -565,9 +597,10 @@ TEST(FusionHorizon, FullBuffersAreCountedNotSilent) {
     h.push_imu(log.imu[k]);
   }
   const SampleCounters& mag = h.counters<MagSample>();
-  std::printf("small buffers: %zu IMU overflows, lag %.3f s; mag overflowed %zu of %zu; GNSS too late %zu of %zu\n",
-              h.imu_overflows(), h.current_time_s() - h.delayed_time_s(), mag.overflowed, mag.received,
-              h.counters<GnssSample>().too_late, h.counters<GnssSample>().received);
+  std::printf(
+      "small buffers: %zu IMU overflows, lag %.3f s; mag overflowed %zu of %zu; GNSS too late %zu of %zu\n",
+      h.imu_overflows(), h.current_time_s() - h.delayed_time_s(), mag.overflowed, mag.received,
+      h.counters<GnssSample>().too_late, h.counters<GnssSample>().received);
   EXPECT_GT(h.imu_overflows(), 2000u);
   EXPECT_NEAR(h.current_time_s() - h.delayed_time_s(), 16 * 0.004, 1e-9);
   EXPECT_GT(mag.overflowed, 0u);

@@ -40,7 +40,8 @@ struct Convergence {
 };
 
 // Runs `estimator` (with predict, fuse(GnssSample), fuse(BaroSample) and `attitude()`) over the log.
-template <class Estimator, class Attitude> Convergence fly(const FlightLog& log, Estimator& est, Attitude attitude) {
+template <class Estimator, class Attitude>
+Convergence fly(const FlightLog& log, Estimator& est, Attitude attitude) {
   Convergence c;
   std::size_t g = 0, b = 0, t = 0;
   int after = 0, within = 0;
@@ -66,7 +67,8 @@ Eigen::Quaterniond yawed(const Eigen::Quaterniond& q, double yaw_rad) {
 
 InsAids adaptive() {
   InsAids a;
-  a.get<GnssAid>().params.accuracy_adaptive = true;  // the adaptive part of the AUKF: R learned from the innovations
+  a.get<GnssAid>().params.accuracy_adaptive =
+      true;  // the adaptive part of the AUKF: R learned from the innovations
   return a;
 }
 
@@ -81,12 +83,15 @@ TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
   const FlightLog log = figure_eight(2);
   for (double error_deg : {150.0, 173.0, -135.0}) {
     HeadingAlignment<InsUkf> bank;  // its defaults learn the accuracy scale
-    ASSERT_EQ(bank.initialise(yawed(log.truth[0].q_nb, error_deg * kDeg), log.gnss[0].p_n, 2.0), Status::Accepted);
+    ASSERT_EQ(bank.initialise(yawed(log.truth[0].q_nb, error_deg * kDeg), log.gnss[0].p_n, 2.0),
+              Status::Accepted);
     const Convergence c =
         fly(log, bank, [](const auto& b) { return b.best().belief().mean.template get<kAtt>(); });
-    std::printf("AUKF bank from %.0f deg: within 2 deg at %.2f s, %.0f%% of the time after 10 s, final %.2f deg, "
-                "best weight %.3f\n", error_deg, c.first_within_2deg_s, 100.0 * c.fraction_within_2deg_after_10s,
-                c.final_error_deg, bank.best_weight());
+    std::printf(
+        "AUKF bank from %.0f deg: within 2 deg at %.2f s, %.0f%% of the time after 10 s, final %.2f deg, "
+        "best weight %.3f\n",
+        error_deg, c.first_within_2deg_s, 100.0 * c.fraction_within_2deg_after_10s, c.final_error_deg,
+        bank.best_weight());
     EXPECT_LT(c.first_within_2deg_s, 5.0) << error_deg;
     EXPECT_GE(c.fraction_within_2deg_after_10s, 0.8) << error_deg;
     EXPECT_LT(c.final_error_deg, 2.0) << error_deg;
@@ -96,7 +101,7 @@ TEST(HeadingAlignment, AdaptiveUkfBankAlignsFromLargeHeadingErrors) {
 // GIVEN the same flight and a 150° heading error
 // WHEN a single filter starts with the largest heading σ each can take (EKF: π; UKF: π/4,
 //      since its sigma points spread 4σ and wrap round beyond π)
-// THEN neither is within 10° at the end of the 25 s (measured 144° and 27°): the reason for
+// THEN neither is within 10° at the end of the 25 s (measured 53.0° and 27.6°): the reason for
 //      the bank.
 TEST(HeadingAlignment, SingleFiltersDoNotAlignFrom150Degrees) {
   const FlightLog log = figure_eight(2);

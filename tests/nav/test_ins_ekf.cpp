@@ -9,11 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include "ins_flight.hpp"
 #include "uavkf/eval/monte_carlo_average.hpp"
 #include "uavkf/eval/run_consistency.hpp"
 #include "uavkf/nav/ins/ins_filter.hpp"
 #include "uavkf/sim/simulator.hpp"
-#include "ins_flight.hpp"
 
 namespace uavkf::nav {
 namespace {
@@ -21,11 +21,13 @@ namespace {
 using namespace testing;
 
 // A state away from every special case; the optional states too for InsMagWindState.
-template <class S = InsState> S some_state() {
+template <class S = InsState>
+S some_state() {
   const Vec<3> p(1, 2, -3), v(0.5, -0.3, 0.1), bg(0.01, 0.02, -0.01), ba(0.1, -0.2, 0.05);
   const Quat q = so3::exp<double>(Vec<3>(0.2, -0.3, 1.0));
   if constexpr (kHasMagWind<S>)
-    return S(p, v, q, bg, ba, Vec<1>(0.3), Vec<3>(0.2, 0.01, 0.4), Vec<3>(0.03, -0.02, 0.05), Vec<2>(3.0, -1.5));
+    return S(p, v, q, bg, ba, Vec<1>(0.3), Vec<3>(0.2, 0.01, 0.4), Vec<3>(0.03, -0.02, 0.05),
+             Vec<2>(3.0, -1.5));
   else
     return S(p, v, q, bg, ba, Vec<1>(0.3));
 }
@@ -33,7 +35,8 @@ template <class S = InsState> S some_state() {
 // Central differences of x ⊞ δ with 1e-6 steps: the truncation error is O(h²) ≈ 1e-12 times
 // the third derivative, the rounding error ≈ 1e-16/1e-6 = 1e-10; 1e-8 separates a correct
 // Jacobian from a wrong term by orders of magnitude (a missing term was 1e-3).
-template <class S, class Hm> void expect_jacobian(const Hm& h, const S& x, const char* what) {
+template <class S, class Hm>
+void expect_jacobian(const Hm& h, const S& x, const char* what) {
   constexpr int N = kDof<S>;
   Mat<Hm::kDim, N> J;
   h(x, &J);
@@ -45,7 +48,8 @@ template <class S, class Hm> void expect_jacobian(const Hm& h, const S& x, const
 }
 
 // The mechanisation's F as a measurement model of its own: f(x) ⊟ f(x̂).
-template <class S> struct Transition {
+template <class S>
+struct Transition {
   static constexpr int kDim = kDof<S>;
   BasicInsMechanisation<S> f;
   S fx;
@@ -53,7 +57,8 @@ template <class S> struct Transition {
 };
 
 // Every model written for both layouts, on both.
-template <class S> void expect_layout_jacobians() {
+template <class S>
+void expect_layout_jacobians() {
   const S x = some_state<S>();
   BasicInsMechanisation<S> f;
   f.delta_angle = Vec<3>(0.01, -0.02, 0.005);
@@ -101,8 +106,9 @@ TEST(InsModels, StructuredCovarianceStepEqualsTheDenseOne) {
     Gaussian<InsState> dense{x, P}, structured{x, P};
     Mat<kInsDof, kInsDof> C_dense, C_structured;
     ASSERT_EQ(commit_jacobian_prediction(dense, x, F, f.Q(0.01), &C_dense), Status::Accepted);
-    ASSERT_EQ(commit_jacobian_prediction<InsMechanisation::kDynamicDof>(structured, x, F, f.Q(0.01), &C_structured),
-              Status::Accepted);
+    ASSERT_EQ(
+        commit_jacobian_prediction<InsMechanisation::kDynamicDof>(structured, x, F, f.Q(0.01), &C_structured),
+        Status::Accepted);
     EXPECT_LT((dense.cov - structured.cov).cwiseAbs().maxCoeff(), 1e-14 * dense.cov.cwiseAbs().maxCoeff());
     EXPECT_LT((C_dense - C_structured).cwiseAbs().maxCoeff(), 1e-14 * C_dense.cwiseAbs().maxCoeff());
   }
@@ -128,8 +134,8 @@ TEST(InsEkf, NeesInsideChiSquareBoundsOverFiftyFlights) {
   }
   const auto from = std::find_if(t.begin(), t.end(), [](double t_s) { return t_s >= 5.0; });
   const eval::AverageConsistency c = nees.check(0.99, 9, static_cast<std::size_t>(from - t.begin()));
-  std::printf("INS NEES (9 dof) over %d flights: mean %.2f, %d of %d steps inside [%.2f, %.2f]\n", kRuns, c.mean,
-              c.inside, c.steps, c.interval.lower, c.interval.upper);
+  std::printf("INS NEES (9 dof) over %d flights: mean %.2f, %d of %d steps inside [%.2f, %.2f]\n", kRuns,
+              c.mean, c.inside, c.steps, c.interval.lower, c.interval.upper);
   EXPECT_GE(c.inside, 0.65 * c.steps);
   EXPECT_NEAR(c.mean / 9.0, 1.0, 0.1);
 }
@@ -163,8 +169,10 @@ TEST(InsUkf, AccurateInASimulatedFlight) {
 // 0.5 m within 2 s.
 TEST(InsEkf, GnssOutageBridged) {
   sim::SimulationConfig c = figure_eight(1, 45.0);
-  c.sensor_faults.push_back({.channel = sim::SensorChannel::Gnss, .kind = sim::SensorFaultKind::Dropout,
-                             .start_s = 30.0, .end_s = 40.0});
+  c.sensor_faults.push_back({.channel = sim::SensorChannel::Gnss,
+                             .kind = sim::SensorFaultKind::Dropout,
+                             .start_s = 30.0,
+                             .end_s = 40.0});
   const Flight f = fly(c);
   double at_end = 0.0, after = 0.0;
   for (std::size_t k = 0; k < f.t.size(); ++k) {
@@ -187,14 +195,17 @@ TEST(InsEkf, GnssOutageBridged) {
 //      and the position RMSE in the outage is under a third of the IMU-only one.
 TEST(InsEkf, OpticalFlowAndRangeFinderBridgeALongOutage) {
   sim::SimulationConfig c = figure_eight(3, 70.0);
-  c.sensor_faults.push_back({.channel = sim::SensorChannel::Gnss, .kind = sim::SensorFaultKind::Dropout,
-                             .start_s = 5.0, .end_s = 65.0});
+  c.sensor_faults.push_back({.channel = sim::SensorChannel::Gnss,
+                             .kind = sim::SensorFaultKind::Dropout,
+                             .start_s = 5.0,
+                             .end_s = 65.0});
   c.flow.enabled = c.range.enabled = true;
   const Rmse flow = rmse(fly(c), 5.0, 65.0);
   c.flow.enabled = c.range.enabled = false;
   const Rmse imu_only = rmse(fly(c), 5.0, 65.0);
-  std::printf("60 s outage: RMSE with flow + range: position %.2f m, velocity %.3f m/s; IMU only: %.2f m, %.3f m/s\n",
-              flow.position_m, flow.velocity_mps, imu_only.position_m, imu_only.velocity_mps);
+  std::printf(
+      "60 s outage: RMSE with flow + range: position %.2f m, velocity %.3f m/s; IMU only: %.2f m, %.3f m/s\n",
+      flow.position_m, flow.velocity_mps, imu_only.position_m, imu_only.velocity_mps);
   EXPECT_LT(flow.velocity_mps, 0.15);
   EXPECT_LT(flow.velocity_mps, imu_only.velocity_mps / 5.0);
   EXPECT_LT(flow.position_m, imu_only.position_m / 3.0);
@@ -234,8 +245,12 @@ std::vector<ImuSample> at_rest(double seconds, double bias = 0.0) {
   const double dt = 0.005;
   for (int k = 0; k * dt < seconds; ++k) {
     const Vec<3> f(k == 0 ? 0.0 : bias, 0.0, -9.80665);
-    imu.push_back({.t_s = k * dt, .dt_s = dt, .gyro_radps = Vec<3>::Zero(), .accel_mps2 = f,
-                   .delta_angle_rad = Vec<3>::Zero(), .delta_velocity_mps = f * dt});
+    imu.push_back({.t_s = k * dt,
+                   .dt_s = dt,
+                   .gyro_radps = Vec<3>::Zero(),
+                   .accel_mps2 = f,
+                   .delta_angle_rad = Vec<3>::Zero(),
+                   .delta_velocity_mps = f * dt});
   }
   return imu;
 }
@@ -261,7 +276,8 @@ TEST(InsEkf, ZeroVelocityUpdatesStopTheDriftAtRest) {
   }
   const double free_drift = free.belief().mean.get<kPos>().head<2>().norm();
   std::printf("at rest 60 s: ZUPT position %.4f m, velocity %.5f m/s; free INS drifted %.1f m\n",
-              zupt.belief().mean.get<kPos>().head<2>().norm(), zupt.belief().mean.get<kVel>().norm(), free_drift);
+              zupt.belief().mean.get<kPos>().head<2>().norm(), zupt.belief().mean.get<kVel>().norm(),
+              free_drift);
   EXPECT_LT(zupt.belief().mean.get<kVel>().norm(), 0.01);
   EXPECT_LT(zupt.belief().mean.get<kPos>().head<2>().norm(), 0.05);
   EXPECT_GT(free_drift, 30.0);
@@ -279,10 +295,16 @@ TEST(InsEkf, UnusableAidingSamplesLeaveTheBeliefUntouched) {
     EXPECT_TRUE(ins.belief().mean.get<kPos>() == before.mean.get<kPos>());
   };
   EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, NAN}).status, Status::InvalidInput);
-  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 280.0}).status, Status::OutsideValidity);  // beyond RangeParams::max_m
-  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 0.02}).status, Status::OutsideValidity);   // below RangeParams::min_m
-  const FlowSample flow{.t_s = 0.0, .t_received_s = 0.0, .dt_s = 0.05, .flow_rad = Vec<2>(0.01, 0.0),
-                        .gyro_rad = Vec<3>::Zero(), .quality = 1.0};
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 280.0}).status,
+            Status::OutsideValidity);  // beyond RangeParams::max_m
+  EXPECT_EQ(ins.fuse(RangeSample{0.0, 0.0, 0.02}).status,
+            Status::OutsideValidity);  // below RangeParams::min_m
+  const FlowSample flow{.t_s = 0.0,
+                        .t_received_s = 0.0,
+                        .dt_s = 0.05,
+                        .flow_rad = Vec<2>(0.01, 0.0),
+                        .gyro_rad = Vec<3>::Zero(),
+                        .quality = 1.0};
   EXPECT_EQ(ins.fuse(flow).status, Status::OutsideValidity);  // no ground reference yet
   FlowSample bad = flow;
   bad.flow_rad.x() = INFINITY;
@@ -290,8 +312,13 @@ TEST(InsEkf, UnusableAidingSamplesLeaveTheBeliefUntouched) {
   EXPECT_EQ(ins.fuse(UwbAnchoredRange{{0.0, 0.0, 0, NAN}, Vec<3>(1, 2, 3)}).status, Status::InvalidInput);
   EXPECT_EQ(ins.fuse(UwbAnchoredRange{{0.0, 0.0, 0, 3.0}, Vec<3>(NAN, 2, 3)}).status, Status::InvalidInput);
   // Position and velocity are judged apart: each part with NaN is refused.
-  GnssSample g{.t_s = 0.0, .t_received_s = 0.0, .p_n = Vec<3>(NAN, 0, 0), .v_n = Vec<3>(0, INFINITY, 0),
-               .horizontal_accuracy_m = 1.0, .vertical_accuracy_m = 1.0, .speed_accuracy_mps = 0.1};
+  GnssSample g{.t_s = 0.0,
+               .t_received_s = 0.0,
+               .p_n = Vec<3>(NAN, 0, 0),
+               .v_n = Vec<3>(0, INFINITY, 0),
+               .horizontal_accuracy_m = 1.0,
+               .vertical_accuracy_m = 1.0,
+               .speed_accuracy_mps = 0.1};
   EXPECT_EQ(ins.fuse(g).position.status, Status::InvalidInput);
   EXPECT_EQ(ins.fuse(g).velocity.status, Status::InvalidInput);
   EXPECT_EQ(ins.fuse(BaroSample{0.0, 0.0, NAN}).status, Status::InvalidInput);
@@ -335,8 +362,10 @@ TEST(InsEkf, EachRowTakesThePolicyTheUserChooses) {
   const Vec<3> mag(0.2, 0.0, 0.4);
   InsEkf gated, ungated;
   set_policy(ungated.source<BaroAid>(), Standard{});
-  for (InsEkf* f : {&gated, &ungated}) ASSERT_EQ(f->initialise(imu[0], &mag, Vec<3>::Zero(), 1.0), Status::Accepted);
-  const AidingReport<1> g = gated.fuse(BaroSample{0.0, 0.0, 50.0}), u = ungated.fuse(BaroSample{0.0, 0.0, 50.0});
+  for (InsEkf* f : {&gated, &ungated})
+    ASSERT_EQ(f->initialise(imu[0], &mag, Vec<3>::Zero(), 1.0), Status::Accepted);
+  const AidingReport<1> g = gated.fuse(BaroSample{0.0, 0.0, 50.0}),
+                        u = ungated.fuse(BaroSample{0.0, 0.0, 50.0});
   EXPECT_EQ(g.status, Status::GatedOut);
   EXPECT_GT(g.test_ratio(0), 1.0);
   EXPECT_EQ(u.status, Status::Accepted);

@@ -28,7 +28,8 @@ sim::SimulationConfig circling_in_wind(std::uint64_t seed, double duration_s) {
 
 sim::SimulationConfig hard_iron_flight(double duration_s) {
   sim::SimulationConfig c = circling_in_wind(7, duration_s);
-  c.mag.hard_iron_gauss = Vec<3>(0.04, -0.03, 0.05);  // uncalibrated: 0.05 gauss ≈ 14° of the 0.2-gauss horizontal field
+  c.mag.hard_iron_gauss =
+      Vec<3>(0.04, -0.03, 0.05);  // uncalibrated: 0.05 gauss ≈ 14° of the 0.2-gauss horizontal field
   return c;
 }
 
@@ -44,17 +45,19 @@ sim::SimulationConfig hard_iron_flight(double duration_s) {
 TEST(InsMagWindEkf, ThreeAxisMagnetometerLearnsTheHardIronBias) {
   const sim::SimulationConfig c = hard_iron_flight(60.0);
   Vec<3> error = Vec<3>::Zero(), sigma = Vec<3>::Zero();
-  const Rmse three_axis = rmse(fly<InsMagWindEkf>(c, {}, NoHook{},
-                                                  [&](const InsMagWindEkf& ins, const TruthSample&) {
-                                                    error = ins.belief().mean.get<kBodyField>() - c.mag.hard_iron_gauss;
-                                                    sigma = ins.belief().cov.diagonal().segment<3>(kBodyField.offset).cwiseSqrt();
-                                                  }),
-                               20.0);
+  const Rmse three_axis =
+      rmse(fly<InsMagWindEkf>(c, {}, NoHook{},
+                              [&](const InsMagWindEkf& ins, const TruthSample&) {
+                                error = ins.belief().mean.get<kBodyField>() - c.mag.hard_iron_gauss;
+                                sigma = ins.belief().cov.diagonal().segment<3>(kBodyField.offset).cwiseSqrt();
+                              }),
+           20.0);
   const Rmse heading_only = rmse(fly<InsEkf>(c), 20.0);
-  std::printf("hard iron: bias error at the end %.4f %.4f %.4f gauss (σ %.4f %.4f %.4f); attitude RMSE %.2f deg "
-              "(3-axis) vs %.2f deg (heading)\n",
-              error.x(), error.y(), error.z(), sigma.x(), sigma.y(), sigma.z(), three_axis.attitude_deg,
-              heading_only.attitude_deg);
+  std::printf(
+      "hard iron: bias error at the end %.4f %.4f %.4f gauss (σ %.4f %.4f %.4f); attitude RMSE %.2f deg "
+      "(3-axis) vs %.2f deg (heading)\n",
+      error.x(), error.y(), error.z(), sigma.x(), sigma.y(), sigma.z(), three_axis.attitude_deg,
+      heading_only.attitude_deg);
   EXPECT_LT(error.head<2>().norm(), 0.01);
   EXPECT_LT(std::abs(error.z()), 3.0 * sigma.z());
   EXPECT_LT(three_axis.attitude_deg, 0.5);
@@ -68,13 +71,15 @@ struct WindTrack {
 };
 
 // Fuses the drag every 10th IMU sample (25 Hz) and tracks the wind error after from_s.
-template <class Ins> WindTrack fly_in_wind(const sim::SimulationConfig& c, double from_s, InsParams p = {}) {
+template <class Ins>
+WindTrack fly_in_wind(const sim::SimulationConfig& c, double from_s, InsParams p = {}) {
   InsAids aids;
   aids.get<DragAid>().params.drag_per_s = sim::QuadrotorDynamics(c.vehicle).momentum_drag_per_s();
   WindTrack w;
   int k = 0;
   fly<Ins>(
-      c, p, [&](Ins& ins, const ImuSample& imu) {
+      c, p,
+      [&](Ins& ins, const ImuSample& imu) {
         if (++k % 10 == 0) ins.fuse(DragSample{imu});
       },
       [&](const Ins& ins, const TruthSample& truth) {

@@ -100,8 +100,8 @@ TEST_F(RealFlight, MagneticFieldAndWindStates) {
   o.mag_wind_states = false;
   const InsReplayResult heading = replay_ins(log(), o);
   const Vec<2> wind = r.track.back().wind_ne;
-  std::printf("24-state: wind at the end %.2f, %.2f m/s; Earth-field declination %.1f deg\n", wind(0), wind(1),
-              std::atan2(r.earth_field_n.y(), r.earth_field_n.x()) * 180.0 / M_PI);
+  std::printf("24-state: wind at the end %.2f, %.2f m/s; Earth-field declination %.1f deg\n", wind(0),
+              wind(1), std::atan2(r.earth_field_n.y(), r.earth_field_n.x()) * 180.0 / M_PI);
   EXPECT_LT(r.find("gnss position")->innovation_rms(), 2.61);
   EXPECT_LT(r.find("gnss velocity")->innovation_rms(), 0.70);
   EXPECT_LT(r.find("gnss position")->innovation_rms(), heading.find("gnss position")->innovation_rms());
@@ -128,8 +128,9 @@ TEST_F(RealFlight, TwentySecondOutageBridgedBetterThanPx4Ecl) {
   const InsReplayResult without_flow = replay_ins(log(), o);
   ASSERT_EQ(with_flow.outage_returns.size(), 1u);
   const OutageReturn &a = with_flow.outage_returns[0], &b = without_flow.outage_returns[0];
-  std::printf("20 s outage from 267 s: first fix after it %.1f m from the estimate with flow, %.1f m without\n",
-              a.horizontal_innovation_m, b.horizontal_innovation_m);
+  std::printf(
+      "20 s outage from 267 s: first fix after it %.1f m from the estimate with flow, %.1f m without\n",
+      a.horizontal_innovation_m, b.horizontal_innovation_m);
   EXPECT_NEAR(a.fix_s, 287.0, 0.3);
   EXPECT_LT(a.horizontal_innovation_m, 10.5);
   EXPECT_LT(b.horizontal_innovation_m, 27.7);

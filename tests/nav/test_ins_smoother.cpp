@@ -77,7 +77,8 @@ TEST(InsRtsSmoother, ChainedEpochsEqualThePerStepRtsSmoother) {
     ASSERT_EQ(step_t[step], e.t_s);
     const Gaussian<InsState>& r = reference[step];
     worst_mean = std::max(worst_mean, boxminus(e.belief.mean, r.mean).cwiseAbs().maxCoeff());
-    worst_cov = std::max(worst_cov, (e.belief.cov - r.cov).cwiseAbs().maxCoeff() / r.cov.cwiseAbs().maxCoeff());
+    worst_cov =
+        std::max(worst_cov, (e.belief.cov - r.cov).cwiseAbs().maxCoeff() / r.cov.cwiseAbs().maxCoeff());
   }
   std::printf("largest difference: mean %.3g, covariance %.3g (relative)\n", worst_mean, worst_cov);
   EXPECT_LT(worst_mean, 1e-9);
@@ -89,7 +90,8 @@ struct TrackError {
   double position_m, attitude_deg;
 };
 
-TrackError error(const std::vector<InsTrackPoint>& track, const std::vector<TruthSample>& truth, double from_s) {
+TrackError error(const std::vector<InsTrackPoint>& track, const std::vector<TruthSample>& truth,
+                 double from_s) {
   double sp = 0.0, sa = 0.0;
   int n = 0;
   std::size_t t = 0;
@@ -127,9 +129,10 @@ TEST(InsRtsSmoother, SmoothedReplayOfASimulatedFlightIsCloserToTheTruth) {
   }
   const TrackError f = error(filtered, log.truth, r.first_gnss_fix_s + 1.0);
   const TrackError s = error(r.smoothed_track, log.truth, r.first_gnss_fix_s + 1.0);
-  std::printf("filtered: position %.3f m, attitude %.3f deg; smoothed: %.3f m, %.3f deg (%zu epochs, %d segments)\n",
-              f.position_m, f.attitude_deg, s.position_m, s.attitude_deg, r.smoothed_track.size(),
-              r.smoothing_segments);
+  std::printf(
+      "filtered: position %.3f m, attitude %.3f deg; smoothed: %.3f m, %.3f deg (%zu epochs, %d segments)\n",
+      f.position_m, f.attitude_deg, s.position_m, s.attitude_deg, r.smoothed_track.size(),
+      r.smoothing_segments);
   EXPECT_EQ(r.smoothing_segments, 2);  // the first fix resets the position
   EXPECT_LT(s.position_m, 0.9 * f.position_m);
   EXPECT_LT(s.attitude_deg, 0.5 * f.attitude_deg);

@@ -45,7 +45,8 @@ struct Synthetic {
     const int steps = static_cast<int>(duration_s / dt);
     for (int k = 0; k < steps; ++k) {
       const double t = k * dt;
-      const Vec3 omega = rate_amplitude * Vec3(std::sin(0.7 * t), std::cos(0.5 * t), 0.6 * std::sin(0.3 * t + 1.0));
+      const Vec3 omega =
+          rate_amplitude * Vec3(std::sin(0.7 * t), std::cos(0.5 * t), 0.6 * std::sin(0.3 * t + 1.0));
       q = (q * so3::exp<double>(Vec3(omega * dt))).normalized();
       Sample s;
       s.truth = q;
@@ -82,7 +83,8 @@ Vec<6> error_of(const auto& ahrs, const Sample& s) {
 // interval of χ²(6·40)/40 for at least 90% of the steps after the first second (the MEKF is
 // linearised, so a few steps may fall outside; 99% bounds keep a correct filter from failing
 // by chance over 3000 correlated steps).
-template <class Ahrs> void expect_consistent(const char* name) {
+template <class Ahrs>
+void expect_consistent(const char* name) {
   const Synthetic sim;
   const int runs = 40;
   eval::MonteCarloAverage nees;
@@ -97,8 +99,8 @@ template <class Ahrs> void expect_consistent(const char* name) {
     nees.add_run(run);
   }
   const eval::AverageConsistency c = nees.check(0.99, 6, 100);
-  std::printf("%s: mean NEES %.2f (dof 6), %d of %d steps inside [%.2f, %.2f]\n", name, c.mean, c.inside, c.steps,
-              c.interval.lower, c.interval.upper);
+  std::printf("%s: mean NEES %.2f (dof 6), %d of %d steps inside [%.2f, %.2f]\n", name, c.mean, c.inside,
+              c.steps, c.interval.lower, c.interval.upper);
   EXPECT_GE(c.inside, 0.9 * c.steps);
 }
 
@@ -145,8 +147,8 @@ TEST(KalmanAhrs, MagneticDisturbanceIsRejected) {
       worst_trusting = std::max(worst_trusting, heading_error_deg(trusting.attitude(), data[k].truth));
     }
   }
-  std::printf("heading error during the disturbance: guarded %.2f deg, trusting %.2f deg\n",
-              worst_guarded, worst_trusting);
+  std::printf("heading error during the disturbance: guarded %.2f deg, trusting %.2f deg\n", worst_guarded,
+              worst_trusting);
   EXPECT_TRUE(flagged);
   EXPECT_LT(worst_guarded, 3.0 * sim.gyro_density * std::sqrt(20.0) / kDeg);
   EXPECT_GT(worst_trusting, 10.0);
@@ -173,7 +175,8 @@ TEST(KalmanAhrs, RestDetectionEstimatesTheBias) {
   }
   EXPECT_TRUE(ahrs.at_rest());
   std::printf("bias error at rest %.2e rad/s\n", (ahrs.gyro_bias() - still.bias).norm());
-  EXPECT_LT((ahrs.gyro_bias() - still.bias).cwiseAbs().maxCoeff(), 4.0 * still.gyro_density / std::sqrt(18.5));
+  EXPECT_LT((ahrs.gyro_bias() - still.bias).cwiseAbs().maxCoeff(),
+            4.0 * still.gyro_density / std::sqrt(18.5));
   EXPECT_FALSE(ahrs.update(Vec3(0.5, 0.0, 0.0), data.back().accel, nullptr, still.dt).at_rest);
   EXPECT_FALSE(ahrs.at_rest());
 }
@@ -196,7 +199,9 @@ TEST(KalmanAhrs, DroppedSamplesAndIrregularSteps) {
     ASSERT_EQ(ahrs.update(data[k].gyro, data[k].accel, &data[k].mag, since_last).status, Status::Accepted);
     since_last = 0.0;
     ++kept;
-    if (k > 500) worst = std::max(worst, so3::log<double>(Quat(data[k].truth.conjugate() * ahrs.attitude())).norm() / kDeg);
+    if (k > 500)
+      worst =
+          std::max(worst, so3::log<double>(Quat(data[k].truth.conjugate() * ahrs.attitude())).norm() / kDeg);
   }
   std::printf("kept %d of %zu samples, worst attitude error %.3f deg\n", kept, data.size(), worst);
   EXPECT_LT(worst, 1.0);
@@ -212,7 +217,8 @@ TEST(KalmanAhrs, DroppedSamplesAndIrregularSteps) {
 // (1.22°; it has no bias state). Before that the MEKF is the slower of the two: its default
 // accelerometer σ (6 m/s², chosen for hand-held BROAD motion) corrects a 0.5°/s bias
 // slowly; from 5 s on the RMS is 1.69° against Madgwick's 1.19°.
-template <class Ahrs> void expect_accurate_in_simulated_flight(const char* name) {
+template <class Ahrs>
+void expect_accurate_in_simulated_flight(const char* name) {
   sim::SimulationConfig c;
   c.trajectory = sim::Hover{Vec3{0.0, 0.0, -2.0}};
   c.initial.p_n = Vec3{0.0, 0.0, -2.0};
@@ -226,8 +232,8 @@ template <class Ahrs> void expect_accurate_in_simulated_flight(const char* name)
   p.declination_rad = c.mag.declination_rad;
   Ahrs ahrs(p);
   Madgwick madgwick({.beta = 0.12});
-  madgwick.set_state({*attitude_from_accel_mag(log.imu[0].accel_mps2, &log.mag[0].field_b_gauss,
-                                               c.mag.declination_rad)});
+  madgwick.set_state(
+      {*attitude_from_accel_mag(log.imu[0].accel_mps2, &log.mag[0].field_b_gauss, c.mag.declination_rad)});
   std::size_t m = 0, t = 0, counted = 0;
   double sq = 0.0, sq_madgwick = 0.0;
   const Quat true_from_magnetic(Eigen::AngleAxisd(c.mag.declination_rad, Vec3::UnitZ()));
@@ -244,13 +250,15 @@ template <class Ahrs> void expect_accurate_in_simulated_flight(const char* name)
     if (s.t_s < 20.0 || std::abs(log.truth[t].t_s - s.t_s) > 1e-9) continue;
     sq += so3::log<double>(Quat(log.truth[t].q_nb.conjugate() * ahrs.attitude())).squaredNorm();
     // Madgwick's frame is magnetic north: rotate it by the declination first.
-    sq_madgwick += so3::log<double>(Quat(log.truth[t].q_nb.conjugate() * true_from_magnetic * madgwick.q_nb())).squaredNorm();
+    sq_madgwick +=
+        so3::log<double>(Quat(log.truth[t].q_nb.conjugate() * true_from_magnetic * madgwick.q_nb()))
+            .squaredNorm();
     ++counted;
   }
   const double rms_deg = std::sqrt(sq / static_cast<double>(counted)) / kDeg;
   const double madgwick_deg = std::sqrt(sq_madgwick / static_cast<double>(counted)) / kDeg;
-  std::printf("%s in simulated hover in turbulence, from 20 s: attitude RMS %.3f deg (Madgwick %.3f deg)\n", name,
-              rms_deg, madgwick_deg);
+  std::printf("%s in simulated hover in turbulence, from 20 s: attitude RMS %.3f deg (Madgwick %.3f deg)\n",
+              name, rms_deg, madgwick_deg);
   EXPECT_LT(rms_deg, 1.0);
   EXPECT_LT(rms_deg, madgwick_deg);
 }
@@ -269,7 +277,8 @@ TEST(KalmanAhrs, BadInputLeavesTheStateUntouched) {
   EXPECT_EQ(ahrs.update(data[0].gyro, data[0].accel, &nan, sim.dt).status, Status::InvalidInput);
   EXPECT_EQ(ahrs.update(data[0].gyro, data[0].accel, &data[0].mag, -0.01).status, Status::InvalidInput);
   EXPECT_EQ(ahrs.update(data[0].gyro, data[0].accel, &data[0].mag, 0.0).status, Status::InvalidInput);
-  EXPECT_EQ(ahrs.update(data[0].gyro, Vec3::Constant(INFINITY), nullptr, sim.dt).status, Status::InvalidInput);
+  EXPECT_EQ(ahrs.update(data[0].gyro, Vec3::Constant(INFINITY), nullptr, sim.dt).status,
+            Status::InvalidInput);
   EXPECT_EQ(ahrs.belief().mean.get<0>().coeffs(), before.mean.get<0>().coeffs());
   EXPECT_EQ(ahrs.belief().mean.get<1>(), before.mean.get<1>());
   EXPECT_EQ(ahrs.belief().cov, before.cov);
@@ -295,7 +304,8 @@ TEST(HeadingUpdate, IsTheSchmidtUpdateThroughEitherFilter) {
   Mat<6, 6> A = Mat<6, 6>::Identity();
   A.topRightCorner<3, 3>() << 0.2, -0.1, 0.3, 0.05, 0.1, -0.2, 0.1, 0.3, 0.1;
   const Mat<6, 6> P = 0.01 * A * A.transpose() + 1e-3 * Mat<6, 6>::Identity();
-  const HeadingObservation o = observe_heading(x.get<0>(), x.get<0>().conjugate() * Vec3(0.1, 0.15, 0.45), 0.0);
+  const HeadingObservation o =
+      observe_heading(x.get<0>(), x.get<0>().conjugate() * Vec3(0.1, 0.15, 0.45), 0.0);
   ASSERT_TRUE(std::isfinite(o.innovation));
   const double var = 0.04;
 

@@ -126,11 +126,9 @@ TEST(Scenario, MistakesNameFileLineAndKey) {
   EXPECT_EQ(error_for("[battery]\ncells = 4.5\n"), "bad.toml:2: battery.cells: expected an integer");
   EXPECT_EQ(error_for("[wind]\nturbulence = \"light\"\nturbulence_w20_mps = 3\n"),
             "bad.toml:3: wind.turbulence_w20_mps: give either turbulence or turbulence_w20_mps");
-  EXPECT_EQ(error_for("duration_s = 10\n[gnss]\nrate_hzz = 5\n"),
-            "bad.toml:3: gnss.rate_hzz: unknown key");
+  EXPECT_EQ(error_for("duration_s = 10\n[gnss]\nrate_hzz = 5\n"), "bad.toml:3: gnss.rate_hzz: unknown key");
   EXPECT_EQ(error_for("duration_s = \"long\"\n"), "bad.toml:1: duration_s: expected a number");
-  EXPECT_EQ(error_for("duration_s = -3\n"),
-            "bad.toml:1: duration_s: value -3 is outside [0, inf]");
+  EXPECT_EQ(error_for("duration_s = -3\n"), "bad.toml:1: duration_s: value -3 is outside [0, inf]");
   EXPECT_EQ(error_for("[trajectory]\nkind = \"spiral\"\n"),
             "bad.toml:2: trajectory.kind: 'spiral' is not one of: hover, step, circle, "
             "figure_eight, waypoints");

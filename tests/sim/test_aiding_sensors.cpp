@@ -45,8 +45,8 @@ TEST(RangeFinder, NoiseAndDropoutsAsConfigured) {
   }
   const double n = static_cast<double>(log.range.size());
   const double lost = 1.0 - n / 2000.0;
-  std::printf("range: sigma %.4f m (configured %.4f), lost %.3f (configured %.3f)\n",
-              std::sqrt(sq / n), c.range.noise_sigma_m, lost, c.range.dropout_probability);
+  std::printf("range: sigma %.4f m (configured %.4f), lost %.3f (configured %.3f)\n", std::sqrt(sq / n),
+              c.range.noise_sigma_m, lost, c.range.dropout_probability);
   EXPECT_NEAR(std::sqrt(sq / n) / c.range.noise_sigma_m, 1.0, 0.1);
   EXPECT_NEAR(lost, c.range.dropout_probability, 4.0 * std::sqrt(0.02 * 0.98 / 2000.0));
 }
@@ -120,8 +120,8 @@ TEST(OpticalFlow, CompensatedFlowGivesTheBodyVelocityInFlight) {
 TEST(Uwb, RangesToEachAnchorInTurnWithNlosBias) {
   SimulationConfig c = hover_at(1.5, 100.0);
   c.uwb.enabled = true;
-  c.uwb.anchors = {{10, Vec3{4, 4, 0}}, {11, Vec3{-4, 4, -2.5}}, {12, Vec3{-4, -4, 0}},
-                   {13, Vec3{4, -4, -2.5}}};
+  c.uwb.anchors = {
+      {10, Vec3{4, 4, 0}}, {11, Vec3{-4, 4, -2.5}}, {12, Vec3{-4, -4, 0}}, {13, Vec3{4, -4, -2.5}}};
   auto errors = [&](const FlightLog& log, double& mean, double& sigma) {
     double s = 0.0, sq = 0.0;
     std::size_t j = 0;
@@ -185,8 +185,8 @@ TEST(Magnetometer, DipoleDisturbanceClosedForm) {
   const TruthSample& x = disturbed.truth.back();
   const Vec3 extra = x.q_nb.conjugate() * dipole_field_n(c.mag.disturbances[0], x.p_n);
   EXPECT_GT(extra.norm(), 0.005);  // a magnet half a metre away: ≈ 1.6% of the Earth field
-  EXPECT_NEAR((disturbed.mag.back().field_b_gauss - clean.mag.back().field_b_gauss - extra).norm(),
-              0.0, 1e-6);
+  EXPECT_NEAR((disturbed.mag.back().field_b_gauss - clean.mag.back().field_b_gauss - extra).norm(), 0.0,
+              1e-6);
 }
 
 TEST(Simulator, EveryAidingSensorStampsItsLatency) {

@@ -20,8 +20,7 @@ TEST(Battery, OcvIsExactAtBreakpointsLinearBetweenAndMonotone) {
   for (std::size_t i = 0; i < t.soc.size(); ++i) EXPECT_EQ(cell_ocv_v(t, t.soc[i]), t.cell_v[i]);
   // Midpoints: a + ½(b − a) against (a + b)/2, equal up to one rounding each (≤ 1e-15 V at 4 V).
   for (std::size_t i = 0; i + 1 < t.soc.size(); ++i)
-    EXPECT_NEAR(cell_ocv_v(t, 0.5 * (t.soc[i] + t.soc[i + 1])),
-                0.5 * (t.cell_v[i] + t.cell_v[i + 1]), 1e-15);
+    EXPECT_NEAR(cell_ocv_v(t, 0.5 * (t.soc[i] + t.soc[i + 1])), 0.5 * (t.cell_v[i] + t.cell_v[i + 1]), 1e-15);
   double previous = cell_ocv_v(t, 0.0);
   for (int k = 1; k <= 10000; ++k) {
     const double v = cell_ocv_v(t, k / 10000.0);
@@ -33,8 +32,8 @@ TEST(Battery, OcvIsExactAtBreakpointsLinearBetweenAndMonotone) {
   // The breakpoints are Chen & Rincón-Mora's fit rounded to 0.1 mV.
   for (std::size_t i = 0; i < t.soc.size(); ++i) {
     const double z = t.soc[i];
-    const double fit = -1.031 * std::exp(-35.0 * z) + 3.685 + 0.2156 * z - 0.1178 * z * z +
-                       0.3201 * z * z * z;
+    const double fit =
+        -1.031 * std::exp(-35.0 * z) + 3.685 + 0.2156 * z - 0.1178 * z * z + 0.3201 * z * z * z;
     EXPECT_NEAR(t.cell_v[i], fit, 0.5e-4 + 1e-12) << "SOC " << z;
   }
 }
@@ -81,8 +80,8 @@ TEST(Battery, RcPairFollowsTheStepResponseForAnyStepSize) {
       worst = std::max(worst, std::abs(b.state().v1_v - expected));
       EXPECT_NEAR(b.state().v1_v, expected, 1e-11 * v_inf) << "t " << t << " dt " << dt;
       // Eq. 3 under load: the terminal voltage sags by I R0 + V1.
-      EXPECT_NEAR(b.terminal_voltage_v(),
-                  b.open_circuit_voltage_v() - current * p.r0_ohm - b.state().v1_v, 1e-12);
+      EXPECT_NEAR(b.terminal_voltage_v(), b.open_circuit_voltage_v() - current * p.r0_ohm - b.state().v1_v,
+                  1e-12);
     }
   }
   std::printf("V1 worst error over t and dt: %.3g V (I R1 = %.3g V)\n", worst, v_inf);
@@ -138,8 +137,7 @@ TEST(Battery, HoverCurrentSolvesThePowerBalance) {
   const QuadrotorParams cf = crazyflie_2_1();
   const Battery b(battery_crazyflie_2_1());
   const BatteryLoad load = b.load_for_shaft_power(shaft_power_w(cf, hovering(cf)));
-  std::printf("Crazyflie hover: shaft %.2f W, %.2f A\n", shaft_power_w(cf, hovering(cf)),
-              load.current_a);
+  std::printf("Crazyflie hover: shaft %.2f W, %.2f A\n", shaft_power_w(cf, hovering(cf)), load.current_a);
   EXPECT_FALSE(load.saturated);
   EXPECT_GT(load.current_a, 1.5);
   EXPECT_LT(load.current_a, 4.0);
@@ -219,8 +217,8 @@ TEST(Battery, MonitorNoiseHasTheConfiguredSigmaAndIsSeeded) {
   };
   const std::vector<BatterySample> s = record(7);
   const Moments m = sample_moments(s, b.terminal_voltage_v(), 22.0);
-  std::printf("monitor: σ_V %.4g (%.4g), σ_I %.4g (%.4g)\n", m.std_v, p.monitor.voltage_sigma_v,
-              m.std_i, p.monitor.current_sigma_a);
+  std::printf("monitor: σ_V %.4g (%.4g), σ_I %.4g (%.4g)\n", m.std_v, p.monitor.voltage_sigma_v, m.std_i,
+              p.monitor.current_sigma_a);
   EXPECT_NEAR(m.std_v / p.monitor.voltage_sigma_v, 1.0, 0.1);
   EXPECT_NEAR(m.std_i / p.monitor.current_sigma_a, 1.0, 0.1);
   EXPECT_LT(std::abs(m.mean_v), 0.05 * p.monitor.voltage_sigma_v);

@@ -29,10 +29,8 @@ FlightLog with_fault(SensorFault f) {
 TEST(Faults, GnssOutageRemovesExactlyTheWindow) {
   // GIVEN a GNSS outage from 3 s to 6 s
   const FlightLog clean = simulate(scenario());
-  const FlightLog faulted = with_fault({.channel = SensorChannel::Gnss,
-                                        .kind = SensorFaultKind::Dropout,
-                                        .start_s = 3.0,
-                                        .end_s = 6.0});
+  const FlightLog faulted = with_fault(
+      {.channel = SensorChannel::Gnss, .kind = SensorFaultKind::Dropout, .start_s = 3.0, .end_s = 6.0});
   // THEN no fix is valid inside it, and every other fix is the clean one
   std::size_t j = 0;
   for (const GnssSample& g : clean.gnss) {
@@ -65,13 +63,12 @@ TEST(Faults, BiasStepDriftStuckAndSpikeActFromTheirStartTime) {
                                       .magnitude = Vec3{0.01, 0.0, 0.0}});
   for (std::size_t k = 0; k < clean.imu.size(); ++k) {
     const double t = clean.imu[k].t_s;
-    EXPECT_NEAR(drift.imu[k].gyro_radps.x() - clean.imu[k].gyro_radps.x(),
-                t >= 2.0 ? 0.01 * (t - 2.0) : 0.0, 1e-12);
+    EXPECT_NEAR(drift.imu[k].gyro_radps.x() - clean.imu[k].gyro_radps.x(), t >= 2.0 ? 0.01 * (t - 2.0) : 0.0,
+                1e-12);
   }
   // Magnetometer stuck from 2 s: every later sample is the last one before 2 s.
-  const FlightLog stuck = with_fault({.channel = SensorChannel::Mag,
-                                      .kind = SensorFaultKind::Stuck,
-                                      .start_s = 2.0});
+  const FlightLog stuck =
+      with_fault({.channel = SensorChannel::Mag, .kind = SensorFaultKind::Stuck, .start_s = 2.0});
   Vec3 last = Vec3::Zero();
   for (std::size_t k = 0; k < clean.mag.size(); ++k) {
     if (clean.mag[k].t_s < 2.0) {
@@ -99,9 +96,8 @@ TEST(Faults, RandomDropoutsAndNoiseIncreaseHaveTheirStatistics) {
   const FlightLog clean = simulate(scenario());
   // 30% of the magnetometer samples lost at random over the whole flight (800 samples:
   // the fraction's σ is 1.6%, a 5% tolerance).
-  const FlightLog lossy = with_fault({.channel = SensorChannel::Mag,
-                                      .kind = SensorFaultKind::Dropout,
-                                      .probability = 0.3});
+  const FlightLog lossy =
+      with_fault({.channel = SensorChannel::Mag, .kind = SensorFaultKind::Dropout, .probability = 0.3});
   const double lost = 1.0 - static_cast<double>(lossy.mag.size()) / clean.mag.size();
   EXPECT_NEAR(lost, 0.3, 0.05);
   // Extra GNSS noise of 2 m per axis: the difference to the clean fixes has σ = 2 m

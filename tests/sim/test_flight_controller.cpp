@@ -15,14 +15,14 @@ namespace {
 constexpr double kDt = 1e-3;
 
 struct Flight {
-  double final_error_m = 0.0;     ///< |p − p_ref| at the end
-  double tracking_rms_m = 0.0;    ///< RMS of |p − p_ref| from `score_from_s` on
-  double max_overshoot_m = 0.0;   ///< largest position beyond the final reference along x
+  double final_error_m = 0.0;    ///< |p − p_ref| at the end
+  double tracking_rms_m = 0.0;   ///< RMS of |p − p_ref| from `score_from_s` on
+  double max_overshoot_m = 0.0;  ///< largest position beyond the final reference along x
   bool finite = true;
 };
 
-Flight fly(const Trajectory& trajectory, double duration_s, double score_from_s,
-           QuadrotorState x = {}, const Vec3& wind_n = Vec3::Zero()) {
+Flight fly(const Trajectory& trajectory, double duration_s, double score_from_s, QuadrotorState x = {},
+           const Vec3& wind_n = Vec3::Zero()) {
   const QuadrotorDynamics quad(quadrotor_450mm());
   FlightController controller(quad);
   if (x.rotor_speed_radps.isZero()) x.rotor_speed_radps = Vec4::Constant(quad.hover_rotor_speed());
@@ -65,14 +65,14 @@ TEST(FlightController, StepSettlesWithBoundedOvershoot) {
 }
 
 TEST(FlightController, TracksCircleFigureEightAndWaypoints) {
-  const Flight circle = fly(Circle{Vec3{0.0, 0.0, -2.0}, 2.0, 10.0}, 20.0, 10.0,
-                            QuadrotorState{.p_n = Vec3{2.0, 0.0, -2.0}});
+  const Flight circle =
+      fly(Circle{Vec3{0.0, 0.0, -2.0}, 2.0, 10.0}, 20.0, 10.0, QuadrotorState{.p_n = Vec3{2.0, 0.0, -2.0}});
   const Flight eight = fly(FigureEight{Vec3{0.0, 0.0, -2.0}, 3.0, 12.0}, 24.0, 12.0,
                            QuadrotorState{.p_n = Vec3{0.0, 0.0, -2.0}});
-  const Flight route = fly(Waypoints{{Vec3::Zero(), Vec3{4.0, 0.0, -2.0}, Vec3{4.0, 4.0, -2.0}}, 2.0},
-                           10.0, 10.0);
-  std::printf("circle RMS %.3f m, figure-eight RMS %.3f m, waypoints final %.3f m\n",
-              circle.tracking_rms_m, eight.tracking_rms_m, route.final_error_m);
+  const Flight route =
+      fly(Waypoints{{Vec3::Zero(), Vec3{4.0, 0.0, -2.0}, Vec3{4.0, 4.0, -2.0}}, 2.0}, 10.0, 10.0);
+  std::printf("circle RMS %.3f m, figure-eight RMS %.3f m, waypoints final %.3f m\n", circle.tracking_rms_m,
+              eight.tracking_rms_m, route.final_error_m);
   EXPECT_LT(circle.tracking_rms_m, 0.06);
   EXPECT_LT(eight.tracking_rms_m, 0.07);
   EXPECT_LT(route.final_error_m, 0.03);
@@ -81,8 +81,8 @@ TEST(FlightController, TracksCircleFigureEightAndWaypoints) {
 // A constant 4 m/s wind: the velocity integrator takes the drag out and the hover error
 // returns to zero.
 TEST(FlightController, IntegralActionRejectsConstantWind) {
-  const Flight f = fly(Hover{Vec3{0.0, 0.0, -2.0}}, 15.0, 15.0,
-                       QuadrotorState{.p_n = Vec3{0.0, 0.0, -2.0}}, Vec3{4.0, 0.0, 0.0});
+  const Flight f = fly(Hover{Vec3{0.0, 0.0, -2.0}}, 15.0, 15.0, QuadrotorState{.p_n = Vec3{0.0, 0.0, -2.0}},
+                       Vec3{4.0, 0.0, 0.0});
   std::printf("wind: final error %.4f m\n", f.final_error_m);
   EXPECT_LT(f.final_error_m, 0.005);
 }

@@ -41,8 +41,8 @@ TEST(Imu, AllanDeviationAtOneSecondMatchesTheNoiseDensity) {
   const double tau0 = 1.0 / p.rate_hz;
   const double gyro = eval::allan_deviation(s.gyro, tau0, static_cast<int>(p.rate_hz));  // τ = 1 s
   const double accel = eval::allan_deviation(s.accel, tau0, static_cast<int>(p.rate_hz));
-  std::printf("ADEV(1 s): gyro %.4g (N %.4g), accel %.4g (N %.4g)\n", gyro,
-              p.gyro.noise_density, accel, p.accel.noise_density);
+  std::printf("ADEV(1 s): gyro %.4g (N %.4g), accel %.4g (N %.4g)\n", gyro, p.gyro.noise_density, accel,
+              p.accel.noise_density);
   EXPECT_NEAR(gyro / p.gyro.noise_density, 1.0, 0.1);
   EXPECT_NEAR(accel / p.accel.noise_density, 1.0, 0.1);
 }
@@ -71,10 +71,10 @@ TEST(Imu, ScaleMisalignmentSaturationAndQuantisation) {
   p.accel.resolution = 0.01;
   Imu imu(p, 1);
   const ImuSample y = imu.measure(0.0, Vec<3>{1.0, 0.0, 7.0}, Vec<3>{0.123456, 0.0, 0.0});
-  EXPECT_NEAR(y.gyro_radps.x(), 1.01, 1e-12);           // (1 + s) · 1
-  EXPECT_NEAR(y.gyro_radps.y(), 0.002, 1e-12);          // misalignment from x
-  EXPECT_DOUBLE_EQ(y.gyro_radps.z(), 5.0);              // saturated
-  EXPECT_NEAR(y.accel_mps2.x(), 0.12, 1e-12);           // quantised to 0.01
+  EXPECT_NEAR(y.gyro_radps.x(), 1.01, 1e-12);              // (1 + s) · 1
+  EXPECT_NEAR(y.gyro_radps.y(), 0.002, 1e-12);             // misalignment from x
+  EXPECT_DOUBLE_EQ(y.gyro_radps.z(), 5.0);                 // saturated
+  EXPECT_NEAR(y.accel_mps2.x(), 0.12, 1e-12);              // quantised to 0.01
   EXPECT_NEAR(y.delta_angle_rad.x(), 1.01 * 0.01, 1e-12);  // y · Δt
 }
 

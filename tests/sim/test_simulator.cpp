@@ -53,9 +53,8 @@ TEST(Simulator, SensorNoiseAndTheClosedLoopAsConfigured) {
     sq_v += e.z() * e.z();
   }
   const auto n = static_cast<double>(log.gnss.size());
-  std::printf("GNSS sigma: horizontal %.3f m (%.3f), vertical %.3f m (%.3f)\n",
-              std::sqrt(sq_h / n), c.gnss.horizontal_sigma_m, std::sqrt(sq_v / n),
-              c.gnss.vertical_sigma_m);
+  std::printf("GNSS sigma: horizontal %.3f m (%.3f), vertical %.3f m (%.3f)\n", std::sqrt(sq_h / n),
+              c.gnss.horizontal_sigma_m, std::sqrt(sq_v / n), c.gnss.vertical_sigma_m);
   EXPECT_NEAR(std::sqrt(sq_h / n) / c.gnss.horizontal_sigma_m, 1.0, 0.1);
   EXPECT_NEAR(std::sqrt(sq_v / n) / c.gnss.vertical_sigma_m, 1.0, 0.1);
 
@@ -116,7 +115,8 @@ TEST(Simulator, WindGustAndTurbulenceReachTheVehicle) {
     worst = std::max(worst, (s.p_n - Vec3{0, 0, -2}).norm());
   }
   const double rms = std::sqrt(sq / static_cast<double>(turbulent.truth.size()));
-  std::printf("light turbulence at 2 m: wind RMS %.2f m/s about the mean, worst hover error %.2f m\n", rms, worst);
+  std::printf("light turbulence at 2 m: wind RMS %.2f m/s about the mean, worst hover error %.2f m\n", rms,
+              worst);
   EXPECT_GT(rms, 0.3);
   EXPECT_LT(worst, 0.5);
 }

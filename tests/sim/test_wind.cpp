@@ -86,8 +86,8 @@ struct Statistics {
 
 // Runs the turbulence (no mean wind: u north, v east, w down) for duration_s at a fixed
 // altitude and airspeed and returns sample moments and autocorrelations near lags_s.
-Statistics run(const WindParams& p, std::uint64_t seed, double dt_s, double duration_s,
-               double altitude_m, double airspeed_mps, const Vec3& lags_s) {
+Statistics run(const WindParams& p, std::uint64_t seed, double dt_s, double duration_s, double altitude_m,
+               double airspeed_mps, const Vec3& lags_s) {
   WindField wind(p, seed);
   const int n = static_cast<int>(std::lround(duration_s / dt_s));
   std::vector<Vec3> x(n);
@@ -101,8 +101,7 @@ Statistics run(const WindParams& p, std::uint64_t seed, double dt_s, double dura
     const int lag = static_cast<int>(std::lround(lags_s(i) / dt_s));
     s.lag_s(i) = lag * dt_s;
     double c = 0.0;
-    for (int k = 0; k + lag < n; ++k)
-      c += (x[k](i) - s.mean_mps(i)) * (x[k + lag](i) - s.mean_mps(i));
+    for (int k = 0; k + lag < n; ++k) c += (x[k](i) - s.mean_mps(i)) * (x[k + lag](i) - s.mean_mps(i));
     s.autocorrelation(i) = c / (n * var(i));
   }
   return s;

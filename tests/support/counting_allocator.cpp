@@ -24,7 +24,8 @@ void* counted(std::size_t size, std::align_val_t align) noexcept {
   const auto a = static_cast<std::size_t>(align);
   return std::aligned_alloc(a, (size + a - 1) / a * a);
 }
-template <class... A> void* or_throw(A... a) {
+template <class... A>
+void* or_throw(A... a) {
   if (void* p = counted(a...)) return p;
   throw std::bad_alloc();
 }

@@ -14,9 +14,9 @@ extern std::atomic<long> g_eigen_allocations;  ///< Eigen allocations while forb
 }  // namespace uavkf::test
 
 #define EIGEN_RUNTIME_NO_MALLOC
-#define eigen_assert(x)                                   \
-  do {                                                    \
-    if (!(x)) ++::uavkf::test::g_eigen_allocations;       \
+#define eigen_assert(x)                             \
+  do {                                              \
+    if (!(x)) ++::uavkf::test::g_eigen_allocations; \
   } while (false)
 
 #include <Eigen/Core>
@@ -28,7 +28,8 @@ inline long allocations() { return g_allocations.load() + g_eigen_allocations.lo
 
 /// The allocations `step(k)` makes over k = 0..times−1 with Eigen's malloc forbidden.
 /// (Any other failed Eigen assertion counts too: also a defect.)
-template <class Step> long allocations_during(Step&& step, int times = 100) {
+template <class Step>
+long allocations_during(Step&& step, int times = 100) {
   const long before = allocations();
   Eigen::internal::set_is_malloc_allowed(false);
   for (int k = 0; k < times; ++k) step(k);

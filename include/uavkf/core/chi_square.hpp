@@ -10,7 +10,8 @@ namespace uavkf {
 
 namespace detail {
 inline void check_chi_square_dof(double dof) {
-  if (!(dof > 0.0) || !std::isfinite(dof)) throw std::domain_error("chi-square: degrees of freedom must be finite and > 0");
+  if (!(dof > 0.0) || !std::isfinite(dof))
+    throw std::domain_error("chi-square: degrees of freedom must be finite and > 0");
 }
 }  // namespace detail
 
@@ -75,7 +76,8 @@ class ChiSquareThreshold {
     if (!(sigma > 0.0) || !std::isfinite(sigma))
       throw std::invalid_argument("chi-square threshold: a gate in sigma must be finite and > 0");
     const double tail = chi_square_upper_tail(sigma * sigma, 1.0);
-    if (!(tail > 0.0)) throw std::invalid_argument("chi-square threshold: a gate beyond 38 sigma has no tail");
+    if (!(tail > 0.0))
+      throw std::invalid_argument("chi-square threshold: a gate beyond 38 sigma has no tail");
     return ChiSquareThreshold(tail, sigma);
   }
   double probability() const { return 1.0 - tail_; }
@@ -89,8 +91,8 @@ class ChiSquareThreshold {
 
  private:
   ChiSquareThreshold(double tail, double sigma) : tail_(tail), sigma_(sigma) {}
-  double tail_;          ///< 1 − probability
-  double sigma_ = 0.0;   ///< > 0 for a gate in σ
+  double tail_;         ///< 1 − probability
+  double sigma_ = 0.0;  ///< > 0 for a gate in σ
   mutable int dof_ = -1;
   mutable double threshold_ = 0.0;
 };

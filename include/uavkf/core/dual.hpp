@@ -11,13 +11,15 @@
 
 namespace uavkf {
 
-template <int N> using Dual = Eigen::AutoDiffScalar<Vec<N>>;
+template <int N>
+using Dual = Eigen::AutoDiffScalar<Vec<N>>;
 
 /// atan2 for plain and dual numbers. Eigen's AutoDiffScalar atan2 returns Dynamic-size
 /// derivatives, a heap allocation per call; this keeps them fixed-size. Models call
 /// uavkf::atan2 (not std::atan2) so that both scalars resolve here.
 inline double atan2(double y, double x) { return std::atan2(y, x); }
-template <int N> Dual<N> atan2(const Dual<N>& y, const Dual<N>& x) {
+template <int N>
+Dual<N> atan2(const Dual<N>& y, const Dual<N>& x) {
   const double squared_hypot = y.value() * y.value() + x.value() * x.value();
   return Dual<N>(std::atan2(y.value(), x.value()),
                  (y.derivatives() * x.value() - y.value() * x.derivatives()) / squared_hypot);

@@ -6,14 +6,16 @@
 
 namespace uavkf {
 
-template <ManifoldState X> struct Gaussian {
+template <ManifoldState X>
+struct Gaussian {
   using State = X;
   X mean;
   CovOf<X> cov;
   CovOf<X> covariance() const { return cov; }
 };
 
-template <ManifoldState X> struct SqrtGaussian {
+template <ManifoldState X>
+struct SqrtGaussian {
   using State = X;
   X mean;
   CovOf<X> sqrt_cov;  ///< lower-triangular L with covariance L Lᵀ

@@ -25,7 +25,8 @@ inline constexpr double kEps = 1e-16;
 inline double log_prefactor(double a, double x) {
   if (a < 30.0) return a * std::log(x) - x - std::lgamma(a);  // Stirling's series to 1e-16 beyond
   const double d = (x - a) / a, r = 1.0 / (a * a);
-  const double log_ratio = std::abs(d) < 0.5 ? std::log1p(d) : std::log(x / a);  // log(x/a), exact either side
+  const double log_ratio =
+      std::abs(d) < 0.5 ? std::log1p(d) : std::log(x / a);  // log(x/a), exact either side
   const double stirling = (1.0 / 12.0 - r * (1.0 / 360.0 - r * (1.0 / 1260.0 - r / 1680.0))) / a;
   return a * (log_ratio - d) + 0.5 * std::log(a / (2.0 * 3.14159265358979323846)) - stirling;
 }
@@ -102,7 +103,8 @@ inline double inverse(double a, double log_p, bool lower) {
     // d log F / dx = ± pdf / F, pdf = x^(a−1) e^−x / Γ(a).
     const double dlog = (lower ? 1.0 : -1.0) * std::exp(detail::log_prefactor(a, x) - std::log(x) - log_f);
     double next = x - f / dlog;
-    if (!(next > lo && next < hi) || !std::isfinite(next)) next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * x + 1.0;
+    if (!(next > lo && next < hi) || !std::isfinite(next))
+      next = std::isfinite(hi) ? 0.5 * (lo + hi) : 2.0 * x + 1.0;
     if (std::abs(next - x) <= 4.0 * std::numeric_limits<double>::epsilon() * x) return next;
     x = next;
   }

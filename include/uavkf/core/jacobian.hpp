@@ -13,7 +13,8 @@ namespace uavkf {
 
 // Value and Jacobian of y = f(x) for a callable templated on the scalar type (Euclidean x).
 // Returns {y, J_y_x}.
-template <int N, class F> auto autodiff_jacobian(const F& f, const Vec<N>& x) {
+template <int N, class F>
+auto autodiff_jacobian(const F& f, const Vec<N>& x) {
   using AD = Dual<N>;
   const int n = static_cast<int>(x.size());
   VecT<AD, N> xa(n);
@@ -38,7 +39,8 @@ template <int N, class F> auto autodiff_jacobian(const F& f, const Vec<N>& x) {
 // Central differences on the manifold: column i of J is
 // (f(x ⊞ h e_i) ⊟ f(x ⊞ -h e_i)) / 2h, where ⊟ is the output's boxminus. Truncation error is
 // O(h²) and rounding O(eps/h); h = 1e-6 balances them near unit scale (~1e-10 accuracy).
-template <ManifoldState X, class F> auto numeric_jacobian(const F& f, const X& x, double h = 1e-6) {
+template <ManifoldState X, class F>
+auto numeric_jacobian(const F& f, const X& x, double h = 1e-6) {
   using Y = std::decay_t<decltype(f(x))>;
   constexpr int N = kDof<X>;
   constexpr int M = kDof<Y>;

@@ -12,10 +12,12 @@
 
 namespace uavkf {
 
-template <class X> struct Manifold;  // specialise for each state type
+template <class X>
+struct Manifold;  // specialise for each state type
 
 // Euclidean states: any fixed or dynamic column vector of doubles.
-template <int N> struct Manifold<Vec<N>> {
+template <int N>
+struct Manifold<Vec<N>> {
   static constexpr int kDof = N;
   static constexpr bool kEuclidean = true;
   using Tangent = Vec<N>;
@@ -32,19 +34,29 @@ concept ManifoldState = requires(const X& x, const typename Manifold<X>::Tangent
   { Manifold<X>::boxminus(x, x) } -> std::same_as<typename Manifold<X>::Tangent>;
 };
 
-template <class X> inline constexpr int kDof = Manifold<X>::kDof;
-template <class X> using TangentOf = Vec<kDof<X>>;
-template <class X> using CovOf = Mat<kDof<X>, kDof<X>>;
+template <class X>
+inline constexpr int kDof = Manifold<X>::kDof;
+template <class X>
+using TangentOf = Vec<kDof<X>>;
+template <class X>
+using CovOf = Mat<kDof<X>, kDof<X>>;
 
 template <class X>
-concept EuclideanState = ManifoldState<X> && requires { requires Manifold<X>::kEuclidean; };
+concept EuclideanState = ManifoldState<X> && requires {
+  requires Manifold<X>::kEuclidean;
+};
 
-template <ManifoldState X> X boxplus(const X& x, const TangentOf<X>& d) {
+template <ManifoldState X>
+X boxplus(const X& x, const TangentOf<X>& d) {
   return Manifold<X>::boxplus(x, d);
 }
-template <ManifoldState X> TangentOf<X> boxminus(const X& a, const X& b) {
+template <ManifoldState X>
+TangentOf<X> boxminus(const X& a, const X& b) {
   return Manifold<X>::boxminus(a, b);
 }
-template <ManifoldState X> int dof(const X& x) { return Manifold<X>::dof(x); }
+template <ManifoldState X>
+int dof(const X& x) {
+  return Manifold<X>::dof(x);
+}
 
 }  // namespace uavkf

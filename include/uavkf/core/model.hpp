@@ -23,20 +23,24 @@ namespace uavkf {
 template <class Fm>
 concept ProcessModel = ManifoldState<typename Fm::State> &&
     requires(const Fm& f, const typename Fm::State& x, double dt) {
-      { f(x, dt) } -> std::convertible_to<typename Fm::State>;
-      { f.Q(dt) } -> std::convertible_to<CovOf<typename Fm::State>>;
-    };
+  { f(x, dt) } -> std::convertible_to<typename Fm::State>;
+  { f.Q(dt) } -> std::convertible_to<CovOf<typename Fm::State>>;
+};
 
 template <class Fm>
 concept LinearProcessModel = ProcessModel<Fm> && EuclideanState<typename Fm::State> &&
     requires(const Fm& f, double dt) {
-      { f.F(dt) } -> std::convertible_to<CovOf<typename Fm::State>>;
-    };
+  { f.F(dt) } -> std::convertible_to<CovOf<typename Fm::State>>;
+};
 
-template <class Hm, class X> using MeasVec = Vec<Hm::kDim>;
-template <class Hm, class X> using MeasCov = Mat<Hm::kDim, Hm::kDim>;
-template <class Hm, class X> using MeasJac = Mat<Hm::kDim, kDof<X>>;
-template <class Hm, class X> using CrossCov = Mat<kDof<X>, Hm::kDim>;
+template <class Hm, class X>
+using MeasVec = Vec<Hm::kDim>;
+template <class Hm, class X>
+using MeasCov = Mat<Hm::kDim, Hm::kDim>;
+template <class Hm, class X>
+using MeasJac = Mat<Hm::kDim, kDof<X>>;
+template <class Hm, class X>
+using CrossCov = Mat<kDof<X>, Hm::kDim>;
 
 template <class Hm, class X>
 concept MeasurementModel = ManifoldState<X> && requires(const Hm& h, const X& x) {
@@ -45,12 +49,12 @@ concept MeasurementModel = ManifoldState<X> && requires(const Hm& h, const X& x)
 };
 
 template <class Hm, class X>
-concept LinearMeasurementModel = MeasurementModel<Hm, X> && EuclideanState<X> &&
-    requires(const Hm& h) {
-      { h.H() } -> std::convertible_to<MeasJac<Hm, X>>;
-    };
+concept LinearMeasurementModel = MeasurementModel<Hm, X> && EuclideanState<X> && requires(const Hm& h) {
+  { h.H() } -> std::convertible_to<MeasJac<Hm, X>>;
+};
 
-template <class Hm, class X> int measurement_dim(const Hm& h) {
+template <class Hm, class X>
+int measurement_dim(const Hm& h) {
   if constexpr (Hm::kDim == Dynamic) {
     return h.dim();
   } else {
@@ -59,7 +63,8 @@ template <class Hm, class X> int measurement_dim(const Hm& h) {
 }
 
 // a ⊟ b in measurement space: the model's residual if it has one, else a - b.
-template <class Hm, int M> Vec<M> measurement_residual(const Vec<M>& a, const Vec<M>& b) {
+template <class Hm, int M>
+Vec<M> measurement_residual(const Vec<M>& a, const Vec<M>& b) {
   if constexpr (requires { Hm::residual(a, b); }) {
     return Hm::residual(a, b);
   } else {
@@ -72,8 +77,7 @@ template <class Hm, ManifoldState X>
 MeasVec<Hm, X> measure_with_jacobian(const Hm& h, const X& x, MeasJac<Hm, X>& J_zx) {
   if constexpr (requires { h(x, &J_zx); }) {
     return h(x, &J_zx);
-  } else if constexpr (EuclideanState<X> &&
-                       requires(const VecT<Dual<kDof<X>>, kDof<X>>& xa) { h(xa); }) {
+  } else if constexpr (EuclideanState<X> && requires(const VecT<Dual<kDof<X>>, kDof<X>>& xa) { h(xa); }) {
     auto [z, J] = autodiff_jacobian([&h](const auto& xa) { return h(xa); }, x);
     J_zx = J;
     return z;
@@ -90,8 +94,7 @@ typename Fm::State propagate_with_jacobian(const Fm& f, const typename Fm::State
   using X = typename Fm::State;
   if constexpr (requires { f(x, dt, &J_fx); }) {
     return f(x, dt, &J_fx);
-  } else if constexpr (EuclideanState<X> &&
-                       requires(const VecT<Dual<kDof<X>>, kDof<X>>& xa) { f(xa, dt); }) {
+  } else if constexpr (EuclideanState<X> && requires(const VecT<Dual<kDof<X>>, kDof<X>>& xa) { f(xa, dt); }) {
     auto [y, J] = autodiff_jacobian([&f, dt](const auto& xa) { return f(xa, dt); }, x);
     J_fx = J;
     return y;

@@ -11,19 +11,22 @@
 
 namespace uavkf {
 
-template <class Derived> void symmetrize(Eigen::MatrixBase<Derived>& P) {
+template <class Derived>
+void symmetrize(Eigen::MatrixBase<Derived>& P) {
   P = (0.5 * (P + P.transpose())).eval();
 }
 
 // True when no entry is NaN or ±Inf. x·0 is 0 for finite x and NaN otherwise, so one
 // vectorised sum replaces Eigen's element-wise allFinite() (~3x faster on a 6×6 matrix).
-template <class Derived> bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+template <class Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) {
   return (m.array() * 0.0).sum() == 0.0;
 }
 
 // Checked LLT: true only when A is finite, numerically positive definite and the factor is
 // finite. Eigen's LLT alone may report success on a matrix holding NaN.
-template <class M> bool factor_llt(const M& A, Eigen::LLT<M>& llt) {
+template <class M>
+bool factor_llt(const M& A, Eigen::LLT<M>& llt) {
   if (!all_finite(A)) return false;
   llt.compute(A);
   if (llt.info() != Eigen::Success) return false;
@@ -32,7 +35,8 @@ template <class M> bool factor_llt(const M& A, Eigen::LLT<M>& llt) {
 }
 
 // Checked LDLT (robust pivoting for PSD matrices): success when D >= -tol * max|D|.
-template <class M> bool factor_ldlt(const M& A, Eigen::LDLT<M>& ldlt, double tol = 1e-12) {
+template <class M>
+bool factor_ldlt(const M& A, Eigen::LDLT<M>& ldlt, double tol = 1e-12) {
   if (!all_finite(A)) return false;
   ldlt.compute(A);
   if (ldlt.info() != Eigen::Success) return false;
@@ -43,7 +47,8 @@ template <class M> bool factor_ldlt(const M& A, Eigen::LDLT<M>& ldlt, double tol
 
 // A square root F with F Fᵀ = A for a symmetric PSD A (singular allowed), from the pivoted
 // LDLT A = Pᵀ L D Lᵀ P: F = Pᵀ L D^½. False when A is not PSD within tolerance.
-template <class M> bool psd_sqrt(const M& A, M& F) {
+template <class M>
+bool psd_sqrt(const M& A, M& F) {
   Eigen::LDLT<M> ldlt(A.rows());
   if (!factor_ldlt(A, ldlt)) return false;
   M LD = ldlt.matrixL();

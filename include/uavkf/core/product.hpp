@@ -11,20 +11,27 @@
 
 namespace uavkf {
 
-template <ManifoldState... Parts> struct Product {
-  static_assert(((Manifold<Parts>::kDof != Dynamic) && ...),
-                "Product states need fixed-size parts");
+template <ManifoldState... Parts>
+struct Product {
+  static_assert(((Manifold<Parts>::kDof != Dynamic) && ...), "Product states need fixed-size parts");
   std::tuple<Parts...> parts;
 
   Product() = default;
   explicit Product(Parts... p) : parts(std::move(p)...) {}
 
-  template <std::size_t I> auto& get() { return std::get<I>(parts); }
-  template <std::size_t I> const auto& get() const { return std::get<I>(parts); }
+  template <std::size_t I>
+  auto& get() {
+    return std::get<I>(parts);
+  }
+  template <std::size_t I>
+  const auto& get() const {
+    return std::get<I>(parts);
+  }
 
   static constexpr int kDof = (Manifold<Parts>::kDof + ...);
   // Offset of part I inside the tangent vector: slice with `d.segment<dof_i>(offset<I>)`.
-  template <std::size_t I> static constexpr int offset = [] {
+  template <std::size_t I>
+  static constexpr int offset = [] {
     constexpr std::array<int, sizeof...(Parts)> dofs{Manifold<Parts>::kDof...};
     int o = 0;
     for (std::size_t k = 0; k < I; ++k) o += dofs[k];
@@ -32,7 +39,8 @@ template <ManifoldState... Parts> struct Product {
   }();
 };
 
-template <ManifoldState... Parts> struct Manifold<Product<Parts...>> {
+template <ManifoldState... Parts>
+struct Manifold<Product<Parts...>> {
   using X = Product<Parts...>;
   static constexpr int kDof = X::kDof;
   static constexpr bool kEuclidean = (Manifold<Parts>::kEuclidean && ...);
@@ -41,10 +49,10 @@ template <ManifoldState... Parts> struct Manifold<Product<Parts...>> {
 
   static X boxplus(const X& x, const Tangent& d) {
     return [&]<std::size_t... I>(std::index_sequence<I...>) {
-      return X(Manifold<Parts>::boxplus(
-          x.template get<I>(),
-          d.template segment<Manifold<Parts>::kDof>(X::template offset<I>))...);
-    }(std::index_sequence_for<Parts...>{});
+      return X(Manifold<Parts>::boxplus(x.template get<I>(),
+                                        d.template segment<Manifold<Parts>::kDof>(X::template offset<I>))...);
+    }
+    (std::index_sequence_for<Parts...>{});
   }
 
   static Tangent boxminus(const X& a, const X& b) {
@@ -53,7 +61,8 @@ template <ManifoldState... Parts> struct Manifold<Product<Parts...>> {
       ((d.template segment<Manifold<Parts>::kDof>(X::template offset<I>) =
             Manifold<Parts>::boxminus(a.template get<I>(), b.template get<I>())),
        ...);
-    }(std::index_sequence_for<Parts...>{});
+    }
+    (std::index_sequence_for<Parts...>{});
     return d;
   }
 };

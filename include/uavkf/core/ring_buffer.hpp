@@ -28,11 +28,15 @@ enum class RingInsert : std::uint8_t {
 namespace detail {
 /// The default ordering key of insert_sorted: the member t_s (time of validity, s).
 struct ValidityTime {
-  template <class T> constexpr auto operator()(const T& x) const -> decltype(x.t_s) { return x.t_s; }
+  template <class T>
+  constexpr auto operator()(const T& x) const -> decltype(x.t_s) {
+    return x.t_s;
+  }
 };
 }  // namespace detail
 
-template <class T, std::size_t N> class RingBuffer {
+template <class T, std::size_t N>
+class RingBuffer {
   static_assert(N > 0, "a ring buffer holds at least one element");
 
  public:
@@ -75,7 +79,8 @@ template <class T, std::size_t N> class RingBuffer {
   /// if it was (stable for equal keys). The search runs from the newest element backwards: an
   /// in-order arrival costs O(1), one that overtakes k elements O(k). When full, the oldest
   /// element is dropped to make room — or x itself, when x would have been the oldest.
-  template <class Key = detail::ValidityTime> RingInsert insert_sorted(const T& x, Key key = {}) {
+  template <class Key = detail::ValidityTime>
+  RingInsert insert_sorted(const T& x, Key key = {}) {
     RingInsert r = RingInsert::Inserted;
     if (full()) {
       if (key(x) < key(oldest())) return RingInsert::DroppedNew;

@@ -16,18 +16,23 @@
 
 namespace uavkf::so3 {
 
-template <class T> using Quat = Eigen::Quaternion<T>;
-template <class T> using Vec3T = Eigen::Matrix<T, 3, 1>;
-template <class T> using Mat3T = Eigen::Matrix<T, 3, 3>;
+template <class T>
+using Quat = Eigen::Quaternion<T>;
+template <class T>
+using Vec3T = Eigen::Matrix<T, 3, 1>;
+template <class T>
+using Mat3T = Eigen::Matrix<T, 3, 3>;
 
-template <class T> Mat3T<T> hat(const Vec3T<T>& w) {
+template <class T>
+Mat3T<T> hat(const Vec3T<T>& w) {
   Mat3T<T> m;
   m << T(0), -w.z(), w.y(), w.z(), T(0), -w.x(), -w.y(), w.x(), T(0);
   return m;
 }
 
 // Exp: rotation vector (rad) -> unit quaternion. Taylor series below 1e-8 rad avoids 0/0.
-template <class T> Quat<T> exp(const Vec3T<T>& phi) {
+template <class T>
+Quat<T> exp(const Vec3T<T>& phi) {
   using std::cos;
   using std::sin;
   using std::sqrt;
@@ -42,7 +47,8 @@ template <class T> Quat<T> exp(const Vec3T<T>& phi) {
 }
 
 // Log: unit quaternion -> rotation vector in [-pi, pi] (the shorter of q and -q).
-template <class T> Vec3T<T> log(const Quat<T>& q_in) {
+template <class T>
+Vec3T<T> log(const Quat<T>& q_in) {
   using std::sqrt;
   const Quat<T> q = q_in.w() < T(0) ? Quat<T>(-q_in.coeffs()) : q_in;
   const Vec3T<T> v = q.vec();
@@ -77,7 +83,8 @@ inline Eigen::Matrix3d right_jacobian_inverse(const Eigen::Vector3d& phi) {
 namespace uavkf {
 
 // Unit quaternion as a 3-DOF manifold state; the tangent is a body-frame rotation vector (rad).
-template <> struct Manifold<Eigen::Quaterniond> {
+template <>
+struct Manifold<Eigen::Quaterniond> {
   static constexpr int kDof = 3;
   static constexpr bool kEuclidean = false;
   using Tangent = Vec<3>;

@@ -16,11 +16,16 @@ enum class Status : std::uint8_t {
 
 constexpr std::string_view to_string(Status s) {
   switch (s) {
-    case Status::Accepted: return "accepted";
-    case Status::GatedOut: return "gated out";
-    case Status::InvalidInput: return "invalid input";
-    case Status::NumericalFailure: return "numerical failure";
-    case Status::OutsideValidity: return "outside validity";
+    case Status::Accepted:
+      return "accepted";
+    case Status::GatedOut:
+      return "gated out";
+    case Status::InvalidInput:
+      return "invalid input";
+    case Status::NumericalFailure:
+      return "numerical failure";
+    case Status::OutsideValidity:
+      return "outside validity";
   }
   return "unknown";
 }

@@ -7,9 +7,12 @@ namespace uavkf {
 
 inline constexpr int Dynamic = Eigen::Dynamic;
 
-template <int N> using Vec = Eigen::Matrix<double, N, 1>;
-template <int R, int C> using Mat = Eigen::Matrix<double, R, C>;
-template <class T, int N> using VecT = Eigen::Matrix<T, N, 1>;
+template <int N>
+using Vec = Eigen::Matrix<double, N, 1>;
+template <int R, int C>
+using Mat = Eigen::Matrix<double, R, C>;
+template <class T, int N>
+using VecT = Eigen::Matrix<T, N, 1>;
 using VecX = Vec<Dynamic>;
 using MatX = Mat<Dynamic, Dynamic>;
 
@@ -19,7 +22,8 @@ constexpr int dim_scale(int k, int a, int offset = 0) { return a == Dynamic ? Dy
 
 /// A zero matrix of a fixed size, or an empty one for a Dynamic dimension: the initial value
 /// of state that is sized on first use (Eigen leaves fixed-size storage uninitialised).
-template <int R, int C = R> Mat<R, C> zero_matrix() {
+template <int R, int C = R>
+Mat<R, C> zero_matrix() {
   return Mat<R, C>::Zero(R == Dynamic ? 0 : R, C == Dynamic ? 0 : C);
 }
 

@@ -37,10 +37,10 @@ struct ImuSample {
 };
 
 struct GnssSample {
-  double t_s;           ///< time of validity
-  double t_received_s;  ///< when it reaches the estimator (t_s + latency)
-  Vec<3> p_n;           ///< m, NED from the log's origin
-  Vec<3> v_n;           ///< m/s
+  double t_s;                    ///< time of validity
+  double t_received_s;           ///< when it reaches the estimator (t_s + latency)
+  Vec<3> p_n;                    ///< m, NED from the log's origin
+  Vec<3> v_n;                    ///< m/s
   double horizontal_accuracy_m;  ///< receiver-reported 1σ
   double vertical_accuracy_m;
   double speed_accuracy_mps;

@@ -13,7 +13,8 @@
 namespace uavkf::eval {
 
 /// Lower Cholesky factor of a covariance; std::invalid_argument when it is not positive definite.
-template <int N> [[nodiscard]] Mat<N, N> cholesky_factor(const Mat<N, N>& A) {
+template <int N>
+[[nodiscard]] Mat<N, N> cholesky_factor(const Mat<N, N>& A) {
   Eigen::LLT<Mat<N, N>> llt;
   if (!factor_llt(A, llt)) throw std::invalid_argument("covariance is not positive definite");
   return llt.matrixL();
@@ -23,7 +24,8 @@ template <int N> [[nodiscard]] Mat<N, N> cholesky_factor(const Mat<N, N>& A) {
 class GaussianSampler {
  public:
   explicit GaussianSampler(std::uint64_t seed) : rng_(seed) {}
-  template <int N> [[nodiscard]] Vec<N> operator()(const Mat<N, N>& L) {
+  template <int N>
+  [[nodiscard]] Vec<N> operator()(const Mat<N, N>& L) {
     Vec<N> w;
     for (double& wi : w) wi = normal_(rng_);
     return L * w;

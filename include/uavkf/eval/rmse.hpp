@@ -12,7 +12,10 @@ namespace uavkf::eval {
 /// length, not per axis) or a scalar; NaN before the first.
 class Rmse {
  public:
-  template <class Derived> void add(const Eigen::MatrixBase<Derived>& e) { add_squared(e.squaredNorm()); }
+  template <class Derived>
+  void add(const Eigen::MatrixBase<Derived>& e) {
+    add_squared(e.squaredNorm());
+  }
   void add(double e) { add_squared(e * e); }
   void add_squared(double e_sq) {
     sum_sq_ += e_sq;

@@ -25,12 +25,14 @@ struct TrackingScenario {
   int steps;                      ///< predict + update cycles per run
 };
 
-template <int M> struct TrackingRun {
+template <int M>
+struct TrackingRun {
   std::vector<TrackingState> truth;  ///< x_1 .. x_T
   std::vector<Vec<M>> z;             ///< z_k = h(x_k) + v_k (NaN rows: lost, set by a caller)
 };
 
-template <int M> struct TrackingDataset {
+template <int M>
+struct TrackingDataset {
   double dt;
   int steps;
   Mat<M, M> R;  ///< the R the filters are told (the truth's unless a caller changes it)

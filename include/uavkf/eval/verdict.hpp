@@ -16,7 +16,7 @@ enum class Verdict {
 };
 
 /// The thresholds of the verdicts (the comparison tables' footnote prints them).
-inline constexpr double kConsistentInside = 0.85;  ///< fraction of steps inside the 95% interval
+inline constexpr double kConsistentInside = 0.85;   ///< fraction of steps inside the 95% interval
 inline constexpr double kOverconfidentRatio = 1.5;  ///< mean NEES / dimension
 inline constexpr double kPessimisticRatio = 1.0 / 1.5;
 

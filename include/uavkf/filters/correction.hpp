@@ -35,8 +35,8 @@ namespace uavkf {
 
 // P⁺ of a full covariance, in place; false (P untouched) on numerical failure.
 template <int N, int M>
-bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff,
-                        const Mat<N, M>& C, bool kalman_gain) {
+bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff, const Mat<N, M>& C,
+                        bool kalman_gain) {
   if (kalman_gain && K.cols() == 1) {
     const Vec<N> u = C.col(0) / std::sqrt(S_eff(0, 0));
     // The new diagonal P_jj − u_j² is checked before the write (false for NaN too).
@@ -55,8 +55,7 @@ bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff
 // The Cholesky factor L of P⁺ = L Lᵀ − (K L_S)(K L_S)ᵀ (Kalman gain only); false (L untouched)
 // when a downdate fails.
 template <int N, int M>
-bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<N, M>& K,
-                             const Eigen::LLT<Mat<M, M>>& S_llt) {
+bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<N, M>& K, const Eigen::LLT<Mat<M, M>>& S_llt) {
   const Mat<N, M> U = K * S_llt.matrixL();
   Mat<N, N> L = L_out;
   for (Eigen::Index j = 0; j < U.cols(); ++j) {
@@ -66,7 +65,8 @@ bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<N, M>& K,
   return true;
 }
 
-template <class Belief> auto& covariance_storage(Belief& b) {
+template <class Belief>
+auto& covariance_storage(Belief& b) {
   if constexpr (requires { b.sqrt_cov; }) {
     return b.sqrt_cov;
   } else {
@@ -81,8 +81,7 @@ template <class Belief> auto& covariance_storage(Belief& b) {
 template <class Belief, int M, class MomentsAt, class Residual, class Policy>
 [[nodiscard]] UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
                                       double tolerance, const Vec<M>& z, const Mat<M, M>& R,
-                                      Residual&& residual, Policy&& policy,
-                                      Mat<M, M>* S_used = nullptr) {
+                                      Residual&& residual, Policy&& policy, Mat<M, M>* S_used = nullptr) {
   using X = typename Belief::State;
   constexpr int N = kDof<X>;
   constexpr bool kSqrt = requires { belief.sqrt_cov; };
@@ -140,8 +139,7 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
     }
 
     R_eff = R_nom;
-    decision = decide<M>(policy, Innovation<M>{report.innovation, mo.Pzz, R_nom, report.nis, it},
-                         R_eff);
+    decision = decide<M>(policy, Innovation<M>{report.innovation, mo.Pzz, R_nom, report.nis, it}, R_eff);
     report.weight = decision.accept ? decision.weight : 0.0;
     report.test_ratio = decision.test_ratio;
     if (!decision.accept) {
@@ -191,8 +189,7 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
   if constexpr (LearningPolicy<std::remove_cvref_t<Policy>, M>) {
     MeasurementPosterior<M> post;
     measurement_posterior<M>(report.innovation, mo.Pzz, S_llt, post);
-    policy.learn(UpdateOutcome<M>{report.innovation, mo.Pzz, R_eff, post.residual, post.Pzz,
-                                  report.nis});
+    policy.learn(UpdateOutcome<M>{report.innovation, mo.Pzz, R_eff, post.residual, post.Pzz, report.nis});
   }
   return report;
 }

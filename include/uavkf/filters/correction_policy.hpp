@@ -20,7 +20,8 @@
 
 namespace uavkf {
 
-template <int M> struct Innovation {
+template <int M>
+struct Innovation {
   const Vec<M>& nu;      ///< z ⊟ ẑ
   const Mat<M, M>& Pzz;  ///< predicted measurement covariance (without R)
   const Mat<M, M>& R;    ///< measurement noise of this update (nominal, or the noise() estimate)
@@ -39,7 +40,8 @@ struct Decision {
 /// update linearised as x⁺ = x + K ν, the posterior residual is z − ẑ⁺ = R_used S⁻¹ ν and the
 /// posterior measurement covariance is Pzz − Pzz S⁻¹ Pzz (the measurement-space images of the
 /// Kalman mean and covariance updates, valid for the UKF's statistical linearisation too).
-template <int M> struct UpdateOutcome {
+template <int M>
+struct UpdateOutcome {
   const Vec<M>& nu;           ///< prior innovation
   const Mat<M, M>& Pzz;       ///< prior measurement covariance
   const Mat<M, M>& R_used;    ///< R_eff the correction used
@@ -49,10 +51,14 @@ template <int M> struct UpdateOutcome {
 };
 
 template <class P, int M>
-concept NoiseEstimatingPolicy = requires(P& p, Mat<M, M>& R) { p.noise(R); };
+concept NoiseEstimatingPolicy = requires(P& p, Mat<M, M>& R) {
+  p.noise(R);
+};
 
 template <class P, int M>
-concept LearningPolicy = requires(P& p, const UpdateOutcome<M>& o) { p.learn(o); };
+concept LearningPolicy = requires(P& p, const UpdateOutcome<M>& o) {
+  p.learn(o);
+};
 
 template <class P, int M>
 concept DecidingPolicy = requires(P& p, const Innovation<M>& in, Mat<M, M>& R_eff) {
@@ -60,17 +66,21 @@ concept DecidingPolicy = requires(P& p, const Innovation<M>& in, Mat<M, M>& R_ef
 };
 
 template <class P, int N, int M>
-concept GainProjectingPolicy = requires(P& p, Mat<N, M>& K) { p.project_gain(K); };
+concept GainProjectingPolicy = requires(P& p, Mat<N, M>& K) {
+  p.project_gain(K);
+};
 
 /// A decision that keeps no state between updates (a const call): such a policy may be
 /// shared, e.g. by the modes of an IMM.
 template <class P, int M>
-concept StatelessPolicy =
-    !NoiseEstimatingPolicy<P, M> && !LearningPolicy<P, M> &&
-    requires(const P& p, const Innovation<M>& in, Mat<M, M>& R_eff) { p(in, R_eff); };
+concept StatelessPolicy = !NoiseEstimatingPolicy<P, M> && !LearningPolicy<P, M> &&
+                          requires(const P& p, const Innovation<M>& in, Mat<M, M>& R_eff) {
+  p(in, R_eff);
+};
 
 /// The policy's decision, or accept-as-is for a policy without one (a pure noise estimator).
-template <int M, class P> Decision decide(P& policy, const Innovation<M>& in, Mat<M, M>& R_eff) {
+template <int M, class P>
+Decision decide(P& policy, const Innovation<M>& in, Mat<M, M>& R_eff) {
   if constexpr (DecidingPolicy<P, M>) {
     return policy(in, R_eff);
   } else {
@@ -80,7 +90,10 @@ template <int M, class P> Decision decide(P& policy, const Innovation<M>& in, Ma
 
 /// The textbook correction: fuse every measurement with its nominal R.
 struct Standard {
-  template <int M> Decision operator()(const Innovation<M>&, Mat<M, M>&) const { return {}; }
+  template <int M>
+  Decision operator()(const Innovation<M>&, Mat<M, M>&) const {
+    return {};
+  }
 };
 
 }  // namespace uavkf

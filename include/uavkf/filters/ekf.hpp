@@ -24,8 +24,7 @@ class Ekf : public MeasurementUpdates<Ekf<Fm>, Gaussian<typename Fm::State>> {
   Fm model;
   EkfOptions options;
 
-  explicit Ekf(Fm process_model, EkfOptions opts = {})
-      : model(std::move(process_model)), options(opts) {}
+  explicit Ekf(Fm process_model, EkfOptions opts = {}) : model(std::move(process_model)), options(opts) {}
 
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;

@@ -64,7 +64,8 @@ namespace uavkf {
 
 /// The uncertain system, [ΔA_k; ΔC_k] = [H1; H2] F_k E with F_kᵀ F_k ≤ I. Sizes: N states,
 /// M measurements, P uncertainty channels. Matrices are per step (discrete time).
-template <int N, int M, int P> struct UncertainLinearSystem {
+template <int N, int M, int P>
+struct UncertainLinearSystem {
   Mat<N, N> A;   ///< nominal transition
   Mat<M, N> C;   ///< nominal observation
   Mat<N, N> Q;   ///< process noise covariance
@@ -74,7 +75,8 @@ template <int N, int M, int P> struct UncertainLinearSystem {
   Mat<P, N> E;   ///< the state combination the uncertainty acts on
 };
 
-template <int N> struct GuaranteedCostBelief {
+template <int N>
+struct GuaranteedCostBelief {
   Vec<N> mean;            ///< x̂
   Mat<N, N> error_bound;  ///< P ≥ E[e eᵀ], e = x − x̂, for every admissible F
   Mat<N, N> state_bound;  ///< X ≥ E[x xᵀ] of the true state (sets the uncertainty size τ)
@@ -105,14 +107,16 @@ inline SplitWeights trace_optimal_weights(double x, double y) {
 }
 
 // (1+ε) X + (1+1/ε) Y with the trace-optimal ε.
-template <int N> Mat<N, N> trace_optimal_sum(const Mat<N, N>& X, const Mat<N, N>& Y) {
+template <int N>
+Mat<N, N> trace_optimal_sum(const Mat<N, N>& X, const Mat<N, N>& Y) {
   const SplitWeights w = trace_optimal_weights(X.trace(), Y.trace());
   return w.first * X + w.second * Y;
 }
 
 }  // namespace detail
 
-template <int N, int M, int P> class GuaranteedCostKf {
+template <int N, int M, int P>
+class GuaranteedCostKf {
   static_assert(N > 0 && M > 0 && P > 0, "fixed sizes only: the filter never allocates");
 
  public:
@@ -137,15 +141,12 @@ template <int N, int M, int P> class GuaranteedCostKf {
     if (!is_finite(b)) return Status::InvalidInput;
     const auto& A = system.A;
     const Mat<N, N> U = uncertainty_size(b) * system.H1 * system.H1.transpose();
-    Mat<N, N> P_new =
-        detail::trace_optimal_sum<N>(A * b.error_bound * A.transpose(), U) + system.Q;
-    Mat<N, N> X_new =
-        detail::trace_optimal_sum<N>(A * b.state_bound * A.transpose(), U) + system.Q;
+    Mat<N, N> P_new = detail::trace_optimal_sum<N>(A * b.error_bound * A.transpose(), U) + system.Q;
+    Mat<N, N> X_new = detail::trace_optimal_sum<N>(A * b.state_bound * A.transpose(), U) + system.Q;
     symmetrize(P_new);
     symmetrize(X_new);
     const Vec<N> mean = A * b.mean;
-    if (!all_finite(P_new) || !all_finite(X_new) || !all_finite(mean))
-      return Status::NumericalFailure;
+    if (!all_finite(P_new) || !all_finite(X_new) || !all_finite(mean)) return Status::NumericalFailure;
     b = {mean, P_new, X_new};
     return Status::Accepted;
   }
@@ -157,7 +158,7 @@ template <int N, int M, int P> class GuaranteedCostKf {
     report.innovation.setZero();
     report.S.setZero();
     if (!is_finite(b) || !all_finite(z)) return report;  // Status::InvalidInput
-    report.status = Status::NumericalFailure;  // until the step succeeds
+    report.status = Status::NumericalFailure;            // until the step succeeds
 
     const Terms t = terms(b);
     report.innovation = z - system.C * b.mean;

@@ -36,14 +36,14 @@ namespace uavkf {
 template <class F>
 concept ImmModeFilter = std::same_as<typename F::Belief, Gaussian<typename F::State>> &&
     requires(const F& f, typename F::Belief& b, double dt) {
-      { f.predict(b, dt) } -> std::same_as<Status>;
-    };
+  { f.predict(b, dt) } -> std::same_as<Status>;
+};
 
 // Moment-matched Gaussian of the mixture Σ_i w_i N(x_i, P_i) (Σ w_i = 1), the mean found by
 // the fixed point started at `start`: one step is exact for vector states.
 template <ManifoldState X, std::size_t K>
-Gaussian<X> moment_match(const std::array<Gaussian<X>, K>& parts,
-                         const Vec<static_cast<int>(K)>& w, const X& start) {
+Gaussian<X> moment_match(const std::array<Gaussian<X>, K>& parts, const Vec<static_cast<int>(K)>& w,
+                         const X& start) {
   constexpr int kMaxIterations = 20;
   X mean = start;
   const int n = dof(mean);
@@ -67,7 +67,8 @@ template <class P, int K>
 concept PerModePolicies = std::same_as<P, std::array<typename P::value_type, K>>;
 
 /// The estimator's whole state, a plain value: the mode-conditioned beliefs and μ.
-template <ManifoldState X, int K> struct ImmBelief {
+template <ManifoldState X, int K>
+struct ImmBelief {
   std::array<Gaussian<X>, K> modes;  ///< belief conditioned on each mode
   Vec<K> probabilities;              ///< μ_j = P(mode j | measurements so far)
 
@@ -86,7 +87,8 @@ struct ImmOptions {
   double probability_floor = 1e-9;
 };
 
-template <int M, int K> struct ImmUpdateReport {
+template <int M, int K>
+struct ImmUpdateReport {
   /// Accepted when at least one mode fused z. Otherwise GatedOut (every mode gated z),
   /// InvalidInput or NumericalFailure, and the whole IMM belief is unchanged.
   Status status = Status::InvalidInput;
@@ -94,7 +96,8 @@ template <int M, int K> struct ImmUpdateReport {
   Vec<K> log_likelihood = Vec<K>::Zero();  ///< log Λ_j that updated μ_j (neutral if failed)
 };
 
-template <ImmModeFilter Filter, int K> class Imm {
+template <ImmModeFilter Filter, int K>
+class Imm {
   static_assert(K >= 1, "an IMM needs at least one mode");
 
  public:
@@ -108,8 +111,7 @@ template <ImmModeFilter Filter, int K> class Imm {
   /// every mode can be entered (a positive entry in its column) and 0 < K·floor < 1.
   Imm(std::array<Filter, K> mode_filters, const Transition& transition, ImmOptions opts = {})
       : filters_(std::move(mode_filters)), transition_(transition), options_(opts) {
-    if (!all_finite(transition_) || (transition_.array() < 0.0).any() ||
-        (transition_.array() > 1.0).any())
+    if (!all_finite(transition_) || (transition_.array() < 0.0).any() || (transition_.array() > 1.0).any())
       throw std::invalid_argument("Imm: transition matrix entries must be finite, in [0, 1]");
     if (((transition_.rowwise().sum().array() - 1.0).abs() > kSumTolerance).any())
       throw std::invalid_argument("Imm: every transition matrix row must sum to 1");
@@ -153,9 +155,9 @@ template <ImmModeFilter Filter, int K> class Imm {
 
   /// Mode-matched update with the same R in every mode.
   template <class Hm, class Policy = Standard>
-    requires MeasurementModel<Hm, State>
+  requires MeasurementModel<Hm, State>
   [[nodiscard]] ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
-                                      const MeasCov<Hm, State>& R, Policy&& policy = {}) const {
+                                                    const MeasCov<Hm, State>& R, Policy&& policy = {}) const {
     std::array<MeasCov<Hm, State>, K> R_per_mode;
     R_per_mode.fill(R);
     return update(b, h, z, R_per_mode, policy);
@@ -171,10 +173,10 @@ template <ImmModeFilter Filter, int K> class Imm {
   /// has no likelihood; it gets the neutral one, Λ = Σ_a Λ_a μ_a / Σ_a μ_a over the modes a
   /// that have one, which leaves its probability unchanged.
   template <class Hm, class Policy = Standard>
-    requires MeasurementModel<Hm, State>
+  requires MeasurementModel<Hm, State>
   [[nodiscard]] ImmUpdateReport<Hm::kDim, K> update(Belief& b, const Hm& h, const MeasVec<Hm, State>& z,
-                                      const std::array<MeasCov<Hm, State>, K>& R_per_mode,
-                                      Policy&& policy = {}) const {
+                                                    const std::array<MeasCov<Hm, State>, K>& R_per_mode,
+                                                    Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
     using P = std::remove_cvref_t<Policy>;
     static_assert(PerModePolicies<P, K> || StatelessPolicy<P, M>,
@@ -255,19 +257,18 @@ template <ImmModeFilter Filter, int K> class Imm {
   bool is_valid(const Belief& b) const {
     for (const auto& mode : b.modes)
       if (!belief_is_valid(mode)) return false;
-    return all_finite(b.probabilities) &&
-           (b.probabilities.array() >= options_.probability_floor).all() &&
+    return all_finite(b.probabilities) && (b.probabilities.array() >= options_.probability_floor).all() &&
            std::abs(b.probabilities.sum() - 1.0) <= kSumTolerance;
   }
 
   // log N(ν; 0, S) = −½ (νᵀS⁻¹ν + log det S + m log 2π), with νᵀS⁻¹ν the report's NIS and
   // log det S = 2 Σ log L_ii from the Cholesky factor S = L Lᵀ.
-  template <int M> static bool log_gaussian_density(const UpdateReport<M>& r, double& out) {
+  template <int M>
+  static bool log_gaussian_density(const UpdateReport<M>& r, double& out) {
     Eigen::LLT<Mat<M, M>> llt(r.S.rows());
     if (!factor_llt(r.S, llt)) return false;
     const double log_det = 2.0 * llt.matrixLLT().diagonal().array().log().sum();
-    out = -0.5 * (r.nis + log_det + static_cast<double>(r.S.rows()) *
-                                        std::log(2.0 * std::numbers::pi));
+    out = -0.5 * (r.nis + log_det + static_cast<double>(r.S.rows()) * std::log(2.0 * std::numbers::pi));
     return std::isfinite(out);
   }
 

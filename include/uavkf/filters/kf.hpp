@@ -28,7 +28,7 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
   }
 
   template <class Hm>
-    requires LinearMeasurementModel<Hm, State>
+  requires LinearMeasurementModel<Hm, State>
   bool measurement_moments(const Belief& prior, const Hm& h, const State&,
                            MeasurementMoments<N, Hm::kDim>& out) const {
     decltype(auto) H = h.H();

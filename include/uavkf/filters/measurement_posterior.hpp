@@ -12,14 +12,15 @@
 
 namespace uavkf {
 
-template <int M> struct MeasurementPosterior {
+template <int M>
+struct MeasurementPosterior {
   Vec<M> residual;
   Mat<M, M> Pzz;
 };
 
 template <int M>
-void measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz,
-                           const Eigen::LLT<Mat<M, M>>& S_llt, MeasurementPosterior<M>& out) {
+void measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz, const Eigen::LLT<Mat<M, M>>& S_llt,
+                           MeasurementPosterior<M>& out) {
   out.residual = nu - Pzz * S_llt.solve(nu);
   out.Pzz = Pzz - Pzz * S_llt.solve(Pzz);
   symmetrize(out.Pzz);

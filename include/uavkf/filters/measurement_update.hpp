@@ -21,9 +21,13 @@ namespace uavkf {
 
 // A state is finite when its self-difference is: NaN/Inf in any coordinate (vector or
 // quaternion) propagates through boxminus.
-template <ManifoldState X> bool state_is_finite(const X& x) { return all_finite(boxminus(x, x)); }
+template <ManifoldState X>
+bool state_is_finite(const X& x) {
+  return all_finite(boxminus(x, x));
+}
 
-template <class Belief> bool belief_is_valid(const Belief& b) {
+template <class Belief>
+bool belief_is_valid(const Belief& b) {
   const auto& P = covariance_storage(b);
   const int n = dof(b.mean);
   return P.rows() == n && P.cols() == n && all_finite(P) && state_is_finite(b.mean);
@@ -31,9 +35,12 @@ template <class Belief> bool belief_is_valid(const Belief& b) {
 
 // The policy of row i: a std::span holds one per row (per-axis gates), any other policy is
 // every row's.
-template <class T> inline constexpr bool kIsSpan = false;
-template <class T, std::size_t E> inline constexpr bool kIsSpan<std::span<T, E>> = true;
-template <class Policy> decltype(auto) row_policy(Policy& p, int i) {
+template <class T>
+inline constexpr bool kIsSpan = false;
+template <class T, std::size_t E>
+inline constexpr bool kIsSpan<std::span<T, E>> = true;
+template <class Policy>
+decltype(auto) row_policy(Policy& p, int i) {
   if constexpr (kIsSpan<std::remove_cv_t<Policy>>) {
     return (p[static_cast<std::size_t>(i)]);
   } else {
@@ -43,32 +50,35 @@ template <class Policy> decltype(auto) row_policy(Policy& p, int i) {
 
 // A sequential row's belief for correct(): the shared covariance, corrected in place, and the
 // step in the prior's tangent space, where the rows' steps add (one linearisation for all).
-template <class Belief, bool kSqrt> struct RowBelief {
+template <class Belief, bool kSqrt>
+struct RowBelief {
   using State = TangentOf<typename Belief::State>;
   State mean;
   CovOf<typename Belief::State>& cov;
 };
-template <class Belief> struct RowBelief<Belief, true> {
+template <class Belief>
+struct RowBelief<Belief, true> {
   using State = TangentOf<typename Belief::State>;
   State mean;
   CovOf<typename Belief::State>& sqrt_cov;
 };
 
-template <int M> bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
+template <int M>
+bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
   return z.size() == m && R.rows() == m && R.cols() == m && all_finite(z) && all_finite(R);
 }
 
-template <class Derived, class Belief> class MeasurementUpdates {
+template <class Derived, class Belief>
+class MeasurementUpdates {
  public:
   using X = typename Belief::State;
   static constexpr int N = kDof<X>;
 
   /// Batch update with one correction policy (Standard, ChiSquareGate, ...).
   template <class Hm, class Policy = Standard>
-    requires MeasurementModel<Hm, X>
-  [[nodiscard]] UpdateReport<Hm::kDim> update(Belief& belief, const Hm& h,
-                                              const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
-                                              Policy&& policy = {}) const {
+  requires MeasurementModel<Hm, X>
+  [[nodiscard]] UpdateReport<Hm::kDim> update(Belief& belief, const Hm& h, const MeasVec<Hm, X>& z,
+                                              const MeasCov<Hm, X>& R, Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
     UpdateReport<M> report;
     const int m = measurement_dim<Hm, X>(h);
@@ -82,11 +92,8 @@ template <class Derived, class Belief> class MeasurementUpdates {
     auto moments_at = [&](const X& point, MeasurementMoments<N, M>& out) {
       return self().measurement_moments(belief, h, point, out);
     };
-    auto residual = [](const Vec<M>& a, const Vec<M>& b) {
-      return measurement_residual<Hm, M>(a, b);
-    };
-    return correct(belief, moments_at, self().iterations(), kIterationTolerance, z, R, residual,
-                   policy);
+    auto residual = [](const Vec<M>& a, const Vec<M>& b) { return measurement_residual<Hm, M>(a, b); };
+    return correct(belief, moments_at, self().iterations(), kIterationTolerance, z, R, residual, policy);
   }
 
   /// Sequential update (one linearisation, also for the IEKF): R is decorrelated (a diagonal
@@ -98,10 +105,9 @@ template <class Derived, class Belief> class MeasurementUpdates {
   /// the S it used, so with Standard the result equals the batch update exactly for linear
   /// models (the joint Gaussian of x and z is conditioned row by row), for every filter alike.
   template <class Hm, class Policy = Standard>
-    requires MeasurementModel<Hm, X>
+  requires MeasurementModel<Hm, X>
   [[nodiscard]] SequentialReport<Hm::kDim> update_sequential(Belief& belief, const Hm& h,
-                                                             const MeasVec<Hm, X>& z,
-                                                             const MeasCov<Hm, X>& R,
+                                                             const MeasVec<Hm, X>& z, const MeasCov<Hm, X>& R,
                                                              Policy&& policy = {}) const {
     constexpr int M = Hm::kDim;
     using RowPolicy = std::remove_cvref_t<decltype(row_policy(policy, 0))>;
@@ -165,8 +171,8 @@ template <class Derived, class Belief> class MeasurementUpdates {
         return true;
       };
       Mat<1, 1> S_used = Mat<1, 1>::Zero();
-      const UpdateReport<1> r = correct(row, row_moments, 1, 0.0, Vec<1>(nu(i)), R_white,
-                                        difference, row_policy(policy, i), &S_used);
+      const UpdateReport<1> r = correct(row, row_moments, 1, 0.0, Vec<1>(nu(i)), R_white, difference,
+                                        row_policy(policy, i), &S_used);
       report.innovation(i) = r.innovation(0);
       report.innovation_variance(i) = r.S(0, 0);
       report.nis(i) = r.nis;

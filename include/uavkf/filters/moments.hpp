@@ -7,7 +7,8 @@
 
 namespace uavkf {
 
-template <int N, int M> struct MeasurementMoments {
+template <int N, int M>
+struct MeasurementMoments {
   Vec<M> z_hat;   ///< predicted measurement
   Mat<M, M> Pzz;  ///< covariance of the predicted measurement, without R
   Mat<N, M> C;    ///< state–measurement cross-covariance Pxz

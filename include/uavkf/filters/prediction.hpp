@@ -8,7 +8,8 @@
 
 namespace uavkf {
 
-template <class Belief> bool prediction_input_is_valid(const Belief& b, double dt) {
+template <class Belief>
+bool prediction_input_is_valid(const Belief& b, double dt) {
   return std::isfinite(dt) && dt >= 0.0 && belief_is_valid(b);
 }
 
@@ -16,8 +17,11 @@ template <class Belief> bool prediction_input_is_valid(const Belief& b, double d
 /// identity's. A model whose trailing states only random-walk (IMU biases: F = [F_d; 0 I])
 /// declares `static constexpr int kDynamicDof = D;` and the covariance step multiplies by
 /// the D×N block F_d alone; every other model has all N rows dense.
-template <class Fm> constexpr int dynamic_dof() {
-  if constexpr (requires { { Fm::kDynamicDof } -> std::convertible_to<int>; }) {
+template <class Fm>
+constexpr int dynamic_dof() {
+  if constexpr (requires {
+                  { Fm::kDynamicDof } -> std::convertible_to<int>;
+                }) {
     static_assert(kDof<typename Fm::State> != Dynamic && Fm::kDynamicDof > 0 &&
                       Fm::kDynamicDof <= kDof<typename Fm::State>,
                   "kDynamicDof needs a fixed-size state and 0 < kDynamicDof <= N");
@@ -54,8 +58,8 @@ void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
 // P⁺ = F P Fᵀ + Q, and cov(x_k, x_k+1) = P Fᵀ into `C_prev_next` for the RTS smoother.
 // kDynamicRows < N: F's rows from there on are the identity's (see dynamic_dof()).
 template <int kDynamicRows = Dynamic, ManifoldState X, class FMat, class QMat>
-[[nodiscard]] Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F,
-                                                const QMat& Q, CovOf<X>* C_prev_next) {
+[[nodiscard]] Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F, const QMat& Q,
+                                                CovOf<X>* C_prev_next) {
   auto commit = [&](CovOf<X>& P, const CovOf<X>& PFt) {
     symmetrize(P);
     if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;

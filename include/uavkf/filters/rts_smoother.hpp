@@ -14,7 +14,8 @@
 
 namespace uavkf {
 
-template <ManifoldState X> class RtsSmoother {
+template <ManifoldState X>
+class RtsSmoother {
  public:
   /// The first filtered belief (after any update at time 0).
   void start(const Gaussian<X>& filtered) {

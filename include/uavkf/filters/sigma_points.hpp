@@ -54,12 +54,14 @@ constexpr int sigma_count(int n) { return dim_scale(2, n, 1); }
 template <class T, int N>
 using SigmaArray = std::conditional_t<N == Dynamic, std::vector<T>, std::array<T, sigma_count(N)>>;
 
-template <class T, int N> void resize_sigma(SigmaArray<T, N>& a, int n) {
+template <class T, int N>
+void resize_sigma(SigmaArray<T, N>& a, int n) {
   if constexpr (N == Dynamic) a.resize(2 * n + 1);
 }
 
 // Tangent offsets of the sigma points: column j of the result is X_j ⊟ x.
-template <int N> Mat<N, sigma_count(N)> sigma_offsets(const Mat<N, N>& L, double gamma) {
+template <int N>
+Mat<N, sigma_count(N)> sigma_offsets(const Mat<N, N>& L, double gamma) {
   const auto n = L.rows();
   Mat<N, sigma_count(N)> d(n, 2 * n + 1);
   d.col(0).setZero();

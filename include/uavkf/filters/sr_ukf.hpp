@@ -23,8 +23,7 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
   Fm model;
   Sigma sigma;
 
-  explicit SrUkf(Fm process_model, Sigma scheme = {})
-      : model(std::move(process_model)), sigma(scheme) {}
+  explicit SrUkf(Fm process_model, Sigma scheme = {}) : model(std::move(process_model)), sigma(scheme) {}
 
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
@@ -43,8 +42,7 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
     CovOf<State> L = qr.matrixQR().topRows(n).template triangularView<Eigen::Upper>().transpose();
     for (int i = 0; i < n; ++i)
       if (L(i, i) < 0.0) L.col(i) = -L.col(i);  // QR fixes R only up to the signs of its rows
-    if (!cholupdate(L, Vec<N>(std::sqrt(std::abs(w.wc0)) * up.deviations.col(0)),
-                    w.wc0 < 0.0 ? -1.0 : 1.0))
+    if (!cholupdate(L, Vec<N>(std::sqrt(std::abs(w.wc0)) * up.deviations.col(0)), w.wc0 < 0.0 ? -1.0 : 1.0))
       return Status::NumericalFailure;
     if (!all_finite(L)) return Status::NumericalFailure;
     if (C_prev_next) *C_prev_next = weighted_outer(up.prior_offsets, up.deviations, w);
@@ -56,8 +54,7 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
   template <class Hm>
   bool measurement_moments(const Belief& prior, const Hm& h, const State&,
                            MeasurementMoments<N, Hm::kDim>& out) const {
-    return unscented_measurement_moments(h, prior.mean, prior.sqrt_cov,
-                                         sigma.weights(dof(prior.mean)), out);
+    return unscented_measurement_moments(h, prior.mean, prior.sqrt_cov, sigma.weights(dof(prior.mean)), out);
   }
   int iterations() const { return 1; }
 };

@@ -17,8 +17,7 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
   Fm model;
   Sigma sigma;
 
-  explicit Ukf(Fm process_model, Sigma scheme = {})
-      : model(std::move(process_model)), sigma(scheme) {}
+  explicit Ukf(Fm process_model, Sigma scheme = {}) : model(std::move(process_model)), sigma(scheme) {}
 
   /// `C_prev_next` receives the sigma-point cross-covariance Σ Wc (X_j ⊟ x)(Y_j ⊟ x⁺)ᵀ,
   /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).

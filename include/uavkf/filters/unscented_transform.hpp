@@ -9,11 +9,12 @@
 
 namespace uavkf {
 
-template <ManifoldState X> struct UnscentedPropagation {
+template <ManifoldState X>
+struct UnscentedPropagation {
   static constexpr int N = kDof<X>;
-  X mean;                                 ///< weighted mean of the propagated points
-  Mat<N, sigma_count(N)> deviations;      ///< Y_j ⊟ mean, column j
-  Mat<N, sigma_count(N)> prior_offsets;   ///< X_j ⊟ x, column j (for the smoother gain)
+  X mean;                                ///< weighted mean of the propagated points
+  Mat<N, sigma_count(N)> deviations;     ///< Y_j ⊟ mean, column j
+  Mat<N, sigma_count(N)> prior_offsets;  ///< X_j ⊟ x, column j (for the smoother gain)
 };
 
 // Σ_j Wc_j a_j b_jᵀ over the columns of a and b.
@@ -28,8 +29,7 @@ auto weighted_outer(const A& a, const B& b, const SigmaWeights& w) {
 
 template <ProcessModel Fm>
 bool unscented_propagate(const Fm& f, const typename Fm::State& x, const CovOf<typename Fm::State>& L,
-                         double dt, const SigmaWeights& w,
-                         UnscentedPropagation<typename Fm::State>& out) {
+                         double dt, const SigmaWeights& w, UnscentedPropagation<typename Fm::State>& out) {
   using X = typename Fm::State;
   constexpr int N = kDof<X>;
   const int n = dof(x);
@@ -44,8 +44,7 @@ bool unscented_propagate(const Fm& f, const typename Fm::State& x, const CovOf<t
 }
 
 template <class Hm, ManifoldState X>
-bool unscented_measurement_moments(const Hm& h, const X& x, const CovOf<X>& L,
-                                   const SigmaWeights& w,
+bool unscented_measurement_moments(const Hm& h, const X& x, const CovOf<X>& L, const SigmaWeights& w,
                                    MeasurementMoments<kDof<X>, Hm::kDim>& out) {
   constexpr int N = kDof<X>;
   constexpr int M = Hm::kDim;
@@ -57,8 +56,7 @@ bool unscented_measurement_moments(const Hm& h, const X& x, const CovOf<X>& L,
   // Mean taken as offsets from the central point, so wrapped angles average correctly.
   Vec<M> mean_offset = Vec<M>::Zero(m);
   const Vec<M> z0 = Z.col(0);
-  for (int j = 1; j < 2 * n + 1; ++j)
-    mean_offset += w.wi * measurement_residual<Hm, M>(Vec<M>(Z.col(j)), z0);
+  for (int j = 1; j < 2 * n + 1; ++j) mean_offset += w.wi * measurement_residual<Hm, M>(Vec<M>(Z.col(j)), z0);
   out.z_hat = z0 + mean_offset;
   for (int j = 0; j < 2 * n + 1; ++j) Z.col(j) = measurement_residual<Hm, M>(Vec<M>(Z.col(j)), out.z_hat);
   out.Pzz = weighted_outer(Z, Z, w);

@@ -22,9 +22,9 @@
 namespace uavkf::io {
 
 struct BroadTrial {
-  std::string name;         ///< file name without ".hdf5", e.g. "02_undisturbed_slow_rotation_B"
-  double sampling_rate_hz;  ///< the file's sampling_rate attribute
-  FlightLog log;            ///< source = the file path
+  std::string name;                    ///< file name without ".hdf5", e.g. "02_undisturbed_slow_rotation_B"
+  double sampling_rate_hz;             ///< the file's sampling_rate attribute
+  FlightLog log;                       ///< source = the file path
   std::vector<std::uint8_t> movement;  ///< 1 for the samples the BROAD error metric counts
 };
 

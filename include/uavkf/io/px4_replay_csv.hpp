@@ -46,8 +46,8 @@
 namespace uavkf::io {
 
 struct Px4ReplayLog {
-  FlightLog log;                     ///< source = the directory
-  std::vector<std::string> streams;  ///< the files read, e.g. "imu_data.csv"
+  FlightLog log;                                                  ///< source = the directory
+  std::vector<std::string> streams;                               ///< the files read, e.g. "imu_data.csv"
   double ref_lat_deg = std::numeric_limits<double>::quiet_NaN();  ///< gps_data.csv's refLLH
   double ref_lon_deg = std::numeric_limits<double>::quiet_NaN();
   double ref_alt_m = std::numeric_limits<double>::quiet_NaN();

@@ -41,7 +41,18 @@ namespace uavkf::io {
 
 /// The basic types of a format; bool reads as 0 or 1.
 enum class UlogType : std::uint8_t {
-  Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float, Double, Bool, Char
+  Int8,
+  UInt8,
+  Int16,
+  UInt16,
+  Int32,
+  UInt32,
+  Int64,
+  UInt64,
+  Float,
+  Double,
+  Bool,
+  Char
 };
 
 /// One field of a format definition: `type name`, or `type[n] name` for a fixed array.
@@ -107,7 +118,7 @@ struct UlogDropout {
 
 struct UlogFile {
   std::uint8_t version = 0;
-  std::uint64_t start_us = 0;  ///< the header's timestamp
+  std::uint64_t start_us = 0;                    ///< the header's timestamp
   std::array<std::uint8_t, 8> compat_flags{};    ///< bit 0 of [0]: has default parameters
   std::array<std::uint8_t, 8> incompat_flags{};  ///< bit 0 of [0]: has appended data
   std::vector<std::uint64_t> appended_offsets;   ///< where appended data starts, if any

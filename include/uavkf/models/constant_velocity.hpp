@@ -7,7 +7,8 @@
 
 namespace uavkf {
 
-template <int D> struct ConstantVelocity {
+template <int D>
+struct ConstantVelocity {
   static constexpr int kDim = 2 * D;
   static constexpr int kPos = 0;  ///< offset of the position block
   static constexpr int kVel = D;  ///< offset of the velocity block
@@ -15,7 +16,8 @@ template <int D> struct ConstantVelocity {
 
   double q = 1.0;  ///< acceleration noise PSD, m²/s³
 
-  template <class T> VecT<T, kDim> operator()(const VecT<T, kDim>& x, double dt) const {
+  template <class T>
+  VecT<T, kDim> operator()(const VecT<T, kDim>& x, double dt) const {
     VecT<T, kDim> y = x;
     y.template head<D>() += dt * x.template tail<D>();
     return y;
@@ -36,9 +38,11 @@ template <int D> struct ConstantVelocity {
 };
 
 /// Direct position measurement of a constant-velocity state: z = p (m), H = [I 0].
-template <int D> struct PositionMeasurement {
+template <int D>
+struct PositionMeasurement {
   static constexpr int kDim = D;
-  template <class T> VecT<T, D> operator()(const VecT<T, 2 * D>& x) const {
+  template <class T>
+  VecT<T, D> operator()(const VecT<T, 2 * D>& x) const {
     return x.template head<D>();
   }
   Mat<D, 2 * D> H() const {

@@ -20,7 +20,8 @@ struct RangeBearing {
   static constexpr int kDim = 2;
   Vec<2> sensor_position = Vec<2>::Zero();  ///< m, in the target's frame
 
-  template <class T> VecT<T, 2> operator()(const VecT<T, 4>& x) const {
+  template <class T>
+  VecT<T, 2> operator()(const VecT<T, 4>& x) const {
     using std::sqrt;
     const T dx = x(0) - sensor_position.x();
     const T dy = x(1) - sensor_position.y();

@@ -51,9 +51,9 @@
 
 #include <Eigen/Geometry>
 
+#include "uavkf/data/flight_log.hpp"
 #include "uavkf/filters/kf.hpp"
 #include "uavkf/filters/robust/chi_square_gate.hpp"
-#include "uavkf/data/flight_log.hpp"
 #include "uavkf/models/linear.hpp"
 
 namespace uavkf::nav {
@@ -66,8 +66,8 @@ using AltitudeState = Vec<3>;
 /// input term B u is applied by RangeAltitudeKf.
 struct VerticalChannel {
   using State = AltitudeState;
-  double accel_noise_density = 5e-3;      ///< N, m/s²/√Hz (white noise of u)
-  double accel_bias_random_walk = 2e-2;   ///< K, m/s³/√Hz
+  double accel_noise_density = 5e-3;     ///< N, m/s²/√Hz (white noise of u)
+  double accel_bias_random_walk = 2e-2;  ///< K, m/s³/√Hz
 
   Mat<3, 3> F(double dt) const {
     Mat<3, 3> f;
@@ -87,7 +87,8 @@ struct VerticalChannel {
         -k2 * dt3 / 6.0, -k2 * dt2 / 2.0, k2 * dt;
     return q;
   }
-  template <class T> VecT<T, 3> operator()(const VecT<T, 3>& x, double dt) const {
+  template <class T>
+  VecT<T, 3> operator()(const VecT<T, 3>& x, double dt) const {
     return F(dt).template cast<T>() * x;
   }
 };
@@ -96,22 +97,22 @@ struct VerticalChannel {
 /// and a MEMS accelerometer, with margin on N and K for what the model leaves out (scale
 /// factor and misalignment against changing thrust, vibration).
 struct RangeAltitudeParams {
-  double accel_noise_density = 5e-3;      ///< m/s²/√Hz, N of (3)
+  double accel_noise_density = 5e-3;  ///< m/s²/√Hz, N of (3)
   /// K of (3), m/s³/√Hz. Far above a MEMS bias walk (~4e-4) on purpose: the state is the
   /// bias along the vertical, and the horizontal accelerometer biases leak into it as
   /// b_xy sin θ whenever the vehicle tilts (40 mg turn-on bias at 10° tilt: 0.07 m/s², varying
   /// with the manoeuvre). 2e-2 lets the bias follow that; with a calibrated IMU or in hover
   /// 1e-3 is tighter (docs/altitude.md has the measured figures).
   double accel_bias_random_walk = 2e-2;
-  double initial_height_sigma_m = 0.5;    ///< at reset()
+  double initial_height_sigma_m = 0.5;  ///< at reset()
   double initial_climb_rate_sigma_mps = 0.5;
   double initial_accel_bias_sigma_mps2 = 0.5;  ///< a MEMS turn-on bias (≈ 40 mg) and scale
-  double range_noise_sigma_m = 0.03;      ///< σ_r of (4)
-  double attitude_sigma_rad = 0.02;       ///< σ_θ of (4): the caller's tilt error (0: exact)
-  double min_range_m = 0.2;               ///< readings outside [min, max] are refused
+  double range_noise_sigma_m = 0.03;           ///< σ_r of (4)
+  double attitude_sigma_rad = 0.02;            ///< σ_θ of (4): the caller's tilt error (0: exact)
+  double min_range_m = 0.2;                    ///< readings outside [min, max] are refused
   double max_range_m = 7.0;
-  double max_tilt_rad = 0.5;              ///< beyond it the beam misses the ground below
-  double baro_noise_sigma_m = 0.5;        ///< covers the baro drift too: there is no bias state
+  double max_tilt_rad = 0.5;        ///< beyond it the beam misses the ground below
+  double baro_noise_sigma_m = 0.5;  ///< covers the baro drift too: there is no bias state
   GateOptions range_gate{.probability = 0.9999};
   GateOptions baro_gate{.probability = 0.9999};
   double gravity_mps2 = 9.80665;
@@ -129,11 +130,14 @@ enum class HeightRejection : std::uint8_t {
 
 /// The record every height measurement leaves (STYLE.md 6).
 struct HeightFusion {
-  Status status = Status::InvalidInput;  ///< Accepted, GatedOut (gate), OutsideValidity (out of range, tilted), ...
+  Status status =
+      Status::InvalidInput;  ///< Accepted, GatedOut (gate), OutsideValidity (out of range, tilted), ...
   HeightRejection reason = HeightRejection::InvalidInput;
   double height_m = std::numeric_limits<double>::quiet_NaN();  ///< the reading as height, z of (4)
   double sigma_m = std::numeric_limits<double>::quiet_NaN();   ///< its σ, √R of (4)
-  UpdateReport<1> report{.innovation = Vec<1>::Zero(), .S = Mat<1, 1>::Zero()};  ///< the Kf's record: innovation, S, NIS, test ratio (when reached)
+  UpdateReport<1> report{
+      .innovation = Vec<1>::Zero(),
+      .S = Mat<1, 1>::Zero()};  ///< the Kf's record: innovation, S, NIS, test ratio (when reached)
 };
 
 class RangeAltitudeKf {
@@ -225,9 +229,7 @@ class RangeAltitudeKf {
   const ChiSquareGate& range_gate() const { return range_gate_; }
 
  private:
-  static bool attitude_ok(const Eigen::Quaterniond& q) {
-    return q.coeffs().allFinite() && q.norm() > 1e-6;
-  }
+  static bool attitude_ok(const Eigen::Quaterniond& q) { return q.coeffs().allFinite() && q.norm() > 1e-6; }
 
   HeightFusion fuse_height(double z, double var, ChiSquareGate& gate, HeightFusion& out) {
     static const LinearObservation<1, 3> kHeightObservation{Mat<1, 3>(1.0, 0.0, 0.0)};  // H of (4)

@@ -16,12 +16,12 @@
 //
 // So every sample with t_s in (t_{k−1}, t_k] is fused right after the estimator's prediction
 // with IMU sample k, samples of the list's first type first, each type in time order — the
-// order of the offline runner that fuses by validity time (tests/nav/test_ins_ekf.cpp; `offline` in test_fusion_horizon.cpp), so
-// the delayed estimate is that runner's, operation for operation, whenever every sample
-// arrives within horizon_s of its validity. The horizon must therefore be at least the
-// largest latency (PX4 sizes its buffers from the largest EKF2_*_DELAY). Unlike PX4, which
-// keeps one sample per sensor per delayed step and runs the filter at a down-sampled rate,
-// this fuses every buffered sample and predicts with every IMU sample.
+// order of the offline runner that fuses by validity time (tests/nav/test_ins_ekf.cpp; `offline` in
+// test_fusion_horizon.cpp), so the delayed estimate is that runner's, operation for operation, whenever every
+// sample arrives within horizon_s of its validity. The horizon must therefore be at least the largest latency
+// (PX4 sizes its buffers from the largest EKF2_*_DELAY). Unlike PX4, which keeps one sample per sensor per
+// delayed step and runs the filter at a down-sampled rate, this fuses every buffered sample and predicts with
+// every IMU sample.
 //
 // Fusion goes through a Fuser: `fuser(estimator, sample)`. The default, AdlFuser, calls
 // `fuse(estimator, sample)` found by argument-dependent lookup; this header supplies it for
@@ -29,7 +29,8 @@
 // magnetometer, range finder, optical flow, ...). A sample type the estimator does not take
 // is one more overload in the estimator's namespace (UWB, whose samples need the anchors):
 //     namespace uavkf::nav {
-//     AidingReport<1> fuse(InsEkf& e, const UwbSample& r) { return e.fuse(UwbAnchoredRange{r, anchor(r.anchor)}); }
+//     AidingReport<1> fuse(InsEkf& e, const UwbSample& r) { return e.fuse(UwbAnchoredRange{r,
+//     anchor(r.anchor)}); }
 //     }
 //     FusionHorizon<InsEkf, SampleTypes<GnssSample, BaroSample, MagSample, UwbSample>> h{ins};
 // Fixed size: every buffer is a std::array inside the object; push and push_imu do no heap
@@ -72,10 +73,8 @@ concept TimedSample = requires(const S& s) {
 // buffered without an overload of its own. (Drag is not buffered: it comes with the IMU,
 // which the horizon delays already.)
 template <class E, class S>
-  requires requires(E& e, const S& s) { e.fuse(s); }
-auto fuse(E& e, const S& s) {
-  return e.fuse(s);
-}
+requires requires(E& e, const S& s) { e.fuse(s); }
+auto fuse(E& e, const S& s) { return e.fuse(s); }
 
 /// The default Fuser: `fuse(estimator, sample)`, overloads found by argument-dependent lookup
 /// (declare them in the estimator's or the sample's namespace).
@@ -87,7 +86,8 @@ struct AdlFuser {
 };
 
 /// The aiding sample types a horizon buffers, in the order it fuses them within one IMU step.
-template <TimedSample... S> struct SampleTypes {};
+template <TimedSample... S>
+struct SampleTypes {};
 
 struct FusionHorizonParams {
   /// s; how far the estimator runs behind the newest IMU sample: at least the largest
@@ -115,13 +115,17 @@ enum class PushResult : std::uint8_t {
 };
 
 namespace detail {
-template <class T, class... S> constexpr std::size_t type_index() {
+template <class T, class... S>
+constexpr std::size_t type_index() {
   constexpr bool match[] = {std::is_same_v<T, S>...};
   for (std::size_t i = 0; i < sizeof...(S); ++i)
     if (match[i]) return i;
   return sizeof...(S);
 }
-template <class T, class... S> constexpr std::size_t type_count() { return (std::size_t{std::is_same_v<T, S>} + ...); }
+template <class T, class... S>
+constexpr std::size_t type_count() {
+  return (std::size_t{std::is_same_v<T, S>} + ...);
+}
 }  // namespace detail
 
 template <class Estimator, class Samples = SampleTypes<GnssSample, BaroSample, MagSample>,
@@ -130,14 +134,16 @@ class FusionHorizon;
 
 template <class Estimator, class... S, std::size_t kImuCapacity, std::size_t kSampleCapacity, class Fuser>
 class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity, Fuser> {
-  static_assert(DelayedInsEstimator<Estimator>, "the estimator needs Status predict(const ImuSample&) and belief().mean");
+  static_assert(DelayedInsEstimator<Estimator>,
+                "the estimator needs Status predict(const ImuSample&) and belief().mean");
   static_assert(((detail::type_count<S, S...>() == 1) && ...), "each sample type once in SampleTypes");
   static_assert((std::invocable<Fuser&, Estimator&, const S&> && ...),
                 "the fuser cannot fuse one of the sample types: declare fuse(Estimator&, const Sample&)");
 
  public:
   static constexpr std::size_t kSampleTypes = sizeof...(S);
-  template <class T> static constexpr std::size_t kIndex = detail::type_index<T, S...>();
+  template <class T>
+  static constexpr std::size_t kIndex = detail::type_index<T, S...>();
 
   /// `estimator` initialised at the time of the IMU sample before the first one pushed.
   /// Throws std::invalid_argument for a negative or non-finite horizon (configuration).
@@ -151,8 +157,8 @@ class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity,
   /// The IMU sample of the current time (strictly after the previous one). InvalidInput
   /// (nothing changed) for a time that does not advance, dt ≤ 0 or non-finite deltas.
   Status push_imu(const ImuSample& imu) {
-    if (!(imu.t_s > t_now_) || !std::isfinite(imu.t_s) || !(imu.dt_s > 0.0) || !imu.delta_angle_rad.allFinite() ||
-        !imu.delta_velocity_mps.allFinite())
+    if (!(imu.t_s > t_now_) || !std::isfinite(imu.t_s) || !(imu.dt_s > 0.0) ||
+        !imu.delta_angle_rad.allFinite() || !imu.delta_velocity_mps.allFinite())
       return Status::InvalidInput;
     if (imu_.full()) {  // the horizon does not fit: step now rather than lose an IMU sample
       step_delayed();
@@ -167,8 +173,7 @@ class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity,
 
   /// An aiding sample, in any arrival order.
   template <class T>
-    requires(std::same_as<T, S> || ...)
-  PushResult push(const T& sample) {
+  requires(std::same_as<T, S> || ...) PushResult push(const T& sample) {
     SampleCounters& c = counters_[kIndex<T>];
     ++c.received;
     if (!std::isfinite(sample.t_s)) {
@@ -180,9 +185,13 @@ class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity,
       return PushResult::TooLate;
     }
     switch (std::get<kIndex<T>>(samples_).insert_sorted(sample)) {
-      case RingInsert::Inserted: return PushResult::Buffered;
-      case RingInsert::DroppedOldest: ++c.overflowed; return PushResult::BufferedDroppedOldest;
-      case RingInsert::DroppedNew: break;
+      case RingInsert::Inserted:
+        return PushResult::Buffered;
+      case RingInsert::DroppedOldest:
+        ++c.overflowed;
+        return PushResult::BufferedDroppedOldest;
+      case RingInsert::DroppedNew:
+        break;
     }
     ++c.overflowed;
     return PushResult::DroppedOverflow;
@@ -203,13 +212,21 @@ class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity,
   const Fuser& fuser() const { return fuser_; }
   Fuser& fuser() { return fuser_; }
 
-  double current_time_s() const { return t_now_; }  ///< the newest IMU sample's (−∞ before one)
+  double current_time_s() const { return t_now_; }      ///< the newest IMU sample's (−∞ before one)
   double delayed_time_s() const { return t_delayed_; }  ///< the estimator's (−∞ before its first step)
   Status last_predict() const { return last_predict_; }
-  template <class T> const SampleCounters& counters() const { return counters_[kIndex<T>]; }
-  template <class T> std::size_t buffered() const { return std::get<kIndex<T>>(samples_).size(); }
+  template <class T>
+  const SampleCounters& counters() const {
+    return counters_[kIndex<T>];
+  }
+  template <class T>
+  std::size_t buffered() const {
+    return std::get<kIndex<T>>(samples_).size();
+  }
   std::size_t imu_buffered() const { return imu_.size(); }
-  std::size_t imu_overflows() const { return imu_overflows_; }  ///< delayed steps taken early for a full IMU buffer
+  std::size_t imu_overflows() const {
+    return imu_overflows_;
+  }  ///< delayed steps taken early for a full IMU buffer
   const FusionHorizonParams& params() const { return p_; }
 
   /// Re-aligns the output predictor with the estimator (after a reset or re-initialisation).
@@ -228,9 +245,13 @@ class FusionHorizon<Estimator, SampleTypes<S...>, kImuCapacity, kSampleCapacity,
     output_.correct(t_delayed_, imu.dt_s, est_.belief().mean);
   }
 
-  template <std::size_t... I> void fuse_due(std::index_sequence<I...>) { (fuse_buffer<I>(), ...); }
+  template <std::size_t... I>
+  void fuse_due(std::index_sequence<I...>) {
+    (fuse_buffer<I>(), ...);
+  }
 
-  template <std::size_t I> void fuse_buffer() {
+  template <std::size_t I>
+  void fuse_buffer() {
     auto& buffer = std::get<I>(samples_);
     while (!buffer.empty() && buffer.oldest().t_s <= t_delayed_ + kTimeEpsilon) {
       fuser_(est_, buffer.oldest());

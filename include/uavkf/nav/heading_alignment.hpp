@@ -7,7 +7,7 @@
 // follow the likelihood of every GNSS innovation, w ∝ w · Π N(ν; 0, S). A single filter
 // cannot do this: linearised (EKF) or with sigma points (UKF, whose 16-state sigma points
 // spread 4σ and wrap round beyond π), a large error is far outside where the error model
-// holds — from 150° the EKF ends 144° and the UKF 27° off after 25 s on the simulator
+// holds — from 150° the EKF ends 53° and the UKF 28° off after 25 s on the simulator
 // (tests/nav/test_heading_alignment.cpp). One hypothesis starts within half a spacing (30°
 // for six), where the filter converges; the others' innovations grow and their weights vanish.
 // The default parameters learn the receiver's accuracy scale (the adaptive part); the
@@ -21,7 +21,8 @@
 
 namespace uavkf::nav {
 
-template <class Ins, int kHypotheses = 6> class HeadingAlignment {
+template <class Ins, int kHypotheses = 6>
+class HeadingAlignment {
  public:
   static_assert(kHypotheses >= 2);
 
@@ -46,7 +47,8 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
         !(position_sigma_m > 0.0) || !std::isfinite(baro_bias_m))
       return Status::InvalidInput;
     for (int i = 0; i < kHypotheses; ++i) {
-      const Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(i * kSpacing, Vec<3>::UnitZ())) * q_level;
+      const Eigen::Quaterniond q =
+          Eigen::Quaterniond(Eigen::AngleAxisd(i * kSpacing, Vec<3>::UnitZ())) * q_level;
       const Status s = filters_[i].initialise(q, 0.5 * kSpacing, p_n, position_sigma_m, baro_bias_m);
       if (s != Status::Accepted) return s;
       log_weights_[i] = -std::log(static_cast<double>(kHypotheses));
@@ -87,7 +89,8 @@ template <class Ins, int kHypotheses = 6> class HeadingAlignment {
 
  private:
   // Rows fused or gated alike: a gated row is the strongest evidence against a hypothesis.
-  template <int M> static double log_likelihood(const AidingReport<M>& r) {
+  template <int M>
+  static double log_likelihood(const AidingReport<M>& r) {
     double l = 0.0;
     for (int i = 0; i < M; ++i) {
       if (r.row_status[i] != Status::Accepted && r.row_status[i] != Status::GatedOut) continue;

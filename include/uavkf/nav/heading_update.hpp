@@ -36,9 +36,9 @@
 namespace uavkf::nav {
 
 struct HeadingObservation {
-  double innovation;         ///< ν, rad, wrapped to [−π, π]
-  Eigen::RowVector3d J;      ///< ∂ν/∂δθ
-  Vec<3> heading_axis_b;     ///< R(q̂)ᵀ e_z: the tangent direction the gain may use
+  double innovation;      ///< ν, rad, wrapped to [−π, π]
+  Eigen::RowVector3d J;   ///< ∂ν/∂δθ
+  Vec<3> heading_axis_b;  ///< R(q̂)ᵀ e_z: the tangent direction the gain may use
 };
 
 /// NaN innovation when the field is vertical (no heading information).
@@ -58,7 +58,8 @@ inline HeadingObservation observe_heading(const Eigen::Quaterniond& prior, const
 /// ν as a model: linear in the tangent at the prior where J was taken, h(x) = J (x ⊟ x̂)_q,
 /// fused with z = o.innovation. Linear, so the EKF and the UKF (sigma points through h) give
 /// the same moments: Pzz = J P_qq Jᵀ, C = P_{·q} Jᵀ.
-template <class X, std::size_t QuatPart = 0> struct HeadingCorrection {
+template <class X, std::size_t QuatPart = 0>
+struct HeadingCorrection {
   static constexpr int kDim = 1;
   static constexpr int kQ = X::template offset<QuatPart>;
   X prior;
@@ -75,10 +76,12 @@ template <class X, std::size_t QuatPart = 0> struct HeadingCorrection {
 
 /// The consider projection: the attitude and gyro-bias gains kept along the heading axis u
 /// only, K_q ← u uᵀ K_q, K_b ← u uᵀ K_b, all other rows zero.
-template <class X, std::size_t QuatPart = 0, std::size_t GyroBiasPart = 1> struct HeadingGain {
+template <class X, std::size_t QuatPart = 0, std::size_t GyroBiasPart = 1>
+struct HeadingGain {
   Vec<3> heading_axis_b;
 
-  template <int N, int M> void operator()(Mat<N, M>& K) const {
+  template <int N, int M>
+  void operator()(Mat<N, M>& K) const {
     constexpr int kQ = X::template offset<QuatPart>, kB = X::template offset<GyroBiasPart>;
     const Vec<3>& u = heading_axis_b;
     const Mat<3, M> K_q = u * (u.transpose() * K.template middleRows<3>(kQ));
@@ -107,9 +110,8 @@ bool update_heading(Belief& b, const HeadingObservation& o, double variance) {
   const auto difference = [](const Vec<1>& a, const Vec<1>& z_hat) -> Vec<1> { return a - z_hat; };
   const Consider<Standard, HeadingGain<X, QuatPart, GyroBiasPart>> policy{{}, {o.heading_axis_b}};
   return std::isfinite(o.innovation) &&
-         correct(b, moments, 1, 0.0, Vec<1>(o.innovation), Mat<1, 1>(variance), difference,
-                 policy)
-                 .status == Status::Accepted;
+         correct(b, moments, 1, 0.0, Vec<1>(o.innovation), Mat<1, 1>(variance), difference, policy).status ==
+             Status::Accepted;
 }
 
 }  // namespace uavkf::nav

@@ -73,12 +73,12 @@ struct InsReplayOptions {
 /// Innovation statistics of one sensor.
 struct InnovationStats {
   std::string sensor;
-  int samples = 0;   ///< offered to the filter
+  int samples = 0;  ///< offered to the filter
   int accepted = 0;
-  int rejected = 0;  ///< gated out
-  std::vector<double> test_ratios;          ///< one per update (NIS / gate threshold)
-  std::vector<double> normalised_sq;        ///< νᵢ²/Sᵢᵢ per axis, pooled
-  std::vector<double> innovation_sq;        ///< νᵢ² per axis, pooled (for the RMS in units)
+  int rejected = 0;                   ///< gated out
+  std::vector<double> test_ratios;    ///< one per update (NIS / gate threshold)
+  std::vector<double> normalised_sq;  ///< νᵢ²/Sᵢᵢ per axis, pooled
+  std::vector<double> innovation_sq;  ///< νᵢ² per axis, pooled (for the RMS in units)
   double test_ratio_median() const;
   double test_ratio_max() const;
   double fraction_test_ratio_below_1() const;
@@ -99,8 +99,8 @@ struct InsTrackPoint {
 /// The first fix after a cut-out GNSS outage: how far the dead-reckoned estimate was.
 struct OutageReturn {
   TimeWindow outage;
-  double fix_s = NAN;                      ///< NaN: no fix came back
-  double horizontal_innovation_m = NAN;    ///< |ν_NE| of that fix against the estimate
+  double fix_s = NAN;                    ///< NaN: no fix came back
+  double horizontal_innovation_m = NAN;  ///< |ν_NE| of that fix against the estimate
 };
 
 struct InsReplayResult {
@@ -108,14 +108,14 @@ struct InsReplayResult {
   /// "gnss velocity", "baro", "mag" (heading), "mag field" (three-axis), "drag", "range",
   /// "flow", "uwb", "zero velocity"
   std::vector<InnovationStats> sensors;
-  std::vector<InsTrackPoint> track;        ///< one per IMU sample
+  std::vector<InsTrackPoint> track;  ///< one per IMU sample
   /// With options.smooth: the RTS-smoothed track at the smoother's epochs (the IMU samples
   /// whose updates changed the belief; their times are those of track points), in
   /// `smoothing_segments` segments (a position reset starts one); cov_pva as for `track`.
   std::vector<InsTrackPoint> smoothed_track;
   int smoothing_segments = 0;
-  double first_gnss_fix_s = -1.0;          ///< -1: none used
-  std::vector<OutageReturn> outage_returns;  ///< one per options.gnss_outages
+  double first_gnss_fix_s = -1.0;                ///< -1: none used
+  std::vector<OutageReturn> outage_returns;      ///< one per options.gnss_outages
   Vec<3> earth_field_n = Vec<3>::Constant(NAN);  ///< gauss, at the end; with the 24-state INS only
   const InnovationStats* find(const std::string& sensor) const;
 };

@@ -31,12 +31,14 @@
 
 namespace uavkf::nav {
 
-template <InsStateLayout S> struct SmoothedEpoch {
+template <InsStateLayout S>
+struct SmoothedEpoch {
   double t_s;
   Gaussian<S> belief;  ///< covariance NaN unless the smoother keeps covariances
 };
 
-template <InsStateLayout S> class InsRtsSmoother {
+template <InsStateLayout S>
+class InsRtsSmoother {
  public:
   static constexpr int N = kDof<S>;
   using Belief = Gaussian<S>;
@@ -76,10 +78,10 @@ template <InsStateLayout S> class InsRtsSmoother {
   bool keep_covariance_;
   std::vector<Epoch> epochs_;
   std::vector<Cov> filtered_cov_, predicted_cov_;  ///< with keep_covariance_
-  S last_mean_;           ///< where the next predict linearises
-  Cov last_epoch_cov_;    ///< P_k
-  Cov phi_;               ///< Φ since the last epoch
-  Belief pending_;        ///< the belief after the last predict
+  S last_mean_;                                    ///< where the next predict linearises
+  Cov last_epoch_cov_;                             ///< P_k
+  Cov phi_;                                        ///< Φ since the last epoch
+  Belief pending_;                                 ///< the belief after the last predict
   int segments_ = 0;
   Status status_ = Status::InvalidInput;  ///< until start()
 };

@@ -41,21 +41,21 @@ namespace uavkf::nav {
 /// see README); units in the names. The accelerometer and heading σ are "how much the
 /// vehicle's own motion and the room's field mislead", far above the sensors' white noise.
 struct KalmanAhrsParams {
-  double gyro_noise_density = 0.004;      ///< rad/s/√Hz
-  double gyro_bias_random_walk = 2e-5;    ///< rad/s²/√Hz
+  double gyro_noise_density = 0.004;    ///< rad/s/√Hz
+  double gyro_bias_random_walk = 2e-5;  ///< rad/s²/√Hz
   double initial_bias_sigma_radps = 0.01;
   double initial_tilt_sigma_rad = 0.1;     ///< after levelling on one accelerometer sample
   double initial_heading_sigma_rad = 0.2;  ///< after one magnetometer sample (π without)
-  double accel_sigma_mps2 = 6.0;          ///< vibration and motion, not the sensor's white noise
+  double accel_sigma_mps2 = 6.0;           ///< vibration and motion, not the sensor's white noise
   double accel_gate_probability = 0.9999;  ///< χ² quantile of the accelerometer gate
   double gravity_mps2 = 9.81;
-  double heading_sigma_rad = 1.0;         ///< σ of one magnetometer heading (the room's field, not noise)
-  double mag_norm_tolerance = 0.1;        ///< relative
+  double heading_sigma_rad = 1.0;   ///< σ of one magnetometer heading (the room's field, not noise)
+  double mag_norm_tolerance = 0.1;  ///< relative
   double mag_dip_tolerance_rad = 10.0 * std::numbers::pi / 180.0;
   double mag_reference_time_constant_s = 20.0;  ///< learning the norm and dip
-  double mag_new_field_after_s = 30.0;    ///< a disturbance lasting this long is the new field
-  double mag_min_clean_s = 0.5;           ///< clean field needed before heading is fused again
-  double declination_rad = 0.0;           ///< 0: heading relative to magnetic north
+  double mag_new_field_after_s = 30.0;          ///< a disturbance lasting this long is the new field
+  double mag_min_clean_s = 0.5;                 ///< clean field needed before heading is fused again
+  double declination_rad = 0.0;                 ///< 0: heading relative to magnetic north
   double rest_gyro_radps = 2.0 * std::numbers::pi / 180.0;
   double rest_accel_mps2 = 0.5;
   double rest_time_s = 1.5;
@@ -72,7 +72,8 @@ struct AhrsUpdate {
   bool at_rest = false;
 };
 
-template <class Filter> class KalmanAhrs {
+template <class Filter>
+class KalmanAhrs {
  public:
   using Belief = Gaussian<AttitudeState>;
 
@@ -91,8 +92,8 @@ template <class Filter> class KalmanAhrs {
   /// or a missing sample), dt since the previous sample (s; > 0 after the first sample).
   AhrsUpdate update(const Vec3& gyro, const Vec3& accel, const Vec3* mag, double dt) {
     AhrsUpdate r;
-    if (!gyro.allFinite() || !accel.allFinite() || (mag && !mag->allFinite()) ||
-        !std::isfinite(dt) || dt < 0.0 || (initialised_ && dt == 0.0))
+    if (!gyro.allFinite() || !accel.allFinite() || (mag && !mag->allFinite()) || !std::isfinite(dt) ||
+        dt < 0.0 || (initialised_ && dt == 0.0))
       return r;
     if (!initialised_) {
       r.status = initialise(accel, mag);
@@ -104,8 +105,9 @@ template <class Filter> class KalmanAhrs {
     since_mag_s_ += dt;
     r.at_rest = rest_.update(gyro, accel, dt);
     if (r.at_rest)  // ungated; a failure leaves the belief as it was
-      static_cast<void>(filter_.update(
-          b_, GyroAtRest{}, gyro, Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt)));
+      static_cast<void>(
+          filter_.update(b_, GyroAtRest{}, gyro,
+                         Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt)));
     r.accel = update_accel(accel);
     if (mag) {
       r.mag = update_mag(*mag, since_mag_s_);
@@ -132,7 +134,8 @@ template <class Filter> class KalmanAhrs {
     b_.cov.setZero();
     b_.cov.template topLeftCorner<3, 3>() = Mat<3, 3>::Identity() * tilt_var;
     const Vec3 down_b = attitude().conjugate() * Vec3::UnitZ();  // heading is about the vertical
-    b_.cov.template topLeftCorner<3, 3>() += (heading_sigma * heading_sigma - tilt_var) * down_b * down_b.transpose();
+    b_.cov.template topLeftCorner<3, 3>() +=
+        (heading_sigma * heading_sigma - tilt_var) * down_b * down_b.transpose();
     b_.cov.template bottomRightCorner<3, 3>() =
         Mat<3, 3>::Identity() * p_.initial_bias_sigma_radps * p_.initial_bias_sigma_radps;
     initialised_ = true;
@@ -176,8 +179,9 @@ template <class Filter> class KalmanAhrs {
     const HeadingObservation o = observe_heading(attitude(), mag, p_.declination_rad);
     if (!std::isfinite(o.innovation)) return Status::OutsideValidity;  // a vertical field
     const Mat<1, 1> R{p_.heading_sigma_rad * p_.heading_sigma_rad};
-    return filter_.update(b_, HeadingCorrection<AttitudeState>{b_.mean, o.J}, Vec<1>(o.innovation), R,
-                          Consider{Standard{}, HeadingGain<AttitudeState>{o.heading_axis_b}})
+    return filter_
+        .update(b_, HeadingCorrection<AttitudeState>{b_.mean, o.J}, Vec<1>(o.innovation), R,
+                Consider{Standard{}, HeadingGain<AttitudeState>{o.heading_axis_b}})
         .status;
   }
 

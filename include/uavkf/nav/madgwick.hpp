@@ -50,8 +50,7 @@ namespace detail {
 /// polynomial I + 2w[v]× + 2[v]×² (diagonal 1 − 2(q_j² + q_k²)) of the report and the C code;
 /// its derivative off the unit sphere differs from other forms, and the step is normalised
 /// with the radial part included, so the form matters for reproducing them.
-inline Eigen::Vector4d madgwick_gradient(const Eigen::Quaterniond& q, const Vec<3>& d,
-                                         const Vec<3>& s) {
+inline Eigen::Vector4d madgwick_gradient(const Eigen::Quaterniond& q, const Vec<3>& d, const Vec<3>& s) {
   const double w = q.w();
   const Vec<3> v = q.vec();
   const Vec<3> f = q.conjugate() * d - s;
@@ -65,16 +64,14 @@ inline Eigen::Vector4d madgwick_gradient(const Eigen::Quaterniond& q, const Vec<
 
 class Madgwick {
  public:
-  explicit Madgwick(const MadgwickParams& params = {}, const MadgwickState& state = {})
-      : params_(params) {
+  explicit Madgwick(const MadgwickParams& params = {}, const MadgwickState& state = {}) : params_(params) {
     set_state(state);
   }
 
   /// 9D update: gyro (rad/s), accel (specific force, any unit), mag (any unit), over dt_s ≥ 0
   /// (any spacing). A zero or non-finite mag falls back to 6D, a zero or non-finite accel to
   /// the gyro alone; the mag is never used without the accel (its reference needs the tilt).
-  AttitudeUpdate update(const Vec<3>& gyro_radps, const Vec<3>& accel, const Vec<3>& mag_b,
-                        double dt_s) {
+  AttitudeUpdate update(const Vec<3>& gyro_radps, const Vec<3>& accel, const Vec<3>& mag_b, double dt_s) {
     return step(gyro_radps, accel, &mag_b, dt_s);
   }
 

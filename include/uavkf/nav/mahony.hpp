@@ -35,16 +35,14 @@ struct MahonyState {
 
 class Mahony {
  public:
-  explicit Mahony(const MahonyParams& params = {}, const MahonyState& state = {})
-      : params_(params) {
+  explicit Mahony(const MahonyParams& params = {}, const MahonyState& state = {}) : params_(params) {
     set_state(state);
   }
 
   /// 9D update: gyro (rad/s), accel (specific force, any unit), mag (any unit), over dt_s ≥ 0
   /// (any spacing). A zero or non-finite mag falls back to 6D, a zero or non-finite accel to
   /// the gyro alone (bias held); the mag is never used without the accel.
-  AttitudeUpdate update(const Vec<3>& gyro_radps, const Vec<3>& accel, const Vec<3>& mag_b,
-                        double dt_s) {
+  AttitudeUpdate update(const Vec<3>& gyro_radps, const Vec<3>& accel, const Vec<3>& mag_b, double dt_s) {
     return step(gyro_radps, accel, &mag_b, dt_s);
   }
 

@@ -43,8 +43,8 @@
 namespace uavkf::nav {
 
 struct OutputPredictorParams {
-  double tau_vel_s = 0.25;   ///< s; velocity tracking time constant (PX4 EKF2_TAU_VEL); clamped to [Δt_f, 10]
-  double tau_pos_s = 0.25;   ///< s; position tracking time constant (PX4 EKF2_TAU_POS); clamped to [Δt_f, 10]
+  double tau_vel_s = 0.25;  ///< s; velocity tracking time constant (PX4 EKF2_TAU_VEL); clamped to [Δt_f, 10]
+  double tau_pos_s = 0.25;  ///< s; position tracking time constant (PX4 EKF2_TAU_POS); clamped to [Δt_f, 10]
   double gravity_mps2 = 9.80665;  ///< as the estimator's (InsParams::gravity_mps2)
 };
 
@@ -66,14 +66,16 @@ struct OutputTracking {
 };
 
 /// kHistory: entries of output history; at least the horizon in IMU samples + 2.
-template <std::size_t kHistory> class OutputPredictor {
+template <std::size_t kHistory>
+class OutputPredictor {
  public:
   explicit OutputPredictor(OutputPredictorParams p = {}) : p_(p), mech_{.gravity_mps2 = p.gravity_mps2} {}
 
   /// Puts the output at the estimator's state x (its biases too) valid at t_s, and forgets
   /// the history, the integrators and the held attitude correction (PX4 alignOutputFilter
   /// at start-up). Call it after the estimator is (re)initialised.
-  template <InsStateLayout S> void align(double t_s, const S& x) {
+  template <InsStateLayout S>
+  void align(double t_s, const S& x) {
     out_ = NavOutput{t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()};
     b_g_ = x.template get<kGyroBias>();
     b_a_ = x.template get<kAccelBias>();
@@ -102,7 +104,8 @@ template <std::size_t kHistory> class OutputPredictor {
   /// Pulls the output towards the estimator's state x_d valid at t_delayed_s (an IMU sample
   /// time still in the history), dt_s after the estimator's previous step. Returns false,
   /// correcting nothing, when the history has no entry at t_delayed_s.
-  template <InsStateLayout S> bool correct(double t_delayed_s, double dt_s, const S& x_d) {
+  template <InsStateLayout S>
+  bool correct(double t_delayed_s, double dt_s, const S& x_d) {
     constexpr double kTimeEpsilon = 1e-9;
     while (!history_.empty() && history_.oldest().t_s < t_delayed_s - kTimeEpsilon) history_.pop_oldest();
     tracking_.corrected = false;
@@ -112,7 +115,8 @@ template <std::size_t kHistory> class OutputPredictor {
     b_g_ = x_d.template get<kGyroBias>();
     b_a_ = x_d.template get<kAccelBias>();
 
-    const Vec<3> dtheta = so3::log<double>(Eigen::Quaterniond(x_d.template get<kAtt>().conjugate() * delayed.q_nb));
+    const Vec<3> dtheta =
+        so3::log<double>(Eigen::Quaterniond(x_d.template get<kAtt>().conjugate() * delayed.q_nb));
     const double time_delay = std::max(out_.t_s - t_delayed_s, dt_imu_avg_);
     delta_angle_corr_ = -dtheta * (0.5 * dt_imu_avg_ / time_delay);
 

@@ -58,15 +58,15 @@ struct BatteryMonitorParams {
 
 /// Pack parameters, SI units; the defaults are the 450 mm preset.
 struct BatteryParams {
-  int cells = 4;                                 ///< in series
-  double capacity_ah = 5.0;                      ///< Q
-  double r0_ohm = 0.016;                         ///< series resistance, pack
-  double r1_ohm = 0.010;                         ///< RC-pair resistance, pack
-  double c1_f = 3300.0;                          ///< RC-pair capacitance, pack (τ1 = R1 C1)
-  double initial_soc = 1.0;                      ///< [0, 1]
+  int cells = 4;                                    ///< in series
+  double capacity_ah = 5.0;                         ///< Q
+  double r0_ohm = 0.016;                            ///< series resistance, pack
+  double r1_ohm = 0.010;                            ///< RC-pair resistance, pack
+  double c1_f = 3300.0;                             ///< RC-pair capacitance, pack (τ1 = R1 C1)
+  double initial_soc = 1.0;                         ///< [0, 1]
   OcvTable ocv = lipo_ocv_chen_rincon_mora_2006();  ///< per cell
-  double avionics_current_a = 0.3;               ///< non-motor load, A
-  double propulsion_efficiency = 0.8;            ///< η = shaft / electrical power, (0, 1]
+  double avionics_current_a = 0.3;                  ///< non-motor load, A
+  double propulsion_efficiency = 0.8;               ///< η = shaft / electrical power, (0, 1]
   BatteryMonitorParams monitor;
 };
 

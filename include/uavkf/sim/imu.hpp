@@ -18,13 +18,13 @@ namespace uavkf::sim {
 
 /// One sensor triad. Units: gyro in rad/s, accelerometer in m/s².
 struct InertialSensorParams {
-  double noise_density = 0.0;       ///< N: unit/√Hz
-  double bias_random_walk = 0.0;    ///< K: unit/s/√Hz (rate random walk; e.g. rad/s²/√Hz)
-  double turn_on_bias_sigma = 0.0;  ///< σ of b₀, unit
-  Vec<3> scale_factor = Vec<3>::Zero();  ///< fractional error per axis
+  double noise_density = 0.0;                ///< N: unit/√Hz
+  double bias_random_walk = 0.0;             ///< K: unit/s/√Hz (rate random walk; e.g. rad/s²/√Hz)
+  double turn_on_bias_sigma = 0.0;           ///< σ of b₀, unit
+  Vec<3> scale_factor = Vec<3>::Zero();      ///< fractional error per axis
   Vec<3> misalignment_rad = Vec<3>::Zero();  ///< small-angle cross-axis coupling (x, y, z)
-  double range = 1e9;               ///< saturation, unit
-  double resolution = 0.0;          ///< quantisation step, unit (0: none)
+  double range = 1e9;                        ///< saturation, unit
+  double resolution = 0.0;                   ///< quantisation step, unit (0: none)
 };
 
 struct ImuParams {

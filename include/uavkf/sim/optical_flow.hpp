@@ -33,8 +33,8 @@ class OpticalFlowSensor {
   const OpticalFlowParams& params() const { return p_; }
 
   /// Integrates one physics step of length dt.
-  void integrate(double dt_s, const Vec<3>& p_n, const Vec<3>& v_n,
-                 const Eigen::Quaterniond& q_nb, const Vec<3>& omega_b);
+  void integrate(double dt_s, const Vec<3>& p_n, const Vec<3>& v_n, const Eigen::Quaterniond& q_nb,
+                 const Vec<3>& omega_b);
   /// The sample over the steps integrated since the last one; restarts the integration.
   FlowSample measure(double t_s);
 

@@ -59,12 +59,12 @@ QuadrotorParams crazyflie_2_1();
 
 /// The full simulated state (truth).
 struct QuadrotorState {
-  Vec3 p_n = Vec3::Zero();                          ///< m, NED
-  Vec3 v_n = Vec3::Zero();                          ///< m/s, NED
+  Vec3 p_n = Vec3::Zero();  ///< m, NED
+  Vec3 v_n = Vec3::Zero();  ///< m/s, NED
   Eigen::Quaterniond q_nb = Eigen::Quaterniond::Identity();
-  Vec3 omega_b = Vec3::Zero();                      ///< rad/s, FRD
-  Vec4 rotor_speed_radps = Vec4::Zero();            ///< ω of rotors 0..3
-  Vec4 rotor_effectiveness = Vec4::Ones();          ///< thrust/torque scale (1: healthy)
+  Vec3 omega_b = Vec3::Zero();              ///< rad/s, FRD
+  Vec4 rotor_speed_radps = Vec4::Zero();    ///< ω of rotors 0..3
+  Vec4 rotor_effectiveness = Vec4::Ones();  ///< thrust/torque scale (1: healthy)
 };
 
 /// Forces and torques at a state, for tests and sensor models (specific force).
@@ -87,8 +87,8 @@ class QuadrotorDynamics {
 
   /// Advances the state by dt with RK4 under constant rotor commands and wind; the quaternion
   /// is renormalised after the step.
-  QuadrotorState step(const QuadrotorState& x, const Vec4& rotor_command_radps,
-                      const Vec3& wind_n, double dt) const;
+  QuadrotorState step(const QuadrotorState& x, const Vec4& rotor_command_radps, const Vec3& wind_n,
+                      double dt) const;
 
   /// Rotor speed at which the four rotors together carry the weight.
   double hover_rotor_speed() const;

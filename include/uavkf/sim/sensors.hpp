@@ -38,7 +38,7 @@ struct BaroParams {
 
 /// A local magnetic disturbance (steel, a magnet, power lines): a dipole fixed in NED.
 struct MagneticDipole {
-  Vec<3> p_n = Vec<3>::Zero();          ///< m
+  Vec<3> p_n = Vec<3>::Zero();           ///< m
   Vec<3> moment_n_am2 = Vec<3>::Zero();  ///< A·m²
 };
 
@@ -46,8 +46,8 @@ struct MagParams {
   double rate_hz = 100.0;
   double latency_s = 0.0;
   double field_strength_gauss = 0.5;
-  double inclination_rad = 1.15;   ///< dip, positive down (≈ 66° in central Europe)
-  double declination_rad = 0.05;   ///< east of north
+  double inclination_rad = 1.15;  ///< dip, positive down (≈ 66° in central Europe)
+  double declination_rad = 0.05;  ///< east of north
   Vec<3> hard_iron_gauss = Vec<3>::Zero();
   Eigen::Matrix3d soft_iron = Eigen::Matrix3d::Identity();
   double noise_sigma_gauss = 0.005;

@@ -26,8 +26,8 @@ struct SimulationConfig {
   QuadrotorParams vehicle = quadrotor_450mm();
   ControllerGains gains;
   Trajectory trajectory = Hover{Vec3{0.0, 0.0, -2.0}};
-  QuadrotorState initial;          ///< rotor speeds default to hover when left at zero
-  WindParams wind;                 ///< mean + Dryden turbulence + gusts
+  QuadrotorState initial;  ///< rotor speeds default to hover when left at zero
+  WindParams wind;         ///< mean + Dryden turbulence + gusts
   ImuParams imu = mems_imu();
   GnssParams gnss;
   BaroParams baro;
@@ -45,7 +45,6 @@ struct SimulationConfig {
 };
 
 /// Runs the flight; `progress(fraction)` is called about every 1% when given.
-FlightLog simulate(const SimulationConfig& config,
-                   const std::function<void(double)>& progress = {});
+FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress = {});
 
 }  // namespace uavkf::sim

@@ -13,10 +13,10 @@
 namespace uavkf::sim {
 
 struct UwbParams {
-  bool enabled = false;           ///< indoor: off unless anchors are given
-  double rate_hz = 20.0;          ///< ranges per second, all anchors together
+  bool enabled = false;   ///< indoor: off unless anchors are given
+  double rate_hz = 20.0;  ///< ranges per second, all anchors together
   double latency_s = 0.0;
-  double noise_sigma_m = 0.1;     ///< DW1000 class line-of-sight accuracy
+  double noise_sigma_m = 0.1;  ///< DW1000 class line-of-sight accuracy
   double nlos_probability = 0.0;
   double nlos_bias_mean_m = 0.5;
   std::vector<UwbAnchor> anchors;

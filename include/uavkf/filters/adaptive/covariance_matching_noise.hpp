@@ -24,7 +24,8 @@ namespace uavkf {
 
 enum class MatchingForm { Residual, Innovation };
 
-template <int M> class CovarianceMatchingNoise {
+template <int M>
+class CovarianceMatchingNoise {
  public:
   CovarianceMatchingNoise() : CovarianceMatchingNoise(50) {}
   explicit CovarianceMatchingNoise(int window, MatchingForm form = MatchingForm::Residual)

@@ -24,14 +24,17 @@
 
 namespace uavkf {
 
-template <ManifoldState X> void apply_fading_memory(Gaussian<X>& b, double lambda) {
+template <ManifoldState X>
+void apply_fading_memory(Gaussian<X>& b, double lambda) {
   b.cov *= lambda;
 }
-template <ManifoldState X> void apply_fading_memory(SqrtGaussian<X>& b, double lambda) {
+template <ManifoldState X>
+void apply_fading_memory(SqrtGaussian<X>& b, double lambda) {
   b.sqrt_cov *= std::sqrt(lambda);
 }
 
-template <int M> class AdaptiveFading {
+template <int M>
+class AdaptiveFading {
  public:
   /// forgetting b of the innovation covariance estimate; max_factor caps λ.
   AdaptiveFading() = default;
@@ -40,8 +43,7 @@ template <int M> class AdaptiveFading {
 
   void learn(const UpdateOutcome<M>& o) {
     const Mat<M, M> sample = o.nu * o.nu.transpose();
-    V_ = started_ && V_.rows() == sample.rows() ? Mat<M, M>(b_ * V_ + (1.0 - b_) * sample)
-                                                : sample;
+    V_ = started_ && V_.rows() == sample.rows() ? Mat<M, M>(b_ * V_ + (1.0 - b_) * sample) : sample;
     started_ = true;
     const double pzz = o.Pzz.trace();
     const double excess = (V_ - o.R_used).trace();

@@ -17,22 +17,19 @@
 
 namespace uavkf {
 
-template <class Adaptive, class Robust> class RobustAdaptive {
+template <class Adaptive, class Robust>
+class RobustAdaptive {
  public:
   RobustAdaptive() : RobustAdaptive(Adaptive(), Robust()) {}
-  explicit RobustAdaptive(Adaptive adaptive, Robust robust = Robust(),
-                          double learn_probability = 0.9999)
-      : adaptive_(std::move(adaptive)),
-        robust_(std::move(robust)),
-        learn_threshold_(learn_probability) {}
+  explicit RobustAdaptive(Adaptive adaptive, Robust robust = Robust(), double learn_probability = 0.9999)
+      : adaptive_(std::move(adaptive)), robust_(std::move(robust)), learn_threshold_(learn_probability) {}
 
   template <int M>
-    requires NoiseEstimatingPolicy<Adaptive, M>
-  void noise(Mat<M, M>& R) {
-    adaptive_.noise(R);
-  }
+  requires NoiseEstimatingPolicy<Adaptive, M>
+  void noise(Mat<M, M>& R) { adaptive_.noise(R); }
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) {
     const Decision a = decide<M>(adaptive_, in, R_eff);  // VB refines R_eff first
     if (!a.accept) return a;
     const Mat<M, M> R_adapted = R_eff;
@@ -44,13 +41,12 @@ template <class Adaptive, class Robust> class RobustAdaptive {
       if (!factor_llt(S, llt)) return {.accept = false, .weight = 0.0};
       nis = llt.matrixL().solve(in.nu).squaredNorm();
     }
-    const Decision r = decide<M>(
-        robust_, Innovation<M>{in.nu, in.Pzz, R_adapted, nis, in.iteration}, R_eff);
+    const Decision r = decide<M>(robust_, Innovation<M>{in.nu, in.Pzz, R_adapted, nis, in.iteration}, R_eff);
     return {r.accept, a.weight * r.weight, r.test_ratio};
   }
 
   template <int M>
-    requires LearningPolicy<Adaptive, M>
+  requires LearningPolicy<Adaptive, M>
   void learn(const UpdateOutcome<M>& o) {
     if (o.nis > learn_threshold_(static_cast<int>(o.nu.size()))) {
       ++skipped_;

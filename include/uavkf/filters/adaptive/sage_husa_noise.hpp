@@ -19,7 +19,8 @@
 
 namespace uavkf {
 
-template <int M> class SageHusaNoise {
+template <int M>
+class SageHusaNoise {
  public:
   /// forgetting b in (0, 1]: 1 is the running mean over all updates.
   SageHusaNoise() = default;

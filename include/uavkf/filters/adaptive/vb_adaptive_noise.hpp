@@ -22,7 +22,8 @@ struct VbNoiseOptions {
   int iterations = 5;           ///< VB passes per update
 };
 
-template <int M> class VbAdaptiveNoise {
+template <int M>
+class VbAdaptiveNoise {
  public:
   VbAdaptiveNoise() = default;
   explicit VbAdaptiveNoise(VbNoiseOptions options) : options_(options) {}
@@ -42,8 +43,8 @@ template <int M> class VbAdaptiveNoise {
     MeasurementPosterior<M> post;
     for (int it = 0; it < options_.iterations; ++it) {
       if (!measurement_posterior<M>(in.nu, in.Pzz, R_eff, post)) return {};
-      const Vec<M> beta = rho * beta_.array() +
-                          0.5 * (post.residual.array().square() + post.Pzz.diagonal().array());
+      const Vec<M> beta =
+          rho * beta_.array() + 0.5 * (post.residual.array().square() + post.Pzz.diagonal().array());
       R_eff = beta.cwiseQuotient(alpha).asDiagonal();
     }
     return {};

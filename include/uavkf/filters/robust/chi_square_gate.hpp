@@ -18,10 +18,9 @@ struct GateOptions {
   /// > 0: the gate in standard deviations instead (PX4 EKF2's *_GATE parameters): threshold
   /// σ² for a scalar, whose test ratio is then ν² / (σ² S); the same tail probability in m.
   double sigma = 0.0;
-  int lockout_after = 10;       ///< consecutive rejections that open the gate (0: never)
-  int reclose_after = 3;        ///< consecutive in-gate innovations that close it again
+  int lockout_after = 10;  ///< consecutive rejections that open the gate (0: never)
+  int reclose_after = 3;   ///< consecutive in-gate innovations that close it again
 };
-
 
 class ChiSquareGate {
  public:
@@ -32,7 +31,8 @@ class ChiSquareGate {
                                        : ChiSquareThreshold(options.probability)) {}
   explicit ChiSquareGate(double probability) : ChiSquareGate(GateOptions{.probability = probability}) {}
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>&) {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>&) {
     const double ratio = in.nis / threshold_(static_cast<int>(in.nu.size()));
     // Gate once per update, on the prior's innovation: iterations refine an accepted update.
     if (in.iteration > 0) return {.test_ratio = ratio};

@@ -30,7 +30,8 @@ class HuberWeighting {
   HuberWeighting() = default;
   explicit HuberWeighting(HuberOptions options) : options_(options) {}
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
     const int m = static_cast<int>(in.nu.size());
     Eigen::LLT<Mat<M, M>> R_llt(m);
     if (!factor_llt(in.R, R_llt)) return {};  // cannot whiten: keep the nominal update
@@ -41,8 +42,7 @@ class HuberWeighting {
       R_eff = L * w.cwiseInverse().asDiagonal() * L.transpose();
       if (!measurement_posterior<M>(in.nu, in.Pzz, R_eff, post)) return {};
       const Vec<M> e = L.template triangularView<Eigen::Lower>().solve(post.residual);
-      const Vec<M> w_next =
-          (options_.threshold / e.array().abs().max(1e-300)).min(1.0).matrix();
+      const Vec<M> w_next = (options_.threshold / e.array().abs().max(1e-300)).min(1.0).matrix();
       const double change = (w_next - w).cwiseAbs().maxCoeff();
       w = w_next;
       if (change < options_.tolerance) break;

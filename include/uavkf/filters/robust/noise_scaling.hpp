@@ -8,8 +8,8 @@
 //
 // so the faulty measurement is fused with a matching, inflated noise instead of corrupting
 // the estimate. When β is over the threshold but νᵀν − tr(Pzz) < tr(R) (a fault in one
-// component of a vector measurement), s = 1 and the update is the nominal one. s mixes the components' units when they differ: use it on homogeneous
-// measurements (positions, ranges), or gate each sensor on its own.
+// component of a vector measurement), s = 1 and the update is the nominal one. s mixes the components' units
+// when they differ: use it on homogeneous measurements (positions, ranges), or gate each sensor on its own.
 #include <algorithm>
 
 #include "uavkf/core/chi_square.hpp"
@@ -22,7 +22,8 @@ class FaultNoiseScaling {
   explicit FaultNoiseScaling(double probability = 0.9973)  // ≈ 3σ in one dimension
       : threshold_(probability) {}
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
     const double ratio = in.nis / threshold_(static_cast<int>(in.nu.size()));
     if (ratio <= 1.0) return {.test_ratio = ratio};
     const double s = std::max(1.0, (in.nu.squaredNorm() - in.Pzz.trace()) / in.R.trace());

@@ -29,7 +29,8 @@ class StudentTWeighting {
   StudentTWeighting() = default;
   explicit StudentTWeighting(StudentTOptions options) : options_(options) {}
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) const {
     const int m = static_cast<int>(in.nu.size());
     Eigen::LLT<Mat<M, M>> R_llt(m);
     if (!factor_llt(in.R, R_llt)) return {};
@@ -41,8 +42,8 @@ class StudentTWeighting {
       R_eff = in.R / lambda;
       if (!measurement_posterior<M>(in.nu, in.Pzz, R_eff, post)) return {};
       // tr(R⁻¹ (r rᵀ + Pzz⁺)) = ‖L⁻¹ r‖² + ‖L⁻¹ Pzz⁺ L⁻ᵀ‖ trace, by triangular solves.
-      const double spread = L.solve(post.residual).squaredNorm() +
-                            L.solve(L.solve(post.Pzz).transpose()).trace();
+      const double spread =
+          L.solve(post.residual).squaredNorm() + L.solve(L.solve(post.Pzz).transpose()).trace();
       const double next = (nu + m) / (nu + spread);
       const double change = std::abs(next - lambda);
       lambda = next;

@@ -32,7 +32,8 @@ namespace uavkf::nav {
 /// innovation ν in the sensor's unit, its predicted σ = √S and its test ratio ν²/(gate² S).
 /// status: Accepted when a row was fused, GatedOut when all were rejected, InvalidInput /
 /// OutsideValidity when the sample was not used (belief unchanged).
-template <int M> struct AidingReport {
+template <int M>
+struct AidingReport {
   Status status = Status::InvalidInput;
   std::array<Status, M> row_status = filled(Status::InvalidInput);
   Vec<M> innovation = Vec<M>::Zero();
@@ -65,10 +66,11 @@ class AidPolicy {
   using Choice = std::variant<ChiSquareGate, Standard, HuberWeighting, StudentTWeighting>;
   AidPolicy() = default;
   template <class P>
-    requires std::constructible_from<Choice, P>
-  AidPolicy(P p) : choice_(std::move(p)) {}  // NOLINT: implicit, as the policy it holds
+  requires std::constructible_from<Choice, P> AidPolicy(P p)
+      : choice_(std::move(p)) {}  // NOLINT: implicit, as the policy it holds
 
-  template <int M> Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) {
+  template <int M>
+  Decision operator()(const Innovation<M>& in, Mat<M, M>& R_eff) {
     return std::visit([&](auto& p) { return p(in, R_eff); }, choice_);
   }
   const Choice& choice() const { return choice_; }
@@ -79,30 +81,50 @@ class AidPolicy {
 
 /// M rows with the same χ² gate in σ of each scalar innovation (PX4 EKF2's *_GATE) and its
 /// lock-out after `lockout_after` rejections of that row in a row (0: never).
-template <int M> std::array<AidPolicy, M> gates(double sigma, int lockout_after) {
+template <int M>
+std::array<AidPolicy, M> gates(double sigma, int lockout_after) {
   std::array<AidPolicy, M> g;
   g.fill(ChiSquareGate(GateOptions{.sigma = sigma, .lockout_after = lockout_after}));
   return g;
 }
 
 /// Every row of a source through `p` (e.g. Standard: no gate).
-template <class Source> void set_policy(Source& s, const AidPolicy& p) { s.policy.fill(p); }
+template <class Source>
+void set_policy(Source& s, const AidPolicy& p) {
+  s.policy.fill(p);
+}
 
 /// A set of sources, each once: the filter's, or a configuration of them (nav/ins/aids.hpp).
-template <class... A> struct AidSet {
+template <class... A>
+struct AidSet {
   std::tuple<A...> sources;
-  template <class T> static constexpr bool kHas = (std::is_same_v<T, A> || ...);
-  template <class T> T& get() { return std::get<T>(sources); }
-  template <class T> const T& get() const { return std::get<T>(sources); }
-  template <class F> void for_each(F&& f) { std::apply([&](auto&... a) { (f(a), ...); }, sources); }
-  template <class F> void for_each(F&& f) const { std::apply([&](const auto&... a) { (f(a), ...); }, sources); }
+  template <class T>
+  static constexpr bool kHas = (std::is_same_v<T, A> || ...);
+  template <class T>
+  T& get() {
+    return std::get<T>(sources);
+  }
+  template <class T>
+  const T& get() const {
+    return std::get<T>(sources);
+  }
+  template <class F>
+  void for_each(F&& f) {
+    std::apply([&](auto&... a) { (f(a), ...); }, sources);
+  }
+  template <class F>
+  void for_each(F&& f) const {
+    std::apply([&](const auto&... a) { (f(a), ...); }, sources);
+  }
 };
 
 /// The first M rows of a measurement model (GNSS horizontal position without its height).
-template <class Hm, int M> struct LeadingRows {
+template <class Hm, int M>
+struct LeadingRows {
   static constexpr int kDim = M;
   Hm model;
-  template <InsStateLayout S> Vec<M> operator()(const S& x, Mat<M, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<M> operator()(const S& x, Mat<M, kDof<S>>* H = nullptr) const {
     Mat<Hm::kDim, kDof<S>> full;
     const Vec<Hm::kDim> z = model(x, H ? &full : nullptr);
     if (H) *H = full.template topRows<M>();

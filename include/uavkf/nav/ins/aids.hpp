@@ -16,7 +16,7 @@
 
 namespace uavkf::nav {
 
-using InsAids = AidSet<GnssAid, BaroAid, MagHeadingAid, MagFieldAid, DragAid, RangeAid, FlowAid, UwbAid,
-                       ZeroVelocityAid>;
+using InsAids =
+    AidSet<GnssAid, BaroAid, MagHeadingAid, MagFieldAid, DragAid, RangeAid, FlowAid, UwbAid, ZeroVelocityAid>;
 
 }  // namespace uavkf::nav

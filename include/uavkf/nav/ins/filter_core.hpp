@@ -29,11 +29,11 @@ namespace uavkf::nav {
 /// defaults are the simulator's MEMS IMU (sim::mems_imu) with margin for its scale-factor and
 /// misalignment errors, which the filter does not model.
 struct InsParams {
-  double gyro_noise_density = 3e-4;        ///< rad/s/√Hz
-  double accel_noise_density = 5e-3;       ///< m/s²/√Hz
-  double gyro_bias_random_walk = 3e-5;     ///< rad/s²/√Hz
-  double accel_bias_random_walk = 4e-4;    ///< m/s³/√Hz
-  double baro_bias_random_walk = 0.02;     ///< m/√s
+  double gyro_noise_density = 3e-4;      ///< rad/s/√Hz
+  double accel_noise_density = 5e-3;     ///< m/s²/√Hz
+  double gyro_bias_random_walk = 3e-5;   ///< rad/s²/√Hz
+  double accel_bias_random_walk = 4e-4;  ///< m/s³/√Hz
+  double baro_bias_random_walk = 0.02;   ///< m/√s
   double initial_tilt_sigma_rad = 0.05;
   double initial_heading_sigma_rad = 0.2;
   double initial_velocity_sigma_mps = 0.5;
@@ -45,15 +45,16 @@ struct InsParams {
   // InsMagWindState only: random walks as PX4 EKF2's (EKF2_MAG_E_NOISE / _B_NOISE as
   // densities at its 100 Hz filter rate; EKF2_WIND_NSD is 0.05: light turbulence at low
   // height needs more), and the initial σ of the body field and the wind.
-  double earth_field_random_walk = 1e-4;   ///< gauss/√s
-  double body_field_random_walk = 1e-5;    ///< gauss/√s
-  double wind_random_walk = 0.1;           ///< m/s/√s
-  double initial_body_field_sigma_gauss = 0.1;    ///< hard iron left after calibration
+  double earth_field_random_walk = 1e-4;        ///< gauss/√s
+  double body_field_random_walk = 1e-5;         ///< gauss/√s
+  double wind_random_walk = 0.1;                ///< m/s/√s
+  double initial_body_field_sigma_gauss = 0.1;  ///< hard iron left after calibration
   double initial_wind_sigma_mps = 5.0;
   double gravity_mps2 = 9.80665;
 };
 
-template <class Filter> class InsCore {
+template <class Filter>
+class InsCore {
  public:
   using State = typename Filter::State;
   static_assert(InsStateLayout<State>, "an INS filter runs on BasicInsMechanisation");
@@ -88,7 +89,8 @@ template <class Filter> class InsCore {
   /// Initialisation at a given attitude with its heading σ (in-flight alignment: a heading
   /// from elsewhere, or none with σ = π), tilt σ from the parameters.
   Status initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad, const Vec<3>& p_n,
-                    double position_sigma_m, double baro_bias_m = 0.0, const Vec<3>& omega_b = Vec<3>::Zero()) {
+                    double position_sigma_m, double baro_bias_m = 0.0,
+                    const Vec<3>& omega_b = Vec<3>::Zero()) {
     if (!q_nb.coeffs().allFinite() || !p_n.allFinite() || !(position_sigma_m > 0.0) ||
         !(heading_sigma_rad > 0.0) || !std::isfinite(baro_bias_m) || !omega_b.allFinite())
       return Status::InvalidInput;
@@ -101,15 +103,18 @@ template <class Filter> class InsCore {
     block<kVel>().diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
     const double tilt = p_.initial_tilt_sigma_rad * p_.initial_tilt_sigma_rad;
     const Vec<3> down_b = q_nb.conjugate() * Vec<3>::UnitZ();
-    block<kAtt>() =
-        tilt * Mat<3, 3>::Identity() + (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
-    block<kGyroBias>().diagonal().setConstant(p_.initial_gyro_bias_sigma_radps * p_.initial_gyro_bias_sigma_radps);
-    block<kAccelBias>().diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 * p_.initial_accel_bias_sigma_mps2);
+    block<kAtt>() = tilt * Mat<3, 3>::Identity() +
+                    (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
+    block<kGyroBias>().diagonal().setConstant(p_.initial_gyro_bias_sigma_radps *
+                                              p_.initial_gyro_bias_sigma_radps);
+    block<kAccelBias>().diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 *
+                                               p_.initial_accel_bias_sigma_mps2);
     block<kBaroBias>()(0, 0) = p_.initial_baro_bias_sigma_m * p_.initial_baro_bias_sigma_m;
     if constexpr (kHasMagWind<State>) {
       // The Earth's field is unknown until a reading places it (aid/mag_field.hpp).
       block<kEarthField>().diagonal().setConstant(1.0);
-      block<kBodyField>().diagonal().setConstant(p_.initial_body_field_sigma_gauss * p_.initial_body_field_sigma_gauss);
+      block<kBodyField>().diagonal().setConstant(p_.initial_body_field_sigma_gauss *
+                                                 p_.initial_body_field_sigma_gauss);
       block<kWind>().diagonal().setConstant(p_.initial_wind_sigma_mps * p_.initial_wind_sigma_mps);
     }
     omega_b_ = omega_b;
@@ -154,7 +159,8 @@ template <class Filter> class InsCore {
   void reset_ground() { ground_down_m_.reset(); }
 
   /// Any other measurement model on the INS state, ungated (pseudo-measurements).
-  template <class Hm> UpdateReport<Hm::kDim> fuse(const Hm& h, const Vec<Hm::kDim>& z, const Mat<Hm::kDim, Hm::kDim>& R) {
+  template <class Hm>
+  UpdateReport<Hm::kDim> fuse(const Hm& h, const Vec<Hm::kDim>& z, const Mat<Hm::kDim, Hm::kDim>& R) {
     if (!initialised_) return {};
     return filter_.update(b_, h, z, R);
   }
@@ -165,8 +171,9 @@ template <class Filter> class InsCore {
   // scale); the belief changes only when a row is fused and none failed. Out ≥ Hm::kDim rows
   // are reported, those beyond the model's OutsideValidity (GNSS without its height).
   template <int Out = 0, class Hm, class Policy>
-  AidingReport<(Out ? Out : Hm::kDim)> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z, const Vec<Hm::kDim>& sigma,
-                                               std::span<Policy, Hm::kDim> policies) {
+  AidingReport<(Out ? Out : Hm::kDim)> fuse_rows(const Hm& h, const Vec<Hm::kDim>& z,
+                                                 const Vec<Hm::kDim>& sigma,
+                                                 std::span<Policy, Hm::kDim> policies) {
     constexpr int M = Hm::kDim;
     AidingReport<(Out ? Out : M)> r;
     if (!initialised_ || !z.allFinite() || !sigma.allFinite() || !(sigma.array() > 0.0).all()) return r;
@@ -176,8 +183,9 @@ template <class Filter> class InsCore {
     r.status = u.status;
     for (int i = 0; i < M; ++i) {
       // Whitened by the diagonal R: ν = σ ν̃, S = σ² s̃.
-      r.row_status[i] = u.status == Status::NumericalFailure || u.status == Status::InvalidInput ? u.status
-                                                                                                 : u.row_status[i];
+      r.row_status[i] = u.status == Status::NumericalFailure || u.status == Status::InvalidInput
+                            ? u.status
+                            : u.row_status[i];
       r.innovation(i) = sigma(i) * u.innovation(i);
       r.innovation_sigma(i) = sigma(i) * std::sqrt(u.innovation_variance(i));
       r.test_ratio(i) = u.test_ratio(i);
@@ -209,7 +217,10 @@ template <class Filter> class InsCore {
   }
 
  private:
-  template <InsBlock B> auto block() { return b_.cov.template block<B.dof, B.dof>(B.offset, B.offset); }
+  template <InsBlock B>
+  auto block() {
+    return b_.cov.template block<B.dof, B.dof>(B.offset, B.offset);
+  }
 
   static State zero_state() {
     const Vec<3> z = Vec<3>::Zero();

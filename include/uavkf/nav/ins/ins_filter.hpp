@@ -23,30 +23,39 @@ namespace uavkf::nav {
 /// The whole estimator state, to read and set at once (checkpoints, resets, tests): the core's
 /// (belief, body rate, ground plane) and every source whole (its params, its policies' state —
 /// the gates' lock-out counters —, its control state: the Earth field placed, the accuracy scales).
-template <class Core, class... Sources> struct InsFilterState {
+template <class Core, class... Sources>
+struct InsFilterState {
   typename Core::CoreState core;
   AidSet<Sources...> sources;
 };
 
-template <class Filter, class... Sources> class InsFilter : public InsCore<Filter> {
+template <class Filter, class... Sources>
+class InsFilter : public InsCore<Filter> {
  public:
   using Core = InsCore<Filter>;
 
  private:
-  template <class A, class S> static constexpr bool takes() {
-    return requires(A& a, Core& c, const S& s) { a.fuse(c, s); };
+  template <class A, class S>
+  static constexpr bool takes() {
+    return requires(A & a, Core & c, const S& s) { a.fuse(c, s); };
   }
-  template <class S> static constexpr bool takes_one() { return (std::size_t{takes<Sources, S>()} + ... + 0) == 1; }
-  template <class S> static constexpr std::size_t source_index() {
+  template <class S>
+  static constexpr bool takes_one() {
+    return (std::size_t{takes<Sources, S>()} + ... + 0) == 1;
+  }
+  template <class S>
+  static constexpr std::size_t source_index() {
     constexpr bool match[] = {takes<Sources, S>()...};
     for (std::size_t i = 0; i < sizeof...(Sources); ++i)
       if (match[i]) return i;
     return sizeof...(Sources);
   }
-  template <class T> struct Type {
+  template <class T>
+  struct Type {
     using type = T;
   };
-  template <class S> static constexpr auto report_type() {
+  template <class S>
+  static constexpr auto report_type() {
     if constexpr (takes_one<S>())
       return Type<typename std::tuple_element_t<source_index<S>(), std::tuple<Sources...>>::Report>{};
     else
@@ -59,7 +68,8 @@ template <class Filter, class... Sources> class InsFilter : public InsCore<Filte
   using EstimatorState = InsFilterState<Core, Sources...>;
 
   /// The core's parameters, and the sources configured as in `aids` (those not in it: defaults).
-  explicit InsFilter(InsParams p = {}, const InsAids& aids = {}) : Core(p), sources_{{pick<Sources>(aids)...}} {}
+  explicit InsFilter(InsParams p = {}, const InsAids& aids = {})
+      : Core(p), sources_{{pick<Sources>(aids)...}} {}
 
   /// Levelling and TRIAD heading (InsCore::initialise); the sources start again (the range
   /// finder places the ground on its next reading, the reading places the Earth field).
@@ -70,15 +80,18 @@ template <class Filter, class... Sources> class InsFilter : public InsCore<Filte
     return s;
   }
   Status initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad, const Vec<3>& p_n,
-                    double position_sigma_m, double baro_bias_m = 0.0, const Vec<3>& omega_b = Vec<3>::Zero()) {
+                    double position_sigma_m, double baro_bias_m = 0.0,
+                    const Vec<3>& omega_b = Vec<3>::Zero()) {
     const Status s = Core::initialise(q_nb, heading_sigma_rad, p_n, position_sigma_m, baro_bias_m, omega_b);
     if (s == Status::Accepted) started(nullptr);
     return s;
   }
 
   /// Whether exactly one source takes samples of type S, and its report type (void if none).
-  template <class S> static constexpr bool kTakes = takes_one<S>();
-  template <class S> using ReportFor = typename decltype(report_type<S>())::type;
+  template <class S>
+  static constexpr bool kTakes = takes_one<S>();
+  template <class S>
+  using ReportFor = typename decltype(report_type<S>())::type;
 
   // The library's sample types as member functions, so the explicit instantiations
   // (src/nav/ins_filter_*.cpp) compile them once; any other type a source takes goes through
@@ -88,19 +101,27 @@ template <class Filter, class... Sources> class InsFilter : public InsCore<Filte
   ReportFor<MagSample> fuse(const MagSample& s) requires kTakes<MagSample> { return dispatch(s); }
   ReportFor<RangeSample> fuse(const RangeSample& s) requires kTakes<RangeSample> { return dispatch(s); }
   ReportFor<FlowSample> fuse(const FlowSample& s) requires kTakes<FlowSample> { return dispatch(s); }
-  ReportFor<UwbAnchoredRange> fuse(const UwbAnchoredRange& s) requires kTakes<UwbAnchoredRange> { return dispatch(s); }
-  ReportFor<ZeroVelocityTag> fuse(const ZeroVelocityTag& s) requires kTakes<ZeroVelocityTag> { return dispatch(s); }
-  ReportFor<DragSample> fuse(const DragSample& s) requires kTakes<DragSample> { return dispatch(s); }
-  template <class S>
-    requires kTakes<S>
-  ReportFor<S> fuse(const S& s) {
+  ReportFor<UwbAnchoredRange> fuse(const UwbAnchoredRange& s) requires kTakes<UwbAnchoredRange> {
     return dispatch(s);
   }
+  ReportFor<ZeroVelocityTag> fuse(const ZeroVelocityTag& s) requires kTakes<ZeroVelocityTag> {
+    return dispatch(s);
+  }
+  ReportFor<DragSample> fuse(const DragSample& s) requires kTakes<DragSample> { return dispatch(s); }
+  template <class S>
+  requires kTakes<S> ReportFor<S> fuse(const S& s) { return dispatch(s); }
   using Core::fuse;  // any other measurement model, ungated
 
-  template <class A> static constexpr bool kHas = AidSet<Sources...>::template kHas<A>;
-  template <class A> A& source() { return sources_.template get<A>(); }
-  template <class A> const A& source() const { return sources_.template get<A>(); }
+  template <class A>
+  static constexpr bool kHas = AidSet<Sources...>::template kHas<A>;
+  template <class A>
+  A& source() {
+    return sources_.template get<A>();
+  }
+  template <class A>
+  const A& source() const {
+    return sources_.template get<A>();
+  }
   AidSet<Sources...>& sources() { return sources_; }
   const AidSet<Sources...>& sources() const { return sources_; }
 
@@ -111,7 +132,8 @@ template <class Filter, class... Sources> class InsFilter : public InsCore<Filte
   }
 
  private:
-  template <class S> ReportFor<S> dispatch(const S& s) {
+  template <class S>
+  ReportFor<S> dispatch(const S& s) {
     return std::get<source_index<S>()>(sources_.sources).fuse(static_cast<Core&>(*this), s);
   }
 
@@ -122,7 +144,8 @@ template <class Filter, class... Sources> class InsFilter : public InsCore<Filte
     });
   }
 
-  template <class A> static A pick(const InsAids& aids) {
+  template <class A>
+  static A pick(const InsAids& aids) {
     if constexpr (InsAids::kHas<A>)
       return aids.get<A>();
     else
@@ -136,10 +159,10 @@ using InsEkf = InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid,
                          ZeroVelocityAid>;
 using InsUkf = InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
                          ZeroVelocityAid>;
-using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
-                                UwbAid, ZeroVelocityAid, DragAid>;
-using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
-                                UwbAid, ZeroVelocityAid, DragAid>;
+using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid,
+                                FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
+using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid,
+                                FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
 
 // The four are compiled in the library (src/nav/ins_filter_*.cpp). A program built without
 // optimisation links them instead of instantiating them again (the heaviest code of the
@@ -150,13 +173,13 @@ extern template class InsCore<Ekf<InsMechanisation>>;
 extern template class InsCore<Ukf<InsMechanisation>>;
 extern template class InsCore<Ekf<InsMagWindMechanisation>>;
 extern template class InsCore<Ukf<InsMagWindMechanisation>>;
-extern template class InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
-                                ZeroVelocityAid>;
-extern template class InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
-                                ZeroVelocityAid>;
-extern template class InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
-                                UwbAid, ZeroVelocityAid, DragAid>;
-extern template class InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid, FlowAid,
-                                UwbAid, ZeroVelocityAid, DragAid>;
+extern template class InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid,
+                                UwbAid, ZeroVelocityAid>;
+extern template class InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid,
+                                UwbAid, ZeroVelocityAid>;
+extern template class InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid,
+                                FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
+extern template class InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid,
+                                FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
 
 }  // namespace uavkf::nav

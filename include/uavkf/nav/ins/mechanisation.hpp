@@ -22,7 +22,8 @@ namespace uavkf::nav {
 ///   δv' = δv − R[f]× Eᵀ dt δθ + R[f]× Jr(θ/2) ½dt² δb_g − R dt δb_a
 ///   δθ' = Exp(ω dt)ᵀ δθ − Jr(ω dt) dt δb_g,   biases: random walks.
 ///   the optional magnetic-field and wind states: random walks too.
-template <InsStateLayout S> struct BasicInsMechanisation {
+template <InsStateLayout S>
+struct BasicInsMechanisation {
   using State = S;
   static constexpr int N = kDof<S>;
   /// F's rows below the attitude are the identity's (the biases and the optional states are
@@ -32,14 +33,14 @@ template <InsStateLayout S> struct BasicInsMechanisation {
   Vec<3> delta_angle = Vec<3>::Zero();     ///< rad over dt
   Vec<3> delta_velocity = Vec<3>::Zero();  ///< m/s over dt
   double gravity_mps2 = 9.80665;
-  double gyro_noise_density = 1e-4;        ///< rad/s/√Hz
-  double accel_noise_density = 2e-3;       ///< m/s²/√Hz
-  double gyro_bias_random_walk = 3e-5;     ///< rad/s²/√Hz
-  double accel_bias_random_walk = 4e-4;    ///< m/s³/√Hz
-  double baro_bias_random_walk = 0.01;     ///< m/√s
-  double earth_field_random_walk = 1e-4;   ///< gauss/√s (InsMagWindState)
-  double body_field_random_walk = 1e-5;    ///< gauss/√s
-  double wind_random_walk = 0.1;           ///< m/s/√s
+  double gyro_noise_density = 1e-4;       ///< rad/s/√Hz
+  double accel_noise_density = 2e-3;      ///< m/s²/√Hz
+  double gyro_bias_random_walk = 3e-5;    ///< rad/s²/√Hz
+  double accel_bias_random_walk = 4e-4;   ///< m/s³/√Hz
+  double baro_bias_random_walk = 0.01;    ///< m/√s
+  double earth_field_random_walk = 1e-4;  ///< gauss/√s (InsMagWindState)
+  double body_field_random_walk = 1e-5;   ///< gauss/√s
+  double wind_random_walk = 0.1;          ///< m/s/√s
 
   State operator()(const State& x, double dt, Mat<N, N>* F = nullptr) const {
     const Eigen::Quaterniond& q = x.template get<kAtt>();

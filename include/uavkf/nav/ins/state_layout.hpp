@@ -37,25 +37,28 @@ struct InsBlock {
   constexpr operator std::size_t() const { return part; }  // x.get<kVel>()
 };
 
-inline constexpr InsBlock kPos{0, 0, 3}, kVel{1, 3, 3}, kAtt{2, 6, 3}, kGyroBias{3, 9, 3}, kAccelBias{4, 12, 3},
-    kBaroBias{5, 15, 1};
+inline constexpr InsBlock kPos{0, 0, 3}, kVel{1, 3, 3}, kAtt{2, 6, 3}, kGyroBias{3, 9, 3},
+    kAccelBias{4, 12, 3}, kBaroBias{5, 15, 1};
 // InsMagWindState only.
 inline constexpr InsBlock kEarthField{6, 16, 3}, kBodyField{7, 19, 3}, kWind{8, 22, 2};
 
 template <class S, InsBlock B>
 inline constexpr bool kBlockMatches =
-    S::template offset<B.part> == B.offset &&
-    Manifold<std::remove_cvref_t<decltype(std::declval<S>().template get<B.part>())>>::kDof == B.dof;
-static_assert(kBlockMatches<InsState, kPos> && kBlockMatches<InsState, kVel> && kBlockMatches<InsState, kAtt> &&
-                  kBlockMatches<InsState, kGyroBias> && kBlockMatches<InsState, kAccelBias> &&
-                  kBlockMatches<InsState, kBaroBias> && kBlockMatches<InsMagWindState, kBaroBias> &&
-                  kBlockMatches<InsMagWindState, kEarthField> && kBlockMatches<InsMagWindState, kBodyField> &&
-                  kBlockMatches<InsMagWindState, kWind> && kEarthField.offset == kInsDof,
+    S::template offset<B.part> ==
+    B.offset&& Manifold<std::remove_cvref_t<decltype(std::declval<S>().template get<B.part>())>>::kDof ==
+    B.dof;
+static_assert(kBlockMatches<InsState, kPos> && kBlockMatches<InsState, kVel> &&
+                  kBlockMatches<InsState, kAtt> && kBlockMatches<InsState, kGyroBias> &&
+                  kBlockMatches<InsState, kAccelBias> && kBlockMatches<InsState, kBaroBias> &&
+                  kBlockMatches<InsMagWindState, kBaroBias> && kBlockMatches<InsMagWindState, kEarthField> &&
+                  kBlockMatches<InsMagWindState, kBodyField> && kBlockMatches<InsMagWindState, kWind> &&
+                  kEarthField.offset == kInsDof,
               "the blocks are the Product's parts; the optional states follow the 16 of InsState");
 
 /// The two INS state layouts; every INS model is written for both.
 template <class S>
 concept InsStateLayout = std::same_as<S, InsState> || std::same_as<S, InsMagWindState>;
-template <class S> inline constexpr bool kHasMagWind = std::same_as<S, InsMagWindState>;
+template <class S>
+inline constexpr bool kHasMagWind = std::same_as<S, InsMagWindState>;
 
 }  // namespace uavkf::nav

@@ -17,7 +17,8 @@ namespace uavkf::scenario {
 
 /// A table being read: remembers the keys taken, so leftovers are reported as unknown.
 /// Every error is an `Error` with the message "SOURCE:LINE: key: reason".
-template <class Error> class TomlTable {
+template <class Error>
+class TomlTable {
  public:
   TomlTable(const toml::table& t, std::string path, const std::string& source)
       : t_(t), path_(std::move(path)), source_(source) {}
@@ -26,17 +27,14 @@ template <class Error> class TomlTable {
     const auto line = node ? node->source().begin.line : t_.source().begin.line;
     throw Error(source_ + ":" + std::to_string(line) + ": " + qualified(key) + ": " + why);
   }
-  std::string qualified(const std::string& key) const {
-    return path_.empty() ? key : path_ + "." + key;
-  }
+  std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
   const toml::node* get(const std::string& key) {
     taken_.insert(key);
     return t_.get(key);
   }
 
-  double number(const std::string& key, double fallback, double min = -INFINITY,
-                double max = INFINITY) {
+  double number(const std::string& key, double fallback, double min = -INFINITY, double max = INFINITY) {
     const toml::node* n = get(key);
     if (!n) return fallback;
     double v;

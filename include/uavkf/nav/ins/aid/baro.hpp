@@ -12,7 +12,8 @@ namespace uavkf::nav {
 /// h = −p_z + b_baro.
 struct BaroHeight {
   static constexpr int kDim = 1;
-  template <InsStateLayout S> Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
     if (H) {
       H->setZero();
       (*H)(0, kPos.offset + 2) = -1.0;
@@ -35,7 +36,8 @@ class BaroAid {
   BaroParams params;
   std::array<AidPolicy, 1> policy = gates<1>(5.0, 100);  ///< 5σ, reopened after 100 (EKF2_BARO_GATE)
 
-  template <class Core> Report fuse(Core& ins, const BaroSample& s) {
+  template <class Core>
+  Report fuse(Core& ins, const BaroSample& s) {
     return ins.fuse_rows(BaroHeight{}, Vec<1>(s.altitude_m), Vec<1>(params.noise_sigma_m), std::span(policy));
   }
 };

@@ -59,11 +59,11 @@ class DragAid {
   std::array<AidPolicy, 2> policy = gates<2>(5.0, 20);  ///< 5σ, reopened after 20
 
   template <class Core>
-    requires kHasMagWind<typename Core::State>
-  Report fuse(Core& ins, const DragSample& s) {
+  requires kHasMagWind<typename Core::State> Report fuse(Core& ins, const DragSample& s) {
     const ImuSample& imu = s.imu;
     if (!(imu.dt_s > 0.0) || !imu.delta_velocity_mps.allFinite()) return {};
-    return ins.fuse_rows(MultirotorDrag{params.drag_per_s}, Vec<2>(imu.delta_velocity_mps.head<2>() / imu.dt_s),
+    return ins.fuse_rows(MultirotorDrag{params.drag_per_s},
+                         Vec<2>(imu.delta_velocity_mps.head<2>() / imu.dt_s),
                          Vec<2>::Constant(params.noise_sigma_mps2), std::span(policy));
   }
 };

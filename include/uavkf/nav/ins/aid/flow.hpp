@@ -22,7 +22,8 @@ namespace uavkf::nav {
 struct OpticalFlowRate {
   static constexpr int kDim = 2;
   double ground_down_m = 0.0;
-  template <InsStateLayout S> Vec<2> operator()(const S& x, Mat<2, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<2> operator()(const S& x, Mat<2, kDof<S>>* H = nullptr) const {
     const Mat<3, 3> R = x.template get<kAtt>().toRotationMatrix();
     const TiltCosine c(R);
     const double height = ground_down_m - x.template get<kPos>().z();
@@ -46,7 +47,7 @@ struct FlowParams {
   double noise_min_radps = 0.15;  ///< at quality 1
   double noise_max_radps = 0.5;   ///< at quality 0
   double min_quality = 0.1;
-  double min_height_m = 0.3;      ///< below it the ground is too close to resolve
+  double min_height_m = 0.3;  ///< below it the ground is too close to resolve
   double max_rate_radps = 2.5;
 };
 
@@ -59,14 +60,17 @@ class FlowAid {
   FlowParams params;
   std::array<AidPolicy, 2> policy = gates<2>(3.0, 20);  ///< 3σ, reopened after 20 (EKF2_OF_GATE)
 
-  template <class Core> Report fuse(Core& ins, const FlowSample& f) {
-    if (!ins.initialised() || !(f.dt_s > 0.0) || !f.flow_rad.allFinite() || !std::isfinite(f.quality)) return {};
+  template <class Core>
+  Report fuse(Core& ins, const FlowSample& f) {
+    if (!ins.initialised() || !(f.dt_s > 0.0) || !f.flow_rad.allFinite() || !std::isfinite(f.quality))
+      return {};
     const Vec<2> gyro = f.gyro_rad.head<2>().allFinite() ? Vec<2>(f.gyro_rad.head<2>() / f.dt_s)
                                                          : Vec<2>(ins.body_rate().template head<2>());
     const Vec<2> z = f.flow_rad / f.dt_s - gyro;
     const std::optional<double> ground = ins.ground_down_m();
     const double height = ground ? *ground - ins.belief().mean.template get<kPos>().z() : 0.0;
-    if (!ground || height < params.min_height_m || f.quality < params.min_quality || z.norm() > params.max_rate_radps)
+    if (!ground || height < params.min_height_m || f.quality < params.min_quality ||
+        z.norm() > params.max_rate_radps)
       return Report::not_used(Status::OutsideValidity);
     const double q = std::min(1.0, f.quality);
     const double sigma = params.noise_max_radps - (params.noise_max_radps - params.noise_min_radps) * q;

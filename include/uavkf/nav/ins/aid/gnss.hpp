@@ -22,7 +22,8 @@ namespace uavkf::nav {
 struct GnssPosition {
   static constexpr int kDim = 3;
   Vec<3> lever_arm_b = Vec<3>::Zero();
-  template <InsStateLayout S> Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
     const Mat<3, 3> R = x.template get<kAtt>().toRotationMatrix();
     if (H) {
       H->setZero();
@@ -38,7 +39,8 @@ struct GnssVelocity {
   static constexpr int kDim = 3;
   Vec<3> lever_arm_b = Vec<3>::Zero();
   Vec<3> omega_b = Vec<3>::Zero();
-  template <InsStateLayout S> Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
     const Mat<3, 3> R = x.template get<kAtt>().toRotationMatrix();
     const Vec<3> arm_velocity = omega_b.cross(lever_arm_b);
     if (H) {
@@ -58,8 +60,8 @@ struct GnssReport {
 
 struct GnssParams {
   Vec<3> lever_arm_b = Vec<3>::Zero();
-  bool height = true;                 ///< false: the barometer alone is the height reference (PX4's default)
-  bool accuracy_adaptive = false;     ///< learn the accuracy scales from the innovations
+  bool height = true;              ///< false: the barometer alone is the height reference (PX4's default)
+  bool accuracy_adaptive = false;  ///< learn the accuracy scales from the innovations
 };
 
 class GnssAid {
@@ -80,20 +82,23 @@ class GnssAid {
   AccuracyScale position_scale{{.initial = 1.0, .rows = 200.0, .min = 0.1}};
   AccuracyScale velocity_scale{{.initial = 1.0, .rows = 200.0, .min = 0.1}};
 
-  template <class Core> Report fuse(Core& ins, const GnssSample& g) {
+  template <class Core>
+  Report fuse(Core& ins, const GnssSample& g) {
     Report r;
     const std::span<AidPolicy, 6> rows(policy);
     // The rows' R = (s σ)² with the scale s before this fix.
     const Vec<3> position_sigma(g.horizontal_accuracy_m, g.horizontal_accuracy_m, g.vertical_accuracy_m);
     const Vec<3> speed_sigma = Vec<3>::Constant(g.speed_accuracy_mps);
-    const Vec<3> p_sigma = position_scale.value() * position_sigma, v_sigma = velocity_scale.value() * speed_sigma;
+    const Vec<3> p_sigma = position_scale.value() * position_sigma,
+                 v_sigma = velocity_scale.value() * speed_sigma;
     const GnssPosition position{params.lever_arm_b};
     if (params.height)
       r.position = ins.fuse_rows(position, g.p_n, p_sigma, rows.first<3>());
     else
       r.position = ins.template fuse_rows<3>(LeadingRows<GnssPosition, 2>{position}, Vec<2>(g.p_n.head<2>()),
                                              Vec<2>(p_sigma.head<2>()), rows.first<2>());
-    r.velocity = ins.fuse_rows(GnssVelocity{params.lever_arm_b, ins.body_rate()}, g.v_n, v_sigma, rows.last<3>());
+    r.velocity =
+        ins.fuse_rows(GnssVelocity{params.lever_arm_b, ins.body_rate()}, g.v_n, v_sigma, rows.last<3>());
     if (params.accuracy_adaptive) {
       learn(position_scale, r.position, position_sigma);
       learn(velocity_scale, r.velocity, speed_sigma);

@@ -52,20 +52,21 @@ class MagFieldAid {
   bool earth_field_placed = false;
 
   /// A new start: with a reading the field is placed from it, else by the first fused.
-  template <class Core> void on_initialise(Core& ins, const Vec<3>* mag_b) {
+  template <class Core>
+  void on_initialise(Core& ins, const Vec<3>* mag_b) {
     earth_field_placed = false;
     if (mag_b) place_earth_field(ins, *mag_b);
   }
 
   template <class Core>
-    requires kHasMagWind<typename Core::State>
-  Report fuse(Core& ins, const MagSample& m) {
+  requires kHasMagWind<typename Core::State> Report fuse(Core& ins, const MagSample& m) {
     if (!ins.initialised() || !m.field_b_gauss.allFinite()) return {};
     if (!earth_field_placed) {
       place_earth_field(ins, m.field_b_gauss);
       return Report::not_used(Status::Accepted);
     }
-    return ins.fuse_rows(MagneticField{}, m.field_b_gauss, Vec<3>::Constant(params.noise_gauss), std::span(policy));
+    return ins.fuse_rows(MagneticField{}, m.field_b_gauss, Vec<3>::Constant(params.noise_gauss),
+                         std::span(policy));
   }
 
  private:
@@ -77,7 +78,8 @@ class MagFieldAid {
   // Its covariance and cross-covariances follow from J = ∂m_n/∂(δθ, δb_m) — the field is
   // known only as much as the tilt and the body bias are — plus the reading's noise and the
   // declination's σ across.
-  template <class Core> void place_earth_field(Core& ins, const Vec<3>& field_b) {
+  template <class Core>
+  void place_earth_field(Core& ins, const Vec<3>& field_b) {
     constexpr int N = Core::N;
     auto& b = ins.mutable_belief();
     const double declination_rad = ins.params().declination_rad;

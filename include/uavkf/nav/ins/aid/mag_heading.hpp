@@ -1,9 +1,9 @@
 #pragma once
 // Heading from the magnetometer: the Schmidt heading-only update of the AHRS
-// (nav/heading_update.hpp: update_heading, through the one correction), gated like the other sensors. No disturbance
-// logic here: see KalmanAhrs for it. OutsideValidity for a vertical field (no heading). With
-// the field states the body-field estimate is taken off the reading as if exact (its
-// uncertainty is not in S): fuse the field itself (aid/mag_field.hpp) there.
+// (nav/heading_update.hpp: update_heading, through the one correction), gated like the other
+// sensors. No disturbance logic here: see KalmanAhrs for it. OutsideValidity for a vertical
+// field (no heading). With the field states the body-field estimate is taken off the reading
+// as if exact (its uncertainty is not in S): fuse the field itself (aid/mag_field.hpp) there.
 #include <array>
 #include <cmath>
 
@@ -31,13 +31,15 @@ class MagHeadingAid {
 
   // The row's policy is called here, by hand, around the Schmidt update (the kernel branch
   // turns the heading update into a model the core's fuse_rows takes).
-  template <class Core> Report fuse(Core& ins, const MagSample& m) {
+  template <class Core>
+  Report fuse(Core& ins, const MagSample& m) {
     Report r;
     if (!ins.initialised() || !m.field_b_gauss.allFinite()) return r;
     auto& b = ins.mutable_belief();
     Vec<3> field_b = m.field_b_gauss;
     if constexpr (kHasMagWind<typename Core::State>) field_b -= b.mean.template get<kBodyField>();
-    const HeadingObservation o = observe_heading(b.mean.template get<kAtt>(), field_b, ins.params().declination_rad);
+    const HeadingObservation o =
+        observe_heading(b.mean.template get<kAtt>(), field_b, ins.params().declination_rad);
     if (!std::isfinite(o.innovation)) return Report::not_used(Status::OutsideValidity);
     const double var = params.sigma_rad * params.sigma_rad;
     const Mat<1, 1> pzz{(o.J * b.cov.template block<3, 3>(kAtt.offset, kAtt.offset) * o.J.transpose())(0, 0)};

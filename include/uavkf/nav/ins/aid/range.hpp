@@ -18,7 +18,8 @@ namespace uavkf::nav {
 struct RangeToGround {
   static constexpr int kDim = 1;
   double ground_down_m = 0.0;
-  template <InsStateLayout S> Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
     const TiltCosine c(x.template get<kAtt>().toRotationMatrix());
     const double height = ground_down_m - x.template get<kPos>().z();
     if (H) {
@@ -47,7 +48,8 @@ class RangeAid {
   RangeParams params;
   std::array<AidPolicy, 1> policy = gates<1>(5.0, 20);  ///< 5σ, reopened after 20 (EKF2_RNG_GATE)
 
-  template <class Core> Report fuse(Core& ins, const RangeSample& s) {
+  template <class Core>
+  Report fuse(Core& ins, const RangeSample& s) {
     if (!ins.initialised() || !std::isfinite(s.range_m)) return {};
     const double c = TiltCosine(ins.belief().mean.template get<kAtt>().toRotationMatrix()).value;
     if (!(s.range_m >= params.min_m && s.range_m <= params.max_m) || c < std::cos(params.max_tilt_rad))
@@ -57,7 +59,8 @@ class RangeAid {
       return Report::not_used(Status::Accepted);
     }
     return ins.fuse_rows(RangeToGround{*ins.ground_down_m()}, Vec<1>(s.range_m),
-                         Vec<1>(std::hypot(params.noise_sigma_m, params.noise_per_m * s.range_m)), std::span(policy));
+                         Vec<1>(std::hypot(params.noise_sigma_m, params.noise_per_m * s.range_m)),
+                         std::span(policy));
   }
 };
 

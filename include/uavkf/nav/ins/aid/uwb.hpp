@@ -17,7 +17,8 @@ struct UwbRange {
   static constexpr int kDim = 1;
   Vec<3> anchor_n = Vec<3>::Zero();
   Vec<3> lever_arm_b = Vec<3>::Zero();
-  template <InsStateLayout S> Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<1> operator()(const S& x, Mat<1, kDof<S>>* H = nullptr) const {
     const Mat<3, 3> R = x.template get<kAtt>().toRotationMatrix();
     const Vec<3> d = x.template get<kPos>() + R * lever_arm_b - anchor_n;
     const double r = d.norm();
@@ -62,7 +63,8 @@ class UwbAid {
     return UwbAnchoredRange{s, a->p_n};
   }
 
-  template <class Core> Report fuse(Core& ins, const UwbAnchoredRange& s) {
+  template <class Core>
+  Report fuse(Core& ins, const UwbAnchoredRange& s) {
     if (!s.anchor_n.allFinite()) return {};
     return ins.fuse_rows(UwbRange{s.anchor_n, params.lever_arm_b}, Vec<1>(s.range.range_m),
                          Vec<1>(params.noise_sigma_m), std::span(policy));

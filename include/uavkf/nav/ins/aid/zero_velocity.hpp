@@ -12,7 +12,8 @@ namespace uavkf::nav {
 /// h = v_n.
 struct ZeroVelocity {
   static constexpr int kDim = 3;
-  template <InsStateLayout S> Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
+  template <InsStateLayout S>
+  Vec<3> operator()(const S& x, Mat<3, kDof<S>>* H = nullptr) const {
     if (H) {
       H->setZero();
       H->template block<3, 3>(0, kVel.offset).setIdentity();
@@ -36,8 +37,10 @@ class ZeroVelocityAid {
   ZeroVelocityParams params;
   std::array<AidPolicy, 3> policy = {Standard{}, Standard{}, Standard{}};
 
-  template <class Core> Report fuse(Core& ins, ZeroVelocityTag) {
-    return ins.fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(params.sigma_mps), std::span(policy));
+  template <class Core>
+  Report fuse(Core& ins, ZeroVelocityTag) {
+    return ins.fuse_rows(ZeroVelocity{}, Vec<3>::Zero(), Vec<3>::Constant(params.sigma_mps),
+                         std::span(policy));
   }
 };
 
