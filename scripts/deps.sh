@@ -7,7 +7,7 @@ packages=(
   cmake make ninja-build g++ pkg-config
   clang-format         # the layout check (.clang-format) of make test
   libeigen3-dev        # linear algebra, fixed-size and dynamic (Eigen 3.4)
-  libboost-dev         # Boost.Math chi-square quantiles (header-only, private to the library)
+  libboost-dev         # Boost.Math: the tests' reference for the header-only chi-square
   libgtest-dev libgmock-dev   # unit tests
   libbenchmark-dev     # make bench
   libcli11-dev         # command line

@@ -107,7 +107,6 @@ uavkf_test_group(integration OPTIMISED SOURCES
   sim/test_wind.cpp
   sim/test_battery.cpp
   nav/test_kalman_ahrs.cpp
-  nav/test_altitude_kf.cpp
   nav/test_broad_baselines.cpp
   nav/test_ins_ekf.cpp
   nav/test_heading_alignment.cpp
@@ -117,10 +116,11 @@ uavkf_test_group(allocation NO_PCH SOURCES
   support/counting_allocator.cpp
   filters/test_no_allocation.cpp
   nav/test_complementary_filters.cpp
-  nav/test_fusion_horizon.cpp)
+  nav/test_fusion_horizon.cpp
+  nav/test_altitude_kf.cpp)
 if(UAVKF_SANITIZE)
-  # Its flights are the longest of the suite.
-  set_source_files_properties(nav/test_fusion_horizon.cpp PROPERTIES COMPILE_OPTIONS -O1)
+  # Their flights are Monte Carlo runs and the longest of the suite.
+  set_source_files_properties(nav/test_fusion_horizon.cpp nav/test_altitude_kf.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 # The sources follow .clang-format.

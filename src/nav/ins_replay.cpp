@@ -49,7 +49,6 @@ bool in_outage(const std::vector<TimeWindow>& outages, double t) {
                      [&](const TimeWindow& w) { return t >= w.start_s && t < w.end_s; });
 }
 
-// Fuses every sample of `stream` valid up to t through `fuse`, in order.
 template <InsStateLayout S>
 std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
   std::vector<SmoothedEpoch<S>> epochs;
@@ -67,6 +66,7 @@ std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
   return track;
 }
 
+// Fuses every sample of `stream` valid up to t through `fuse`, in order.
 template <class Sample, class Fuse>
 void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
   for (; next < stream.size() && stream[next].t_s <= t + 1e-9; ++next) fuse(stream[next]);
@@ -163,9 +163,11 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
       return false;
     if (in_outage(o.gnss_outages, fix.t_s)) return false;
     if (result.first_gnss_fix_s < 0.0) {
+      // A fix whose accuracy cannot place the position (σ = 0) waits for the next one.
+      if (ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m,
+                             ins.template source<GnssAid>().params.height) != Status::Accepted)
+        return false;
       result.first_gnss_fix_s = fix.t_s;
-      ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m,
-                         ins.template source<GnssAid>().params.height);
       if (smoother) smoother->restart(ins.belief(), imu_t_s);
       return false;
     }

@@ -36,6 +36,7 @@ void InsRtsSmoother<S>::start_segment(const Belief& b, double t_s) {
 
 template <InsStateLayout S>
 void InsRtsSmoother<S>::predicted(const ImuSample& imu, const Belief& predicted) {
+  if (epochs_.empty()) return;  // before start(): nothing to chain onto
   mechanisation_.delta_angle = imu.delta_angle_rad;
   mechanisation_.delta_velocity = imu.delta_velocity_mps;
   Cov F;
@@ -50,6 +51,7 @@ void InsRtsSmoother<S>::predicted(const ImuSample& imu, const Belief& predicted)
 
 template <InsStateLayout S>
 void InsRtsSmoother<S>::filtered(const Belief& filtered, double t_s) {
+  if (epochs_.empty()) return;  // before start()
   last_mean_ = filtered.mean;
   if (filtered.cov == pending_.cov) return;  // nothing fused: the interval goes on
   // G_k = P_k Φᵀ (P⁻)⁻¹, i.e. Gᵀ = (P⁻)⁻¹ Φ P_k (P⁻ and P_k symmetric).

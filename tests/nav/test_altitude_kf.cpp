@@ -2,12 +2,13 @@
 // its input convention and tilt conversion in closed form, its steady state against the
 // discrete algebraic Riccati equation solved independently, accuracy and NEES over Monte
 // Carlo flights of the quadrotor simulator, spikes / out-of-range readings / dropouts from the
-// simulator's faults, bad input, no heap, and NIS statistics on PX4's real replay flight.
-#include <atomic>
+// simulator's faults, bad input, no heap (in the allocation binary: tests/support/counting_allocator.hpp),
+// and NIS statistics on PX4's real replay flight.
+#include "support/counting_allocator.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <new>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -18,22 +19,6 @@
 #include "uavkf/nav/altitude_kf.hpp"
 #include "uavkf/nav/mahony.hpp"
 #include "uavkf/sim/simulator.hpp"
-
-// Counting operator new (this file is its own binary): predict/fuse must not allocate.
-namespace {
-std::atomic<long> g_allocations{0};
-}
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void* operator new(std::size_t size) {
-  ++g_allocations;
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace uavkf::nav {
 namespace {
@@ -191,13 +176,13 @@ TEST(RangeAltitudeKf, PredictAndFuseDoNotAllocate) {
   const Quat q = roll(0.1);
   (void)kf.fuse_range(2.0, q);  // the gate's χ² threshold is computed (and cached) once
   (void)kf.fuse_baro(2.0);
-  const long before = g_allocations.load();
+  const long before = test::allocations();
   for (int k = 0; k < 1000; ++k) {
     (void)kf.predict(Vec<3>(0.0, 0.0, -kG * 0.004), 0.004, q);
     if (k % 12 == 0) (void)kf.fuse_range(2.0 / std::cos(0.1), q);
     if (k % 5 == 0) (void)kf.fuse_baro(2.0);
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::allocations() - before, 0);
 }
 
 // ---------------------------------------------------------------------------------------------

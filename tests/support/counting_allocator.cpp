@@ -2,6 +2,7 @@
 // every form of operator new counts, and pairs with std::free.
 #include "counting_allocator.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <new>
 
@@ -22,7 +23,7 @@ void* counted(std::size_t size) noexcept {
 void* counted(std::size_t size, std::align_val_t align) noexcept {
   ++uavkf::test::g_allocations;
   const auto a = static_cast<std::size_t>(align);
-  return std::aligned_alloc(a, (size + a - 1) / a * a);
+  return std::aligned_alloc(a, (std::max<std::size_t>(size, 1) + a - 1) / a * a);
 }
 template <class... A>
 void* or_throw(A... a) {

@@ -92,10 +92,10 @@ struct HeadingGain {
   }
 };
 
-/// Transitional, for nav/ins_ekf.hpp only: to delete once the INS's fuse_mag fuses
-/// HeadingCorrection with Consider{gate, HeadingGain} through its filter. The same correction,
-/// with the EKF's moments of the linear row (C = P Hᵀ, Pzz = H C). False, belief untouched,
-/// when S is not positive or the result is not finite.
+/// The heading row through the one correction (correct()) with the consider projection, for the
+/// INS's heading source (nav/ins/aid/mag_heading.hpp, whose row policy has already decided and
+/// chosen `variance`), with the EKF's moments of the linear row (C = P Hᵀ, Pzz = H C). False,
+/// belief untouched, when S is not positive or the result is not finite.
 template <std::size_t QuatPart = 0, std::size_t GyroBiasPart = 1, class Belief>
 bool update_heading(Belief& b, const HeadingObservation& o, double variance) {
   using X = typename Belief::State;
@@ -108,7 +108,7 @@ bool update_heading(Belief& b, const HeadingObservation& o, double variance) {
     return true;
   };
   const auto difference = [](const Vec<1>& a, const Vec<1>& z_hat) -> Vec<1> { return a - z_hat; };
-  const Consider<Standard, HeadingGain<X, QuatPart, GyroBiasPart>> policy{{}, {o.heading_axis_b}};
+  Consider<Standard, HeadingGain<X, QuatPart, GyroBiasPart>> policy{{}, {o.heading_axis_b}};
   return std::isfinite(o.innovation) &&
          correct(b, moments, 1, 0.0, Vec<1>(o.innovation), Mat<1, 1>(variance), difference, policy).status ==
              Status::Accepted;

@@ -161,7 +161,12 @@ class InsCore {
   /// Any other measurement model on the INS state, ungated (pseudo-measurements).
   template <class Hm>
   UpdateReport<Hm::kDim> fuse(const Hm& h, const Vec<Hm::kDim>& z, const Mat<Hm::kDim, Hm::kDim>& R) {
-    if (!initialised_) return {};
+    if (!initialised_) {
+      UpdateReport<Hm::kDim> r;  // Status::InvalidInput, nothing fused
+      r.innovation.setZero();
+      r.S.setZero();
+      return r;
+    }
     return filter_.update(b_, h, z, R);
   }
 

@@ -110,9 +110,9 @@ class GnssAid {
 
  private:
   // From the rows fused (or gated: an outlier is evidence too), with the fix's scale s:
-  // Pzz = S − (s σ)². The hooks are called here until update_sequential runs a row policy's
-  // noise and learn (the kernel branch): the rows then pass the scale composed with their
-  // gate (RobustAdaptive) to fuse_rows, and the scale moves row by row.
+  // Pzz = S − (s σ)². The scale's hooks are called here, once per fix after its rows, so the
+  // scale is the same for the whole fix (the replay's figures are measured so); update_sequential
+  // also runs a row policy's noise and learn, which would move it row by row.
   static void learn(AccuracyScale& scale, const AidingReport<3>& r, const Vec<3>& sigma_reported) {
     const double s = scale.value();
     for (int i = 0; i < 3; ++i)

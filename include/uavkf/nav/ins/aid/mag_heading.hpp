@@ -29,8 +29,8 @@ class MagHeadingAid {
   /// growing while heading is held, widens the gate by itself.
   std::array<AidPolicy, 1> policy = gates<1>(3.0, 0);
 
-  // The row's policy is called here, by hand, around the Schmidt update (the kernel branch
-  // turns the heading update into a model the core's fuse_rows takes).
+  // The row's policy decides on the innovation of the heading-only row (a gate rejects, a
+  // robust policy inflates R_eff) and the Schmidt update fuses it with the R_eff it chose.
   template <class Core>
   Report fuse(Core& ins, const MagSample& m) {
     Report r;
@@ -54,7 +54,8 @@ class MagHeadingAid {
     if (!d.accept)
       r.status = Status::GatedOut;
     else
-      r.status = update_heading<kAtt, kGyroBias>(b, o, var) ? Status::Accepted : Status::NumericalFailure;
+      r.status =
+          update_heading<kAtt, kGyroBias>(b, o, r_eff(0, 0)) ? Status::Accepted : Status::NumericalFailure;
     r.row_status[0] = r.status;
     return r;
   }
