@@ -23,10 +23,21 @@ if(UAVKF_TOP_LEVEL)
   set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
   add_compile_options(-Wall -Wextra -Wpedantic)
   if(UAVKF_SANITIZE)
-    # GCC 12's -Wmaybe-uninitialized misfires on Eigen expressions under ASan at -O1.
-    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
-                        -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
+    add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # GCC 12's -Wmaybe-uninitialized misfires on Eigen expressions under ASan at -O1.
+      add_compile_options(-Wno-maybe-uninitialized)
+    endif()
     add_link_options(-fsanitize=address,undefined)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      # Clang links its runtime statically into executables by default; the Python module's
+      # tests preload the shared one into the interpreter, and a tool started from there would
+      # then hold two. Every binary takes the shared runtime, found through its rpath.
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so
+                      OUTPUT_VARIABLE UAVKF_ASAN_RUNTIME OUTPUT_STRIP_TRAILING_WHITESPACE)
+      get_filename_component(UAVKF_ASAN_RUNTIME_DIR ${UAVKF_ASAN_RUNTIME} DIRECTORY)
+      add_link_options(-shared-libsan LINKER:-rpath,${UAVKF_ASAN_RUNTIME_DIR})
+    endif()
   endif()
 endif()
 
@@ -77,7 +88,8 @@ uavkf_layer(nav DEPENDS uavkf_data SOURCES
   src/nav/ins_filter_mag_wind_ukf.cpp
   src/nav/ins_filter_ukf.cpp
   src/nav/ins_replay.cpp
-  src/nav/ins_smoother.cpp)
+  src/nav/ins_smoother.cpp
+  src/nav/kalman_ahrs.cpp)
 uavkf_layer(sim DEPENDS uavkf_data SOURCES
   src/sim/battery.cpp
   src/sim/faults.cpp

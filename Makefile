@@ -32,11 +32,15 @@ demo: configure
 # The whole suite (library tests, the tool's tests, the example, the install test) in one
 # build under AddressSanitizer + UndefinedBehaviorSanitizer with Eigen's own assertions on
 # (no NDEBUG): one sanitized build instead of a Release and a sanitized one keeps `make test`
-# well inside CI's budget on 2 cores. -O0 -g1, with the Monte Carlo tests, the simulator and
-# the tool at -O1 (tests/CMakeLists.txt, CMakeLists.txt). The Release build is what
-# `make demo` and `make bench` build; `make test-release` runs the suite on it too.
+# well inside CI's budget on 2 cores. -O0 -g1, with the Monte Carlo tests, the simulator, the
+# INS and the readers at -O1 (tests/CMakeLists.txt, CMakeLists.txt). Clang builds it: on this
+# Eigen-heavy code it compiles the sanitized build in half GCC's time (measured: 16 against 33
+# CPU-minutes), and the suite then runs under both compilers: the Release build is GCC's,
+# what `make demo` and `make bench` build; `make test-release` runs the suite on it too.
+SANITIZE_CXX ?= clang++
 test: deps
-	@cmake $(call generator,$(ASAN)) -S . -B $(ASAN) -DPython3_EXECUTABLE=$(PYTHON) -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DUAVKF_SANITIZE=ON \
+	@cmake $(call generator,$(ASAN)) -S . -B $(ASAN) -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DPython3_EXECUTABLE=$(PYTHON) \
+	  -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g1" -DUAVKF_SANITIZE=ON \
 	  -DUAVKF_BUILD_BENCHMARKS=OFF -DUAVKF_BUILD_APPS=ON -DUAVKF_BUILD_EXAMPLES=ON \
 	  $(CMAKE_FLAGS) >/dev/null
 	@cmake --build $(ASAN) -j $(JOBS) --target uavkf_test_programs

@@ -320,8 +320,19 @@ PYBIND11_MODULE(_uavkf, m) {
              return Belief{mean, cov};
            }),
            py::arg("mean"), py::arg("cov"))
-      .def_readwrite("mean", &Belief::mean)
-      .def_readwrite("cov", &Belief::cov)
+      // `b.cov` is a view into the belief (b.cov[0, 0] = 4 writes it); an assignment copies into
+      // the same storage and keeps the size, so a view taken earlier never dangles and a callback
+      // cannot resize the belief under a running predict or update (a new size is a new Gaussian).
+      .def_property(
+          "mean", [](Belief& b) -> VecX& { return b.mean; },
+          [](Belief& b, const VecX& v) { b.mean = expect_shape(v, b.mean.size(), 1, "Gaussian.mean"); },
+          py::return_value_policy::reference_internal)
+      .def_property(
+          "cov", [](Belief& b) -> MatX& { return b.cov; },
+          [](Belief& b, const MatX& c) {
+            b.cov = expect_shape(c, b.cov.rows(), b.cov.cols(), "Gaussian.cov");
+          },
+          py::return_value_policy::reference_internal)
       .def("__repr__", [](const Belief& b) { return "Gaussian(n=" + std::to_string(b.mean.size()) + ")"; });
 
   py::class_<UpdateReport<Dynamic>>(m, "UpdateReport")

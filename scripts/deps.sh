@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   cmake make ninja-build g++ pkg-config
+  clang libclang-rt-14-dev   # the sanitized build of make test (clang's ASan/UBSan runtime)
   clang-format         # the layout check (.clang-format) of make test
   libeigen3-dev        # linear algebra, fixed-size and dynamic (Eigen 3.4)
   libboost-dev         # Boost.Math: the tests' reference for the header-only chi-square

@@ -15,8 +15,11 @@ endif()
 # Tests are grouped per layer, one executable a group (fewer links, one precompiled header a
 # set of flags): core, filters, sim, nav, io, eval, scenario; `integration` holds the Monte
 # Carlo statistics and the simulated-flight tests, which the sanitizer build (-O0 elsewhere)
-# compiles at -O1 or they would run for minutes under ASan; `allocation` holds the tests that
-# count heap allocations with the one shared counting allocator (support/counting_allocator).
+# compiles at -O1 or they would run for minutes under ASan, as it does `nav` (real-flight
+# replays through the library's optimised INS); `allocation` holds the tests that
+# count heap allocations with the one shared counting allocator (support/counting_allocator),
+# optimised too for its Monte Carlo flights (one level per executable: the linker keeps one copy
+# of each inline Eigen function, and an -O0 copy would slow the optimised callers).
 # Every group sees the data directories beside the project (../shared/data): the tests that
 # need them skip without them.
 set(UAVKF_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
@@ -76,7 +79,7 @@ uavkf_test_group(filters SOURCES
   filters/test_manifold_filters.cpp)
 uavkf_test_group(sim SOURCES
   sim/test_quadrotor.cpp)
-uavkf_test_group(nav SOURCES
+uavkf_test_group(nav OPTIMISED SOURCES
   nav/test_ins_mag_wind.cpp
   nav/test_ins_replay.cpp)
 uavkf_test_group(io SOURCES
@@ -112,16 +115,12 @@ uavkf_test_group(integration OPTIMISED SOURCES
   nav/test_heading_alignment.cpp
   nav/test_ins_smoother.cpp)
 target_link_libraries(test_integration PRIVATE nlohmann_json::nlohmann_json)
-uavkf_test_group(allocation NO_PCH SOURCES
+uavkf_test_group(allocation OPTIMISED NO_PCH SOURCES
   support/counting_allocator.cpp
   filters/test_no_allocation.cpp
   nav/test_complementary_filters.cpp
   nav/test_fusion_horizon.cpp
   nav/test_altitude_kf.cpp)
-if(UAVKF_SANITIZE)
-  # Their flights are Monte Carlo runs and the longest of the suite.
-  set_source_files_properties(nav/test_fusion_horizon.cpp nav/test_altitude_kf.cpp PROPERTIES COMPILE_OPTIONS -O1)
-endif()
 
 # The sources follow .clang-format.
 find_program(UAVKF_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
@@ -141,6 +140,7 @@ add_test(NAME install_and_find_package
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
                  -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install
                  "-DCONSUMER_FLAGS=${UAVKF_CONSUMER_FLAGS}"
+                 -DCONSUMER_CXX=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
 
@@ -219,8 +219,12 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
   if(UAVKF_SANITIZE)
     # libstdc++ too: ASan intercepts __cxa_throw and must find the real one when it starts
     # (Python itself does not link libstdc++), or a C++ exception aborts the interpreter.
-    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
-                    OUTPUT_VARIABLE UAVKF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      set(UAVKF_LIBASAN ${UAVKF_ASAN_RUNTIME})  # the top-level CMakeLists.txt found it
+    else()
+      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
+                      OUTPUT_VARIABLE UAVKF_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+    endif()
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
                     OUTPUT_VARIABLE UAVKF_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
     list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}:${UAVKF_LIBSTDCXX}" "ASAN_OPTIONS=detect_leaks=0")

@@ -31,9 +31,10 @@ target_link_libraries(uavkf_cli PRIVATE
   uavkf::uavkf uavkf_scenario tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json
   Threads::Threads)
 install(TARGETS uavkf_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-# In the sanitized build the tool stays at -O0 like the tests: its tests run short campaigns,
-# and the heavy parts (simulator, INS) are the library's optimised code. The attitude
-# estimators are the exception: `attitude-bench` runs them over the whole BROAD dataset.
+# In the sanitized build the tool is optimised (-O1) whole, like the simulator and the INS it
+# runs: the demo's campaigns and the replays are among the longest tests, and one level for
+# the executable keeps the linker from giving the library's optimised code the -O0 copy of an
+# inline Eigen function.
 if(UAVKF_SANITIZE)
-  set_source_files_properties(attitude_estimators.cpp PROPERTIES COMPILE_OPTIONS -O1)
+  target_compile_options(uavkf_cli PRIVATE -O1)
 endif()

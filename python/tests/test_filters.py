@@ -162,6 +162,34 @@ def test_wrong_shapes_raise_value_error_and_leave_the_belief():
     np.testing.assert_array_equal(b.cov, PRIOR_COV)
 
 
+def test_belief_views_stay_valid_and_the_size_is_fixed():
+    """b.cov is a view: it writes the belief, survives a reassignment (which copies into the
+    same storage; it used to free it) and a callback cannot resize the belief mid-update."""
+    F, Q, H = cv_model()
+    b = uavkf.Gaussian(PRIOR_MEAN, PRIOR_COV)
+    view = b.cov
+    b.cov = 2.0 * np.eye(4)
+    assert view.sum() == pytest.approx(8.0)
+    view[0, 0] = 5.0
+    assert b.cov[0, 0] == 5.0
+    with pytest.raises(ValueError, match="Gaussian.cov"):
+        b.cov = np.eye(2)
+    with pytest.raises(ValueError, match="Gaussian.mean"):
+        b.mean = np.zeros(3)
+    np.testing.assert_array_equal(b.mean, PRIOR_MEAN)
+
+    b = uavkf.Gaussian(PRIOR_MEAN, PRIOR_COV)
+
+    def resizing_Q(dt):
+        b.mean = np.zeros(2)
+        return Q
+
+    with pytest.raises(ValueError, match="Gaussian.mean"):
+        uavkf.Kf(F, resizing_Q).predict(b, DT)
+    np.testing.assert_array_equal(b.mean, PRIOR_MEAN)
+    np.testing.assert_array_equal(b.cov, PRIOR_COV)
+
+
 def numpy_rts(filtered, predicted, F):
     """The textbook RTS backward pass (G = P F' P_pred^-1), written here independently."""
     smoothed = [filtered[-1]]

@@ -1,6 +1,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,7 @@ class Schedule {
                                   std::to_string(physics_rate_hz) + " Hz)");
   }
   bool due(long step) const { return every_ > 0 && step % every_ == 0; }
+  long every() const { return every_; }
 
  private:
   long every_ = 1;
@@ -32,8 +34,17 @@ class Schedule {
 }  // namespace
 
 FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>& progress) {
-  if (!(c.physics_rate_hz > 0.0) || !(c.duration_s > 0.0))
-    throw std::invalid_argument("simulation: physics rate and duration must be > 0");
+  if (!(c.physics_rate_hz > 0.0) || !(c.duration_s > 0.0) || !std::isfinite(c.physics_rate_hz) ||
+      !std::isfinite(c.duration_s))
+    throw std::invalid_argument("simulation: physics_rate_hz and duration_s must be finite and > 0");
+  // Checked before anything is allocated: at least one physics step, at most kMaxPhysicsSteps
+  // (a day at 1 kHz; the log's memory grows with the steps).
+  const double steps_d = std::round(c.duration_s * c.physics_rate_hz);
+  if (!(steps_d >= 1.0) || steps_d > static_cast<double>(kMaxPhysicsSteps))
+    throw std::invalid_argument((std::ostringstream{} << "simulation: duration_s x physics_rate_hz = "
+                                                      << c.duration_s * c.physics_rate_hz
+                                                      << " steps, must be between 1 and " << kMaxPhysicsSteps)
+                                    .str());
   const Schedule truth_due("truth", c.truth_rate_hz, c.physics_rate_hz),
       imu_due("IMU", c.imu.rate_hz, c.physics_rate_hz), gnss_due("GNSS", c.gnss.rate_hz, c.physics_rate_hz),
       baro_due("barometer", c.baro.rate_hz, c.physics_rate_hz),
@@ -42,6 +53,9 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
       flow_due("optical flow", c.flow.rate_hz, c.physics_rate_hz, c.flow.enabled),
       uwb_due("UWB", c.uwb.rate_hz, c.physics_rate_hz, c.uwb.enabled),
       battery_due("battery monitor", c.battery.monitor.rate_hz, c.physics_rate_hz);
+  if (static_cast<double>(truth_due.every()) > steps_d)
+    throw std::invalid_argument(
+        "simulation: duration_s is shorter than one truth sample (1 / truth_rate_hz)");
   const QuadrotorDynamics quad(c.vehicle);
   FlightController controller(quad, c.gains);
   // One seed per stream, derived from the run's seed (splitmix-style constants).
@@ -68,7 +82,7 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
   log.source = "simulation";
   if (c.uwb.enabled) log.uwb_anchors = c.uwb.anchors;
   const double dt = 1.0 / c.physics_rate_hz;
-  const long steps = std::lround(c.duration_s * c.physics_rate_hz);
+  const long steps = static_cast<long>(steps_d);
   Vec3 omega_sum = Vec3::Zero(), force_sum = Vec3::Zero();
   int imu_steps = 0;
   long reported = -1;
@@ -95,6 +109,13 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
     // turbulence's scales use the height above the ground and the airspeed (frozen field).
     wind_n = wind.step(t0, dt, c.range.ground_z_n_m - x.p_n.z(), (x.v_n - c.wind.mean_n_mps).norm());
     x = quad.step(x, command, wind_n, dt);
+    if (!x.p_n.allFinite() || !x.v_n.allFinite() || !x.q_nb.coeffs().allFinite() || !x.omega_b.allFinite() ||
+        !x.rotor_speed_radps.allFinite())
+      throw std::runtime_error((std::ostringstream{}
+                                << "simulation: the vehicle's state is no longer finite at t = " << t
+                                << " s (check the vehicle's mass and inertia, the wind "
+                                   "and the trajectory)")
+                                   .str());
     const Vec3 specific_force = quad.wrench(x, wind_n).force_b / c.vehicle.mass_kg;
     omega_sum += x.omega_b;
     force_sum += specific_force;

@@ -27,7 +27,8 @@ constexpr double kLowAltitudeCeilingM = 1000.0 * kMetresPerFoot;
 // series e^{−x} Σ_{n≥a} xⁿ/n!.
 std::pair<double, double> gamma_p_2_3(double x) {
   const double e = std::exp(-x);
-  if (x >= 1.0) return {1.0 - e * (1.0 + x), 1.0 - e * (1.0 + x + 0.5 * x * x)};
+  // `!(x < 1)`: a NaN takes the closed form too (the series' stopping test never holds for it).
+  if (!(x < 1.0)) return {1.0 - e * (1.0 + x), 1.0 - e * (1.0 + x + 0.5 * x * x)};
   double tail3 = 0.0, term = x * x * x / 6.0;
   for (int n = 4; tail3 + term != tail3; ++n) {
     tail3 += term;

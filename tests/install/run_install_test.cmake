@@ -1,7 +1,8 @@
 # Installs the already-built library into a fresh prefix, then configures, builds and runs two
 # downstream projects against it: core_consumer (find_package(uavkf COMPONENTS core),
 # uavkf::core, <uavkf/core.hpp>: must neither find nor link HDF5) and full_consumer
-# (find_package(uavkf), uavkf::uavkf, <uavkf/uavkf.hpp>).
+# (find_package(uavkf), uavkf::uavkf, <uavkf/uavkf.hpp>), with the compiler and the sanitizer
+# flags the library was built with.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
 
@@ -21,7 +22,8 @@ endforeach()
 foreach(consumer core_consumer full_consumer)
   set(build ${WORK_DIR}/${consumer}-build)
   run(${CMAKE_COMMAND} -S ${CONSUMER_DIR}/${consumer} -B ${build} -G Ninja
-      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release "-DCMAKE_CXX_FLAGS=${CONSUMER_FLAGS}")
+      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+      -DCMAKE_CXX_COMPILER=${CONSUMER_CXX} "-DCMAKE_CXX_FLAGS=${CONSUMER_FLAGS}")
   run(${CMAKE_COMMAND} --build ${build} -v)
   run(${build}/consumer ${build}/log)
 endforeach()

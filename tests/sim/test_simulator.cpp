@@ -2,7 +2,9 @@
 // statistics as configured, the closed loop holding its reference, and reproducibility.
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -127,6 +129,34 @@ TEST(Simulator, RejectsImpossibleRates) {
   EXPECT_THROW(simulate(c), std::invalid_argument);
   c.imu.rate_hz = 400.0;  // 2.5 physics steps: jittered intervals
   EXPECT_THROW(simulate(c), std::invalid_argument);
+}
+
+// GIVEN durations that round to no physics step (or no truth row), to more than
+// kMaxPhysicsSteps, or are not finite WHEN simulated THEN each is refused before anything is allocated (it
+// used to return an empty log, which the CLI then dereferenced).
+TEST(Simulator, RefusesFlightsOfNoStepOrTooManySteps) {
+  for (const double duration_s : {1e-4, 4e-4, 1e6, 1e20, std::numeric_limits<double>::infinity(),
+                                  std::numeric_limits<double>::quiet_NaN()}) {
+    SCOPED_TRACE(duration_s);
+    EXPECT_THROW(simulate(hover_config(duration_s)), std::invalid_argument);
+  }
+  SimulationConfig fast = hover_config(1.0);
+  fast.physics_rate_hz = 1e9;  // a second at 1 GHz
+  EXPECT_THROW(simulate(fast), std::invalid_argument);
+  EXPECT_THROW(simulate(hover_config(5e-3)), std::invalid_argument);  // shorter than one 100 Hz truth row
+  EXPECT_EQ(simulate(hover_config(1e-2)).truth.size(), 1u);
+}
+
+// GIVEN a vehicle whose state goes non-finite (a mass of 1e-300 kg; a 1e300 m/s mean wind)
+// WHEN simulated THEN the simulator stops with an error naming the time instead of flying
+// NaNs (the turbulence's series never ended on a NaN airspeed).
+TEST(Simulator, StopsWhenTheStateIsNoLongerFinite) {
+  SimulationConfig light = hover_config(2.0);
+  light.vehicle.mass_kg = 1e-300;
+  EXPECT_THROW(simulate(light), std::runtime_error);
+  SimulationConfig windy = hover_config(2.0);
+  windy.wind.mean_n_mps = Vec3{1e300, 0.0, 0.0};
+  EXPECT_THROW(simulate(windy), std::runtime_error);
 }
 
 }  // namespace

@@ -50,9 +50,18 @@ concept SigmaPointScheme = requires(const S& s, int n) {
 
 constexpr int sigma_count(int n) { return dim_scale(2, n, 1); }
 
-// Storage for 2n+1 points of type T: a std::array for fixed n, a vector otherwise.
+// Storage for 2n+1 points of type T: a std::array for fixed n, a vector otherwise (a
+// specialisation, not std::conditional_t, which would form std::array<T, -1> for Dynamic).
 template <class T, int N>
-using SigmaArray = std::conditional_t<N == Dynamic, std::vector<T>, std::array<T, sigma_count(N)>>;
+struct SigmaStorage {
+  using type = std::array<T, sigma_count(N)>;
+};
+template <class T>
+struct SigmaStorage<T, Dynamic> {
+  using type = std::vector<T>;
+};
+template <class T, int N>
+using SigmaArray = typename SigmaStorage<T, N>::type;
 
 template <class T, int N>
 void resize_sigma(SigmaArray<T, N>& a, int n) {

@@ -90,31 +90,7 @@ class KalmanAhrs {
 
   /// One sample: gyro (rad/s), accelerometer (m/s²), magnetometer (any unit; nullptr for 6D
   /// or a missing sample), dt since the previous sample (s; > 0 after the first sample).
-  AhrsUpdate update(const Vec3& gyro, const Vec3& accel, const Vec3* mag, double dt) {
-    AhrsUpdate r;
-    if (!gyro.allFinite() || !accel.allFinite() || (mag && !mag->allFinite()) || !std::isfinite(dt) ||
-        dt < 0.0 || (initialised_ && dt == 0.0))
-      return r;
-    if (!initialised_) {
-      r.status = initialise(accel, mag);
-      return r;
-    }
-    filter_.model.omega_measured = gyro;
-    r.status = filter_.predict(b_, dt);
-    if (r.status != Status::Accepted) return r;
-    since_mag_s_ += dt;
-    r.at_rest = rest_.update(gyro, accel, dt);
-    if (r.at_rest)  // ungated; a failure leaves the belief as it was
-      static_cast<void>(
-          filter_.update(b_, GyroAtRest{}, gyro,
-                         Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt)));
-    r.accel = update_accel(accel);
-    if (mag) {
-      r.mag = update_mag(*mag, since_mag_s_);
-      since_mag_s_ = 0.0;
-    }
-    return r;
-  }
+  AhrsUpdate update(const Vec3& gyro, const Vec3& accel, const Vec3* mag, double dt);
 
   const Quat& attitude() const { return b_.mean.template get<0>(); }
   const Vec3& gyro_bias() const { return b_.mean.template get<1>(); }
@@ -196,7 +172,39 @@ class KalmanAhrs {
   RestDetector rest_;
 };
 
+// Out of the class, not inline: the library compiles the two filters' once
+// (src/nav/kalman_ahrs.cpp) and programs link them.
+template <class Filter>
+AhrsUpdate KalmanAhrs<Filter>::update(const Vec3& gyro, const Vec3& accel, const Vec3* mag, double dt) {
+  AhrsUpdate r;
+  if (!gyro.allFinite() || !accel.allFinite() || (mag && !mag->allFinite()) || !std::isfinite(dt) ||
+      dt < 0.0 || (initialised_ && dt == 0.0))
+    return r;
+  if (!initialised_) {
+    r.status = initialise(accel, mag);
+    return r;
+  }
+  filter_.model.omega_measured = gyro;
+  r.status = filter_.predict(b_, dt);
+  if (r.status != Status::Accepted) return r;
+  since_mag_s_ += dt;
+  r.at_rest = rest_.update(gyro, accel, dt);
+  if (r.at_rest)  // ungated; a failure leaves the belief as it was
+    static_cast<void>(
+        filter_.update(b_, GyroAtRest{}, gyro,
+                       Mat<3, 3>::Identity() * (p_.gyro_noise_density * p_.gyro_noise_density / dt)));
+  r.accel = update_accel(accel);
+  if (mag) {
+    r.mag = update_mag(*mag, since_mag_s_);
+    since_mag_s_ = 0.0;
+  }
+  return r;
+}
+
 using AttitudeMekf = KalmanAhrs<Ekf<GyroAttitudeModel>>;
 using AttitudeUkf = KalmanAhrs<Ukf<GyroAttitudeModel>>;
+
+extern template class KalmanAhrs<Ekf<GyroAttitudeModel>>;
+extern template class KalmanAhrs<Ukf<GyroAttitudeModel>>;
 
 }  // namespace uavkf::nav

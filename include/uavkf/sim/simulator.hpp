@@ -44,7 +44,12 @@ struct SimulationConfig {
   std::uint64_t seed = 1;
 };
 
-/// Runs the flight; `progress(fraction)` is called about every 1% when given.
+/// The most physics steps one flight may take (duration_s × physics_rate_hz): a day at 1 kHz.
+inline constexpr long kMaxPhysicsSteps = 100'000'000;
+
+/// Runs the flight; `progress(fraction)` is called about every 1% when given. Throws
+/// std::invalid_argument for a configuration it cannot fly (no step, more than
+/// kMaxPhysicsSteps) and std::runtime_error when the vehicle's state stops being finite.
 FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress = {});
 
 }  // namespace uavkf::sim

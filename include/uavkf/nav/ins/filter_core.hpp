@@ -77,78 +77,22 @@ class InsCore {
   /// position p_n with σ position_sigma_m (a first fix, or the origin with a large σ), and
   /// the barometer's bias b = reading + p_z (non-zero for a barometer zeroed elsewhere).
   Status initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n, double position_sigma_m,
-                    double baro_bias_m = 0.0) {
-    if (!(imu.dt_s > 0.0)) return Status::InvalidInput;
-    const std::optional<Eigen::Quaterniond> q =
-        attitude_from_accel_mag(Vec<3>(imu.delta_velocity_mps / imu.dt_s), mag_b, p_.declination_rad);
-    if (!q) return Status::InvalidInput;
-    const double heading = mag_b ? p_.initial_heading_sigma_rad : std::numbers::pi;
-    return initialise(*q, heading, p_n, position_sigma_m, baro_bias_m, imu.delta_angle_rad / imu.dt_s);
-  }
+                    double baro_bias_m = 0.0);
 
   /// Initialisation at a given attitude with its heading σ (in-flight alignment: a heading
   /// from elsewhere, or none with σ = π), tilt σ from the parameters.
   Status initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad, const Vec<3>& p_n,
                     double position_sigma_m, double baro_bias_m = 0.0,
-                    const Vec<3>& omega_b = Vec<3>::Zero()) {
-    if (!q_nb.coeffs().allFinite() || !p_n.allFinite() || !(position_sigma_m > 0.0) ||
-        !(heading_sigma_rad > 0.0) || !std::isfinite(baro_bias_m) || !omega_b.allFinite())
-      return Status::InvalidInput;
-    b_.mean = zero_state();
-    b_.mean.template get<kPos>() = p_n;
-    b_.mean.template get<kAtt>() = q_nb.normalized();
-    b_.mean.template get<kBaroBias>() = Vec<1>(baro_bias_m);
-    b_.cov.setZero();
-    block<kPos>().diagonal().setConstant(position_sigma_m * position_sigma_m);
-    block<kVel>().diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
-    const double tilt = p_.initial_tilt_sigma_rad * p_.initial_tilt_sigma_rad;
-    const Vec<3> down_b = q_nb.conjugate() * Vec<3>::UnitZ();
-    block<kAtt>() = tilt * Mat<3, 3>::Identity() +
-                    (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
-    block<kGyroBias>().diagonal().setConstant(p_.initial_gyro_bias_sigma_radps *
-                                              p_.initial_gyro_bias_sigma_radps);
-    block<kAccelBias>().diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 *
-                                               p_.initial_accel_bias_sigma_mps2);
-    block<kBaroBias>()(0, 0) = p_.initial_baro_bias_sigma_m * p_.initial_baro_bias_sigma_m;
-    if constexpr (kHasMagWind<State>) {
-      // The Earth's field is unknown until a reading places it (aid/mag_field.hpp).
-      block<kEarthField>().diagonal().setConstant(1.0);
-      block<kBodyField>().diagonal().setConstant(p_.initial_body_field_sigma_gauss *
-                                                 p_.initial_body_field_sigma_gauss);
-      block<kWind>().diagonal().setConstant(p_.initial_wind_sigma_mps * p_.initial_wind_sigma_mps);
-    }
-    omega_b_ = omega_b;
-    ground_down_m_.reset();
-    initialised_ = true;
-    return Status::Accepted;
-  }
+                    const Vec<3>& omega_b = Vec<3>::Zero());
 
   /// One IMU sample: the strapdown prediction over its dt.
-  Status predict(const ImuSample& imu) {
-    if (!initialised_) return Status::InvalidInput;
-    if (!(imu.dt_s > 0.0) || !imu.delta_angle_rad.allFinite() || !imu.delta_velocity_mps.allFinite())
-      return Status::InvalidInput;
-    filter_.model.delta_angle = imu.delta_angle_rad;
-    filter_.model.delta_velocity = imu.delta_velocity_mps;
-    const Status s = filter_.predict(b_, imu.dt_s);
-    if (s == Status::Accepted) omega_b_ = imu.delta_angle_rad / imu.dt_s - b_.mean.template get<kGyroBias>();
-    return s;
-  }
+  Status predict(const ImuSample& imu);
 
   /// Puts the position at p_n with σ sigma_m, uncorrelated with the rest (a first fix after
   /// an unaided start: the dead-reckoned position carries no information about it); with
   /// `height` false only north and east (the barometer stays the height reference, and the
   /// ground plane and baro bias stay consistent with it).
-  Status reset_position(const Vec<3>& p_n, double sigma_m, bool height = true) {
-    if (!initialised_) return Status::InvalidInput;
-    if (!p_n.allFinite() || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) return Status::InvalidInput;
-    const int n = height ? 3 : 2;
-    b_.mean.template get<kPos>().head(n) = p_n.head(n);
-    b_.cov.block(kPos.offset, 0, n, N).setZero();
-    b_.cov.block(0, kPos.offset, N, n).setZero();
-    b_.cov.block(kPos.offset, kPos.offset, n, n).diagonal().setConstant(sigma_m * sigma_m);
-    return Status::Accepted;
-  }
+  Status reset_position(const Vec<3>& p_n, double sigma_m, bool height = true);
 
   /// The flat ground under the vehicle at down-position ground_down_m (no terrain state): the
   /// range finder places it (aid/range.hpp), optical flow needs it.
@@ -243,5 +187,78 @@ class InsCore {
   std::optional<double> ground_down_m_;
   bool initialised_ = false;
 };
+
+// Out of the class, not inline: the library's explicit instantiations compile them once
+// (nav/ins/ins_filter.hpp).
+template <class Filter>
+Status InsCore<Filter>::initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n,
+                                   double position_sigma_m, double baro_bias_m) {
+  if (!(imu.dt_s > 0.0)) return Status::InvalidInput;
+  const std::optional<Eigen::Quaterniond> q =
+      attitude_from_accel_mag(Vec<3>(imu.delta_velocity_mps / imu.dt_s), mag_b, p_.declination_rad);
+  if (!q) return Status::InvalidInput;
+  const double heading = mag_b ? p_.initial_heading_sigma_rad : std::numbers::pi;
+  return initialise(*q, heading, p_n, position_sigma_m, baro_bias_m, imu.delta_angle_rad / imu.dt_s);
+}
+
+template <class Filter>
+Status InsCore<Filter>::initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad,
+                                   const Vec<3>& p_n, double position_sigma_m, double baro_bias_m,
+                                   const Vec<3>& omega_b) {
+  if (!q_nb.coeffs().allFinite() || !p_n.allFinite() || !(position_sigma_m > 0.0) ||
+      !(heading_sigma_rad > 0.0) || !std::isfinite(baro_bias_m) || !omega_b.allFinite())
+    return Status::InvalidInput;
+  b_.mean = zero_state();
+  b_.mean.template get<kPos>() = p_n;
+  b_.mean.template get<kAtt>() = q_nb.normalized();
+  b_.mean.template get<kBaroBias>() = Vec<1>(baro_bias_m);
+  b_.cov.setZero();
+  block<kPos>().diagonal().setConstant(position_sigma_m * position_sigma_m);
+  block<kVel>().diagonal().setConstant(p_.initial_velocity_sigma_mps * p_.initial_velocity_sigma_mps);
+  const double tilt = p_.initial_tilt_sigma_rad * p_.initial_tilt_sigma_rad;
+  const Vec<3> down_b = q_nb.conjugate() * Vec<3>::UnitZ();
+  block<kAtt>() = tilt * Mat<3, 3>::Identity() +
+                  (heading_sigma_rad * heading_sigma_rad - tilt) * down_b * down_b.transpose();
+  block<kGyroBias>().diagonal().setConstant(p_.initial_gyro_bias_sigma_radps *
+                                            p_.initial_gyro_bias_sigma_radps);
+  block<kAccelBias>().diagonal().setConstant(p_.initial_accel_bias_sigma_mps2 *
+                                             p_.initial_accel_bias_sigma_mps2);
+  block<kBaroBias>()(0, 0) = p_.initial_baro_bias_sigma_m * p_.initial_baro_bias_sigma_m;
+  if constexpr (kHasMagWind<State>) {
+    // The Earth's field is unknown until a reading places it (aid/mag_field.hpp).
+    block<kEarthField>().diagonal().setConstant(1.0);
+    block<kBodyField>().diagonal().setConstant(p_.initial_body_field_sigma_gauss *
+                                               p_.initial_body_field_sigma_gauss);
+    block<kWind>().diagonal().setConstant(p_.initial_wind_sigma_mps * p_.initial_wind_sigma_mps);
+  }
+  omega_b_ = omega_b;
+  ground_down_m_.reset();
+  initialised_ = true;
+  return Status::Accepted;
+}
+
+template <class Filter>
+Status InsCore<Filter>::predict(const ImuSample& imu) {
+  if (!initialised_) return Status::InvalidInput;
+  if (!(imu.dt_s > 0.0) || !imu.delta_angle_rad.allFinite() || !imu.delta_velocity_mps.allFinite())
+    return Status::InvalidInput;
+  filter_.model.delta_angle = imu.delta_angle_rad;
+  filter_.model.delta_velocity = imu.delta_velocity_mps;
+  const Status s = filter_.predict(b_, imu.dt_s);
+  if (s == Status::Accepted) omega_b_ = imu.delta_angle_rad / imu.dt_s - b_.mean.template get<kGyroBias>();
+  return s;
+}
+
+template <class Filter>
+Status InsCore<Filter>::reset_position(const Vec<3>& p_n, double sigma_m, bool height) {
+  if (!initialised_) return Status::InvalidInput;
+  if (!p_n.allFinite() || !(sigma_m > 0.0) || !std::isfinite(sigma_m)) return Status::InvalidInput;
+  const int n = height ? 3 : 2;
+  b_.mean.template get<kPos>().head(n) = p_n.head(n);
+  b_.cov.block(kPos.offset, 0, n, N).setZero();
+  b_.cov.block(0, kPos.offset, N, n).setZero();
+  b_.cov.block(kPos.offset, kPos.offset, n, n).diagonal().setConstant(sigma_m * sigma_m);
+  return Status::Accepted;
+}
 
 }  // namespace uavkf::nav

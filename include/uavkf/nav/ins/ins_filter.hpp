@@ -29,6 +29,16 @@ struct InsFilterState {
   AidSet<Sources...> sources;
 };
 
+/// Whether exactly one of the sources fuses samples of type S into the core (at namespace
+/// scope, so that the out-of-class definitions below can name it: clang 14 does not look a
+/// trailing requires-clause up in the class).
+template <class A, class Core, class S>
+concept FusesInto = requires(A& a, Core& c, const S& s) {
+  a.fuse(c, s);
+};
+template <class Core, class S, class... Sources>
+inline constexpr bool kOneSourceTakes = (std::size_t{FusesInto<Sources, Core, S>} + ... + 0) == 1;
+
 template <class Filter, class... Sources>
 class InsFilter : public InsCore<Filter> {
  public:
@@ -37,11 +47,11 @@ class InsFilter : public InsCore<Filter> {
  private:
   template <class A, class S>
   static constexpr bool takes() {
-    return requires(A & a, Core & c, const S& s) { a.fuse(c, s); };
+    return FusesInto<A, Core, S>;
   }
   template <class S>
   static constexpr bool takes_one() {
-    return (std::size_t{takes<Sources, S>()} + ... + 0) == 1;
+    return kOneSourceTakes<Core, S, Sources...>;
   }
   template <class S>
   static constexpr std::size_t source_index() {
@@ -74,18 +84,10 @@ class InsFilter : public InsCore<Filter> {
   /// Levelling and TRIAD heading (InsCore::initialise); the sources start again (the range
   /// finder places the ground on its next reading, the reading places the Earth field).
   Status initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n, double position_sigma_m,
-                    double baro_bias_m = 0.0) {
-    const Status s = Core::initialise(imu, mag_b, p_n, position_sigma_m, baro_bias_m);
-    if (s == Status::Accepted) started(mag_b);
-    return s;
-  }
+                    double baro_bias_m = 0.0);
   Status initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad, const Vec<3>& p_n,
                     double position_sigma_m, double baro_bias_m = 0.0,
-                    const Vec<3>& omega_b = Vec<3>::Zero()) {
-    const Status s = Core::initialise(q_nb, heading_sigma_rad, p_n, position_sigma_m, baro_bias_m, omega_b);
-    if (s == Status::Accepted) started(nullptr);
-    return s;
-  }
+                    const Vec<3>& omega_b = Vec<3>::Zero());
 
   /// Whether exactly one source takes samples of type S, and its report type (void if none).
   template <class S>
@@ -93,21 +95,26 @@ class InsFilter : public InsCore<Filter> {
   template <class S>
   using ReportFor = typename decltype(report_type<S>())::type;
 
-  // The library's sample types as member functions, so the explicit instantiations
-  // (src/nav/ins_filter_*.cpp) compile them once; any other type a source takes goes through
-  // the template below.
-  ReportFor<GnssSample> fuse(const GnssSample& s) requires kTakes<GnssSample> { return dispatch(s); }
-  ReportFor<BaroSample> fuse(const BaroSample& s) requires kTakes<BaroSample> { return dispatch(s); }
-  ReportFor<MagSample> fuse(const MagSample& s) requires kTakes<MagSample> { return dispatch(s); }
-  ReportFor<RangeSample> fuse(const RangeSample& s) requires kTakes<RangeSample> { return dispatch(s); }
-  ReportFor<FlowSample> fuse(const FlowSample& s) requires kTakes<FlowSample> { return dispatch(s); }
-  ReportFor<UwbAnchoredRange> fuse(const UwbAnchoredRange& s) requires kTakes<UwbAnchoredRange> {
-    return dispatch(s);
-  }
-  ReportFor<ZeroVelocityTag> fuse(const ZeroVelocityTag& s) requires kTakes<ZeroVelocityTag> {
-    return dispatch(s);
-  }
-  ReportFor<DragSample> fuse(const DragSample& s) requires kTakes<DragSample> { return dispatch(s); }
+  // The library's sample types as member functions defined out of the class (not inline),
+  // so the explicit instantiations (src/nav/ins_filter_*.cpp) compile them once and every
+  // other program links them, at any optimisation level; any other type a source takes goes
+  // through the template below.
+  ReportFor<GnssSample> fuse(const GnssSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, GnssSample, Sources...>;
+  ReportFor<BaroSample> fuse(const BaroSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, BaroSample, Sources...>;
+  ReportFor<MagSample> fuse(const MagSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, MagSample, Sources...>;
+  ReportFor<RangeSample> fuse(const RangeSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, RangeSample, Sources...>;
+  ReportFor<FlowSample> fuse(const FlowSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, FlowSample, Sources...>;
+  ReportFor<UwbAnchoredRange> fuse(const UwbAnchoredRange& s) requires
+      kOneSourceTakes<InsCore<Filter>, UwbAnchoredRange, Sources...>;
+  ReportFor<ZeroVelocityTag> fuse(const ZeroVelocityTag& s) requires
+      kOneSourceTakes<InsCore<Filter>, ZeroVelocityTag, Sources...>;
+  ReportFor<DragSample> fuse(const DragSample& s) requires
+      kOneSourceTakes<InsCore<Filter>, DragSample, Sources...>;
   template <class S>
   requires kTakes<S> ReportFor<S> fuse(const S& s) { return dispatch(s); }
   using Core::fuse;  // any other measurement model, ungated
@@ -132,9 +139,13 @@ class InsFilter : public InsCore<Filter> {
   }
 
  private:
+  // The `if constexpr`: clang 14 instantiates a constrained member in an explicit
+  // instantiation even when its constraint fails (C++20 [temp.explicit]/10 says it must not);
+  // such a member's ReportFor is void and its body empty.
   template <class S>
   ReportFor<S> dispatch(const S& s) {
-    return std::get<source_index<S>()>(sources_.sources).fuse(static_cast<Core&>(*this), s);
+    if constexpr (kTakes<S>)
+      return std::get<source_index<S>()>(sources_.sources).fuse(static_cast<Core&>(*this), s);
   }
 
   void started(const Vec<3>* mag_b) {
@@ -155,6 +166,46 @@ class InsFilter : public InsCore<Filter> {
   AidSet<Sources...> sources_;
 };
 
+template <class Filter, class... Sources>
+Status InsFilter<Filter, Sources...>::initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n,
+                                                 double position_sigma_m, double baro_bias_m) {
+  const Status s = Core::initialise(imu, mag_b, p_n, position_sigma_m, baro_bias_m);
+  if (s == Status::Accepted) started(mag_b);
+  return s;
+}
+template <class Filter, class... Sources>
+Status InsFilter<Filter, Sources...>::initialise(const Eigen::Quaterniond& q_nb, double heading_sigma_rad,
+                                                 const Vec<3>& p_n, double position_sigma_m,
+                                                 double baro_bias_m, const Vec<3>& omega_b) {
+  const Status s = Core::initialise(q_nb, heading_sigma_rad, p_n, position_sigma_m, baro_bias_m, omega_b);
+  if (s == Status::Accepted) started(nullptr);
+  return s;
+}
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const GnssSample& s) -> ReportFor<GnssSample>
+requires kOneSourceTakes<InsCore<Filter>, GnssSample, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const BaroSample& s) -> ReportFor<BaroSample>
+requires kOneSourceTakes<InsCore<Filter>, BaroSample, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const MagSample& s) -> ReportFor<MagSample>
+requires kOneSourceTakes<InsCore<Filter>, MagSample, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const RangeSample& s) -> ReportFor<RangeSample>
+requires kOneSourceTakes<InsCore<Filter>, RangeSample, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const FlowSample& s) -> ReportFor<FlowSample>
+requires kOneSourceTakes<InsCore<Filter>, FlowSample, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const UwbAnchoredRange& s) -> ReportFor<UwbAnchoredRange>
+requires kOneSourceTakes<InsCore<Filter>, UwbAnchoredRange, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const ZeroVelocityTag& s) -> ReportFor<ZeroVelocityTag>
+requires kOneSourceTakes<InsCore<Filter>, ZeroVelocityTag, Sources...> { return dispatch(s); }
+template <class Filter, class... Sources>
+auto InsFilter<Filter, Sources...>::fuse(const DragSample& s) -> ReportFor<DragSample>
+requires kOneSourceTakes<InsCore<Filter>, DragSample, Sources...> { return dispatch(s); }
+
 using InsEkf = InsFilter<Ekf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
                          ZeroVelocityAid>;
 using InsUkf = InsFilter<Ukf<InsMechanisation>, GnssAid, BaroAid, MagHeadingAid, RangeAid, FlowAid, UwbAid,
@@ -164,10 +215,10 @@ using InsMagWindEkf = InsFilter<Ekf<InsMagWindMechanisation>, GnssAid, BaroAid, 
 using InsMagWindUkf = InsFilter<Ukf<InsMagWindMechanisation>, GnssAid, BaroAid, MagFieldAid, RangeAid,
                                 FlowAid, UwbAid, ZeroVelocityAid, DragAid>;
 
-// The four are compiled in the library (src/nav/ins_filter_*.cpp). A program built without
-// optimisation links them instead of instantiating them again (the heaviest code of the
-// library to compile: this is what keeps the sanitized test build fast); an optimised one
-// still instantiates what it inlines. Build against the library with the Eigen settings and
+// The four are compiled in the library (src/nav/ins_filter_*.cpp): a program links their
+// out-of-class members (initialisation, prediction, the fusion of each sample type: the
+// heaviest code of the library to compile) instead of instantiating them again; the inline
+// ones it still instantiates. Build against the library with the Eigen settings and
 // instruction set it was built with (as for any compiled Eigen code).
 extern template class InsCore<Ekf<InsMechanisation>>;
 extern template class InsCore<Ukf<InsMechanisation>>;
