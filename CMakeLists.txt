@@ -107,7 +107,9 @@ uavkf_layer(io DEPENDS uavkf_data SOURCES
   src/io/broad.cpp
   src/io/flight_log_csv.cpp
   src/io/px4_log.cpp
+  src/io/csv_table.cpp
   src/io/px4_replay_csv.cpp
+  src/io/thrust_stand_csv.cpp
   src/io/ulog.cpp)
 # HDF5 stays out of the headers; the static library still needs it at link time, so the
 # package finds it with the io component (cmake/uavkfConfig.cmake.in).

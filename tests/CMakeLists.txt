@@ -13,7 +13,7 @@ if(TARGET example_range_bearing_tracking)
 endif()
 
 # Tests are grouped per layer, one executable a group (fewer links, one precompiled header a
-# set of flags): core, filters, sim, nav, io, eval, scenario; `integration` holds the Monte
+# set of flags): core, filters, sim, nav, io, eval, sysid, scenario; `integration` holds the Monte
 # Carlo statistics and the simulated-flight tests, which the sanitizer build (-O0 elsewhere)
 # compiles at -O1 or they would run for minutes under ASan, as it does `nav` (real-flight
 # replays through the library's optimised INS); `allocation` holds the tests that
@@ -27,6 +27,7 @@ set(UAVKF_TEST_DEFINITIONS
     UAVKF_PX4_ULOG_DIR="${UAVKF_SHARED_DATA}/px4_ulog"
     UAVKF_PX4_REPLAY_DIR="${UAVKF_SHARED_DATA}/px4_replay_optical_flow"
     UAVKF_BROAD_DIR="${UAVKF_SHARED_DATA}/broad"
+    UAVKF_THRUST_STAND_DIR="${UAVKF_SHARED_DATA}/crazyflie_thrust_stand"
     UAVKF_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/scenarios")
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Boost.Math: the reference the header-only chi-square is checked against
@@ -76,7 +77,8 @@ uavkf_test_group(filters SOURCES
   filters/test_filter_properties.cpp
   filters/test_smoothers.cpp
   filters/test_bad_input.cpp
-  filters/test_manifold_filters.cpp)
+  filters/test_manifold_filters.cpp
+  filters/test_imm.cpp)
 uavkf_test_group(sim SOURCES
   sim/test_quadrotor.cpp)
 uavkf_test_group(nav OPTIMISED SOURCES
@@ -92,6 +94,8 @@ uavkf_test_group(eval SOURCES
   eval/test_attitude_error.cpp
   eval/test_consistency_metrics.cpp
   eval/test_tracking_monte_carlo.cpp)
+uavkf_test_group(sysid SOURCES
+  sysid/test_recursive_least_squares.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
@@ -100,7 +104,6 @@ uavkf_test_group(integration OPTIMISED SOURCES
   filters/test_robust_policies.cpp
   filters/test_consistency.cpp
   filters/test_guaranteed_cost_kf.cpp
-  filters/test_imm.cpp
   filters/test_riccati.cpp
   sim/test_imu.cpp
   sim/test_simulator.cpp
@@ -185,6 +188,16 @@ if(TARGET uavkf_cli)
   uavkf_cli_test(cli_attitude_bench_no_trials 1 "" attitude-bench --broad ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   uavkf_cli_test(cli_attitude_bench_unknown_estimator 2 "" attitude-bench --broad ${CMAKE_CURRENT_SOURCE_DIR}/cli
                  --estimator kalman)
+  uavkf_cli_test(cli_identify_missing_file 2 "" identify --thrust-stand ${CMAKE_CURRENT_BINARY_DIR}/no_such.csv)
+  uavkf_cli_test(cli_identify_not_a_thrust_stand 1 "" identify --thrust-stand ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenario.toml)
+  set(UAVKF_THRUST_STAND_CSV ${PROJECT_SOURCE_DIR}/../shared/data/crazyflie_thrust_stand/cf2.1-stock-prop.csv)
+  if(EXISTS ${UAVKF_THRUST_STAND_CSV})
+    uavkf_cli_test(cli_identify_thrust_stand_json 0
+                   "\"parameters\": \{.*\"k_T\": \{[^}]*\"estimate\": 2\\.[0-9]+e-08,[^}]*\"sigma\".*\"k_Q_over_efficiency\".*\"halves\".*\"k_T_relative_difference\": 0\\.0"
+                   identify --thrust-stand ${UAVKF_THRUST_STAND_CSV} --json)
+  else()
+    message(STATUS "No thrust-stand sweep at ${UAVKF_THRUST_STAND_CSV}: the identify data test is skipped")
+  endif()
   uavkf_cli_test(cli_replay_missing_log 2 "" replay ${CMAKE_CURRENT_BINARY_DIR}/no_such_log.ulg)
   uavkf_cli_test(cli_replay_not_a_ulog 1 "" replay ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenario.toml)
   set(UAVKF_PX4_DATA ${PROJECT_SOURCE_DIR}/../shared/data)

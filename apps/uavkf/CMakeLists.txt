@@ -17,6 +17,7 @@ add_executable(uavkf_cli
   campaign.cpp
   compare_command.cpp
   flight_cases.cpp
+  identify_command.cpp
   replay_command.cpp
   report_command.cpp
   simulate_command.cpp

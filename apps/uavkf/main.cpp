@@ -8,6 +8,7 @@
 #include "attitude_bench_command.hpp"
 #include "compare_command.hpp"
 #include "demo_suite.hpp"
+#include "identify_command.hpp"
 #include "replay_command.hpp"
 #include "report_command.hpp"
 #include "simulate_command.hpp"
@@ -108,6 +109,17 @@ int main(int argc, char** argv) {
                          "Magnetic declination at the flight, degrees east of true north (default: the log's "
                          "EKF2_MAG_DECL, else unknown)");
 
+  uavkf::app::IdentifyOptions identify_options;
+  CLI::App* identify_cmd = app.add_subcommand(
+      "identify",
+      "System identification: rotor thrust, power and speed coefficients from a thrust-stand sweep");
+  identify_cmd
+      ->add_option("--thrust-stand", identify_options.thrust_stand,
+                   "A thrust-stand CSV (docs/data_formats.md)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  identify_cmd->add_flag("--json", identify_options.json, "Print the results as one JSON object");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -132,6 +144,10 @@ int main(int argc, char** argv) {
       replay_options.use_flow = !no_flow && !no_range;
       replay_options.use_range = !no_range;
       uavkf::app::replay_command(replay_options);
+      return kSuccess;
+    }
+    if (*identify_cmd) {
+      uavkf::app::identify_command(identify_options);
       return kSuccess;
     }
     if (*bench_cmd) {

@@ -3,6 +3,7 @@
 // that needs only the filters includes uavkf/core.hpp and links uavkf::core.
 #include "uavkf/core.hpp"
 #include "uavkf/data/flight_log.hpp"
+#include "uavkf/data/thrust_stand.hpp"
 #include "uavkf/eval/allan_deviation.hpp"
 #include "uavkf/eval/attitude_error.hpp"
 #include "uavkf/eval/estimator_family.hpp"
@@ -18,6 +19,7 @@
 #include "uavkf/io/flight_log_csv.hpp"
 #include "uavkf/io/px4_log.hpp"
 #include "uavkf/io/px4_replay_csv.hpp"
+#include "uavkf/io/thrust_stand_csv.hpp"
 #include "uavkf/io/ulog.hpp"
 #include "uavkf/nav/altitude_kf.hpp"
 #include "uavkf/nav/attitude_models.hpp"
@@ -45,3 +47,5 @@
 #include "uavkf/sim/trajectory.hpp"
 #include "uavkf/sim/uwb.hpp"
 #include "uavkf/sim/wind.hpp"
+#include "uavkf/sysid/recursive_least_squares.hpp"
+#include "uavkf/sysid/thrust_stand_fit.hpp"

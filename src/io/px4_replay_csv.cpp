@@ -1,5 +1,7 @@
 #include "uavkf/io/px4_replay_csv.hpp"
 
+#include "csv_table.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -13,79 +15,9 @@ namespace fs = std::filesystem;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// A CSV file's rows, flat, with the line each came from.
-struct Table {
-  std::string file;
-  std::size_t columns = 0;
-  std::vector<double> values;
-  std::vector<std::size_t> lines;
-  std::string comment;  // the line before the header, if the file has one
-
-  std::size_t size() const { return lines.size(); }
-  const double* row(std::size_t k) const { return &values[k * columns]; }
-  [[noreturn]] void fail(std::size_t line, const std::string& why) const {
-    throw FormatError(file + ":" + std::to_string(line) + ": " + why);
-  }
-};
-
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> fields;
-  for (std::size_t start = 0;;) {
-    const std::size_t comma = line.find(',', start);
-    fields.push_back(line.substr(start, comma - start));
-    if (comma == std::string_view::npos) return fields;
-    start = comma + 1;
-  }
-}
-
-bool parse(std::string_view s, double& x) {
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), x);
-  return ec == std::errc{} && end == s.data() + s.size() && std::isfinite(x);
-}
-
-Table read_table(const fs::path& path, std::string_view header, bool with_comment) {
-  Table t;
-  t.file = path.string();
-  std::ifstream in(path);
-  if (!in) throw FormatError(t.file + ": cannot open");
-  std::string line;
-  std::size_t n = 0;
-  const auto next = [&] {
-    if (!std::getline(in, line)) return false;
-    ++n;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    return true;
-  };
-  if (with_comment) {
-    if (!next()) t.fail(1, "empty file");
-    if (!line.starts_with('#')) t.fail(n, "expected a '#' comment line");
-    t.comment = line;
-  }
-  if (!next()) t.fail(n + 1, "no header line");
-  if (line != header) t.fail(n, "header '" + line + "', expected '" + std::string(header) + "'");
-  const std::vector<std::string_view> names = split(header);
-  t.columns = names.size();
-  while (next()) {
-    if (line.empty()) continue;
-    const std::vector<std::string_view> fields = split(line);
-    if (fields.size() != t.columns)
-      t.fail(n, std::to_string(fields.size()) + " fields, expected " + std::to_string(t.columns));
-    for (std::size_t c = 0; c < t.columns; ++c) {
-      double x = 0.0;
-      if (!parse(fields[c], x))
-        t.fail(n, std::string(names[c]) + ": '" + std::string(fields[c]) + "' is not a number");
-      t.values.push_back(x);
-    }
-    if (!t.lines.empty() && t.values[t.values.size() - t.columns] < t.row(t.size() - 1)[0])
-      t.fail(n, "time_us goes backwards");
-    t.lines.push_back(n);
-  }
-  return t;
-}
-
 double seconds(double time_us) { return time_us * 1e-6; }
 
-void imu(const Table& t, FlightLog& log) {
+void imu(const CsvTable& t, FlightLog& log) {
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double* r = t.row(k);
     if (r[1] <= 0.0 || r[5] <= 0.0) t.fail(t.lines[k], "gyro_dt and accel_dt must be > 0");
@@ -99,20 +31,20 @@ void imu(const Table& t, FlightLog& log) {
   }
 }
 
-void gnss(const Table& t, Px4ReplayLog& out) {
+void gnss(const CsvTable& t, Px4ReplayLog& out) {
   // The comment line: "# start_index=1604; refLLH=[-38, 145, 30]".
   const std::size_t at = t.comment.find("refLLH=[");
   const std::size_t close = t.comment.find(']', at);
   if (at == std::string::npos || close == std::string::npos)
     t.fail(1, "the comment line has no refLLH=[lat, lon, h]");
   const std::string_view llh = std::string_view(t.comment).substr(at + 8, close - at - 8);
-  const std::vector<std::string_view> parts = split(llh);
+  const std::vector<std::string_view> parts = split_csv_fields(llh);
   double* ref[3] = {&out.ref_lat_deg, &out.ref_lon_deg, &out.ref_alt_m};
   if (parts.size() != 3) t.fail(1, "refLLH needs three numbers");
   for (std::size_t i = 0; i < 3; ++i) {
     std::string_view p = parts[i];
     while (p.starts_with(' ')) p.remove_prefix(1);
-    if (!parse(p, *ref[i])) t.fail(1, "refLLH: '" + std::string(parts[i]) + "' is not a number");
+    if (!parse_csv_number(p, *ref[i])) t.fail(1, "refLLH: '" + std::string(parts[i]) + "' is not a number");
   }
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double* r = t.row(k);
@@ -126,7 +58,7 @@ void gnss(const Table& t, Px4ReplayLog& out) {
   }
 }
 
-void flow(const Table& t, FlightLog& log) {
+void flow(const CsvTable& t, FlightLog& log) {
   for (std::size_t k = 1; k < t.size(); ++k) {
     const double* r = t.row(k);
     const double dt = seconds(r[0] - t.row(k - 1)[0]);
@@ -148,9 +80,10 @@ Px4ReplayLog read_px4_replay_csv(const fs::path& dir) {
   log.source = dir.string();
   const auto table = [&](const char* name, std::string_view header, bool with_comment = false) {
     const fs::path file = dir / name;
-    if (!fs::exists(file)) return std::optional<Table>();
+    if (!fs::exists(file)) return std::optional<CsvTable>();
     out.streams.push_back(name);
-    return std::optional<Table>(read_table(file, header, with_comment));
+    return std::optional<CsvTable>(
+        read_csv_table(file, header, {.comment_line = with_comment, .increasing_first_column = true}));
   };
   if (const auto t = table("imu_data.csv",
                            "time_us,gyro_dt,del_ang_0,del_ang_1,del_ang_2,accel_dt,del_vel_0,"
