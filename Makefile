@@ -32,8 +32,9 @@ demo: configure
 # The whole suite (library tests, the tool's tests, the example, the install test) in one
 # build under AddressSanitizer + UndefinedBehaviorSanitizer with Eigen's own assertions on
 # (no NDEBUG): one sanitized build instead of a Release and a sanitized one keeps `make test`
-# well inside CI's budget on 2 cores. -O0 -g1, with the Monte Carlo tests, the simulator, the
-# INS and the readers at -O1 (tests/CMakeLists.txt, CMakeLists.txt). Clang builds it: on this
+# well inside CI's budget on 2 cores. -O0 -g1, with the simulator, the INS, the readers, the
+# tool and the Monte Carlo, nav and allocation test groups at -O1 (CMakeLists.txt,
+# apps/uavkf/CMakeLists.txt, tests/CMakeLists.txt). Clang builds it: on this
 # Eigen-heavy code it compiles the sanitized build in half GCC's time (measured: 16 against 33
 # CPU-minutes), and the suite then runs under both compilers: the Release build is GCC's,
 # what `make demo` and `make bench` build; `make test-release` runs the suite on it too.

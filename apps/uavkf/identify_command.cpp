@@ -1,6 +1,5 @@
 #include "identify_command.hpp"
 
-#include <algorithm>
 #include <cstdio>
 #include <span>
 #include <string>
@@ -43,12 +42,11 @@ void identify_command(const IdentifyOptions& options) {
   const ThrustStandSweep sweep = io::read_thrust_stand_csv(options.thrust_stand);
   const std::span<const ThrustStandSample> rows(sweep.samples);
   const ThrustStandFit fit = sysid::fit_thrust_stand(rows);
-  // The sweep rises to its highest command and falls back: two sweeps of the same vehicle.
-  const auto top =
-      std::max_element(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.pwm < b.pwm; });
-  const std::size_t split = static_cast<std::size_t>(top - rows.begin()) + 1;
-  const ThrustStandFit rising = sysid::fit_thrust_stand(rows.first(split));
-  const ThrustStandFit falling = sysid::fit_thrust_stand(rows.subspan(split));
+  // The rising and the falling half: two sweeps of one vehicle (none when it only rises).
+  const auto [up, down] = sysid::split_at_peak_pwm(rows);
+  const bool halves = up.size() > 2 && down.size() > 2;
+  const ThrustStandFit rising = halves ? sysid::fit_thrust_stand(up) : ThrustStandFit{};
+  const ThrustStandFit falling = halves ? sysid::fit_thrust_stand(down) : ThrustStandFit{};
   const double spread =
       std::abs(rising.k_thrust.estimate - falling.k_thrust.estimate) / fit.k_thrust.estimate;
   if (options.json) {
@@ -58,9 +56,12 @@ void identify_command(const IdentifyOptions& options) {
         {"parameters", to_json(fit)},
         {"thrust_residual_rms_N", fit.thrust_residual_rms_n},
         {"halves",
-         {{"rising", {{"samples", rising.samples}, {"parameters", to_json(rising)}}},
-          {"falling", {{"samples", falling.samples}, {"parameters", to_json(falling)}}},
-          {"k_T_relative_difference", spread}}}};
+         halves ? nlohmann::ordered_json{{"rising",
+                                          {{"samples", rising.samples}, {"parameters", to_json(rising)}}},
+                                         {"falling",
+                                          {{"samples", falling.samples}, {"parameters", to_json(falling)}}},
+                                         {"k_T_relative_difference", spread}}
+                : nlohmann::ordered_json(nullptr)}};
     fmt::print("{}\n", out.dump(2));
     return;
   }
@@ -70,8 +71,11 @@ void identify_command(const IdentifyOptions& options) {
   for (const auto& [name, e] : parameters(fit))
     fmt::print("  {:<26} {:>13.5g} {:>11.3g}\n", name, e.estimate, e.sigma);
   fmt::print("  thrust residual RMS {:.4f} N\n", fit.thrust_residual_rms_n);
-  fmt::print("  k_T rising half {:.4g}, falling half {:.4g}: {:.1f}% apart\n", rising.k_thrust.estimate,
-             falling.k_thrust.estimate, 100.0 * spread);
+  if (halves)
+    fmt::print("  k_T rising half {:.4g}, falling half {:.4g}: {:.1f}% apart\n", rising.k_thrust.estimate,
+               falling.k_thrust.estimate, 100.0 * spread);
+  else
+    fmt::print("  no rising and falling halves of more than two rows each: one sweep, no second estimate\n");
 }
 
 }  // namespace uavkf::app

@@ -2,9 +2,7 @@
 
 #include "csv_table.hpp"
 
-#include <charconv>
-#include <cmath>
-#include <fstream>
+#include <limits>
 #include <optional>
 #include <string_view>
 

@@ -1,6 +1,7 @@
 #include "uavkf/io/thrust_stand_csv.hpp"
 
 #include <numbers>
+#include <sstream>
 
 #include "csv_table.hpp"
 
@@ -16,10 +17,11 @@ ThrustStandSweep read_thrust_stand_csv(const std::filesystem::path& file) {
   sweep.samples.reserve(t.size());
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double* r = t.row(k);
-    if (r[1] < 0.0 || r[1] > 65535.0)
-      t.fail(t.lines[k], "pwm: " + std::to_string(r[1]) + " is outside 0..65535");
+    const auto number = [](double x) { return (std::ostringstream{} << x).str(); };
+    if (r[1] < 0.0 || r[1] > 65535.0) t.fail(t.lines[k], "pwm: " + number(r[1]) + " is outside 0..65535");
     for (int i = 0; i < 4; ++i)
-      if (r[3 + i] < 0.0) t.fail(t.lines[k], "rpm" + std::to_string(i + 1) + ": a negative speed");
+      if (r[3 + i] < 0.0)
+        t.fail(t.lines[k], "rpm" + std::to_string(i + 1) + ": " + number(r[3 + i]) + " is negative");
     sweep.samples.push_back({.thrust_n = r[0] * kGramForce,
                              .pwm = r[1],
                              .rotor_speed_radps = Vec<4>(r[3], r[4], r[5], r[6]) * kRpm,

@@ -38,7 +38,7 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
       !std::isfinite(c.duration_s))
     throw std::invalid_argument("simulation: physics_rate_hz and duration_s must be finite and > 0");
   // Checked before anything is allocated: at least one physics step, at most kMaxPhysicsSteps
-  // (a day at 1 kHz; the log's memory grows with the steps).
+  // (27.8 h at 1 kHz; the log's memory grows with the steps).
   const double steps_d = std::round(c.duration_s * c.physics_rate_hz);
   if (!(steps_d >= 1.0) || steps_d > static_cast<double>(kMaxPhysicsSteps))
     throw std::invalid_argument((std::ostringstream{} << "simulation: duration_s x physics_rate_hz = "

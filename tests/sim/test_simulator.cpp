@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -151,12 +152,20 @@ TEST(Simulator, RefusesFlightsOfNoStepOrTooManySteps) {
 // WHEN simulated THEN the simulator stops with an error naming the time instead of flying
 // NaNs (the turbulence's series never ended on a NaN airspeed).
 TEST(Simulator, StopsWhenTheStateIsNoLongerFinite) {
+  const auto error_of = [](const SimulationConfig& c) -> std::string {
+    try {
+      static_cast<void>(simulate(c));
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
+    return "";
+  };
   SimulationConfig light = hover_config(2.0);
   light.vehicle.mass_kg = 1e-300;
-  EXPECT_THROW(simulate(light), std::runtime_error);
+  EXPECT_NE(error_of(light).find("no longer finite at t = "), std::string::npos) << error_of(light);
   SimulationConfig windy = hover_config(2.0);
   windy.wind.mean_n_mps = Vec3{1e300, 0.0, 0.0};
-  EXPECT_THROW(simulate(windy), std::runtime_error);
+  EXPECT_NE(error_of(windy).find("no longer finite at t = "), std::string::npos) << error_of(windy);
 }
 
 }  // namespace

@@ -55,7 +55,7 @@ TEST(RecursiveLeastSquares, BadRowsAreRefusedAndLeaveTheEstimate) {
 
 // GIVEN a parameter that steps from 1 to 2 halfway WHEN estimated with a random walk (the
 // forgetting of old rows) and without THEN the random-walk RLS follows the step (within 0.1
-// after 100 rows) while the constant one averages both halves; and a gate (a correction
+// after 200 rows) while the constant one averages both halves; and a gate (a correction
 // policy of the kernel) rejects a 50σ outlier row.
 TEST(RecursiveLeastSquares, RandomWalkTracksAChangeAndAPolicyGatesOutliers) {
   std::mt19937_64 rng(3);
@@ -95,12 +95,10 @@ TEST(ThrustStandFit, CrazyflieSweepGivesTheThrustCoefficient) {
   EXPECT_LT(f.thrust_residual_rms_n, 0.015);
   EXPECT_GT(f.k_power.estimate, 0.0);
   EXPECT_GT(f.speed_per_pwm.estimate, 0.0);
-  std::size_t top = 0;
-  for (std::size_t k = 0; k < sweep.samples.size(); ++k)
-    if (sweep.samples[k].pwm > sweep.samples[top].pwm) top = k;
-  const std::span<const ThrustStandSample> rows(sweep.samples);
-  const double rising = fit_thrust_stand(rows.first(top + 1)).k_thrust.estimate;
-  const double falling = fit_thrust_stand(rows.subspan(top + 1)).k_thrust.estimate;
+  const auto [up, down] = split_at_peak_pwm(sweep.samples);
+  ASSERT_GT(down.size(), 2u);
+  const double rising = fit_thrust_stand(up).k_thrust.estimate;
+  const double falling = fit_thrust_stand(down).k_thrust.estimate;
   std::printf("rising half %.4e, falling half %.4e\n", rising, falling);
   EXPECT_LT(std::abs(rising - falling), 0.1 * f.k_thrust.estimate);
 }

@@ -16,7 +16,7 @@ struct ThrustStandSample {
   Vec<4> rotor_speed_radps = Vec<4>::Zero();
   double voltage_v = 0.0;  ///< at the power meter
   double current_a = 0.0;
-  double power_w = 0.0;  ///< electrical, into the motors
+  double power_w = 0.0;  ///< electrical, from the pack (motors and electronics)
   std::size_t line = 0;  ///< of the file, for messages
 };
 

@@ -173,7 +173,8 @@ class KalmanAhrs {
 };
 
 // Out of the class, not inline: the library compiles the two filters' once
-// (src/nav/kalman_ahrs.cpp) and programs link them.
+// (src/nav/kalman_ahrs.cpp) and programs link them; build against the library with the Eigen
+// settings and instruction set it was built with (as for any compiled Eigen code).
 template <class Filter>
 AhrsUpdate KalmanAhrs<Filter>::update(const Vec3& gyro, const Vec3& accel, const Vec3* mag, double dt) {
   AhrsUpdate r;

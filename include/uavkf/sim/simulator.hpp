@@ -44,7 +44,7 @@ struct SimulationConfig {
   std::uint64_t seed = 1;
 };
 
-/// The most physics steps one flight may take (duration_s × physics_rate_hz): a day at 1 kHz.
+/// The most physics steps one flight may take (duration_s × physics_rate_hz): 27.8 h at 1 kHz.
 inline constexpr long kMaxPhysicsSteps = 100'000'000;
 
 /// Runs the flight; `progress(fraction)` is called about every 1% when given. Throws

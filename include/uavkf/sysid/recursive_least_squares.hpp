@@ -22,7 +22,9 @@ class RecursiveLeastSquares {
       : kf_(LinearProcess<P>{Mat<P, P>::Identity(), random_walk}), b_(prior) {}
 
   /// One row y = φᵀθ + v, σ_v = sigma, corrected through `policy`. Bad input (non-finite φ, y
-  /// or σ, σ ≤ 0) is refused with Status::InvalidInput and leaves θ as it was.
+  /// or σ, σ ≤ 0) is refused with Status::InvalidInput and leaves θ as it was. With a random
+  /// walk, a row the policy rejects still advances it (P grows by Q: time passed, the row
+  /// carried no information).
   template <class Policy = Standard>
   [[nodiscard]] UpdateReport<1> add(const Vec<P>& phi, double y, double sigma, Policy&& policy = {}) {
     UpdateReport<1> r;

@@ -15,6 +15,8 @@
 #include <cmath>
 #include <limits>
 #include <span>
+#include <utility>
+#include <vector>
 
 #include "uavkf/data/thrust_stand.hpp"
 #include "uavkf/sysid/recursive_least_squares.hpp"
@@ -48,13 +50,17 @@ Gaussian<Vec<P>> least_squares(std::size_t n, const Vec<P>& scale, Row&& row, do
   std::size_t m = 0;
   Vec<P> phi;
   double y = 0.0;
+  // A row that is skipped, or that the filter refuses, counts in neither pass.
+  std::vector<bool> fused(n, false);
   for (std::size_t k = 0; k < n; ++k) {
     if (!row(k, phi, y)) continue;
-    if (rls.add(Vec<P>(phi.cwiseProduct(scale)), y, 1.0).status == Status::Accepted) ++m;
+    fused[k] = rls.add(Vec<P>(phi.cwiseProduct(scale)), y, 1.0).status == Status::Accepted;
+    m += fused[k];
   }
   double rss = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    if (!row(k, phi, y)) continue;
+    if (!fused[k]) continue;
+    static_cast<void>(row(k, phi, y));
     const double e = y - phi.cwiseProduct(scale).dot(rls.estimate());
     rss += e * e;
   }
@@ -65,6 +71,18 @@ Gaussian<Vec<P>> least_squares(std::size_t n, const Vec<P>& scale, Row&& row, do
   return {D * rls.estimate(), D * rls.belief().cov * D * variance};
 }
 
+/// A sweep that rises to its highest command and falls back, cut after its peak: two sweeps of
+/// one vehicle. Empty halves when the sweep only rises (its peak is its last row).
+inline std::pair<std::span<const ThrustStandSample>, std::span<const ThrustStandSample>> split_at_peak_pwm(
+    std::span<const ThrustStandSample> s) {
+  std::size_t peak = 0;
+  for (std::size_t k = 0; k < s.size(); ++k)
+    if (s[k].pwm > s[peak].pwm) peak = k;
+  if (peak + 1 >= s.size()) return {};
+  return {s.first(peak + 1), s.subspan(peak + 1)};
+}
+
+/// The fit of every map; σ is NaN for a map with no more rows than parameters.
 inline ThrustStandFit fit_thrust_stand(std::span<const ThrustStandSample> s) {
   ThrustStandFit f;
   f.samples = s.size();

@@ -189,7 +189,7 @@ class InsCore {
 };
 
 // Out of the class, not inline: the library's explicit instantiations compile them once
-// (nav/ins/ins_filter.hpp).
+// (src/nav/ins_filter_*.cpp, declared extern in nav/ins/ins_filter.hpp).
 template <class Filter>
 Status InsCore<Filter>::initialise(const ImuSample& imu, const Vec<3>* mag_b, const Vec<3>& p_n,
                                    double position_sigma_m, double baro_bias_m) {
