@@ -51,8 +51,9 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 #   uavkf::nav   nav/: attitude, INS, fusion horizon (on core and data)
 #   uavkf::sim   sim/: quadrotor, sensors, wind, faults (on data; knows no filter)
 #   uavkf::io    io/: readers and writers — the only one that needs HDF5 (BROAD)
+#   uavkf::sysid sysid/: system identification (on core and data; knows no simulator)
 #   uavkf::uavkf all of them
-set(UAVKF_COMPONENTS core data eval nav sim io)
+set(UAVKF_COMPONENTS core data eval nav sim io sysid)
 add_library(uavkf_core INTERFACE)
 target_compile_features(uavkf_core INTERFACE cxx_std_20)
 target_include_directories(uavkf_core INTERFACE
@@ -67,10 +68,10 @@ function(uavkf_layer name)
   add_library(uavkf_${name} STATIC ${L_SOURCES})
   target_link_libraries(uavkf_${name} PUBLIC ${L_DEPENDS})
   set_target_properties(uavkf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io)$")
-    # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters and
-    # the replay are what the flight and real-data tests spend their time in, so they alone
-    # are optimised there (minutes saved under ASan).
+  if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io|sysid)$")
+    # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters, the
+    # replay and the identification runs are what the flight and real-data tests spend their
+    # time in, so they alone are optimised there (minutes saved under ASan).
     target_compile_options(uavkf_${name} PRIVATE -O1)
   endif()
 endfunction()
@@ -116,8 +117,10 @@ uavkf_layer(io DEPENDS uavkf_data SOURCES
 enable_language(C)  # FindHDF5 probes its C library with a C compile
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_link_libraries(uavkf_io PRIVATE HDF5::HDF5)
+uavkf_layer(sysid DEPENDS uavkf_data SOURCES
+  src/sysid/battery_soc.cpp)
 add_library(uavkf INTERFACE)
-target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io)
+target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid)
 foreach(c ${UAVKF_COMPONENTS})
   set_target_properties(uavkf_${c} PROPERTIES EXPORT_NAME ${c})
   add_library(uavkf::${c} ALIAS uavkf_${c})

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Everything ctest runs, so `make test` builds only that (not the benchmarks): the test
 # executables, the tool and the example (their ctest cases), and the installed targets.
 add_custom_target(uavkf_test_programs)
-add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io)
+add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid)
 if(TARGET uavkf_cli)
   add_dependencies(uavkf_test_programs uavkf_cli)
 endif()
@@ -16,7 +16,8 @@ endif()
 # set of flags): core, filters, sim, nav, io, eval, sysid, scenario; `integration` holds the Monte
 # Carlo statistics and the simulated-flight tests, which the sanitizer build (-O0 elsewhere)
 # compiles at -O1 or they would run for minutes under ASan, as it does `nav` (real-flight
-# replays through the library's optimised INS); `allocation` holds the tests that
+# replays through the library's optimised INS) and `sysid` (simulated flights through the
+# optimised identification library); `allocation` holds the tests that
 # count heap allocations with the one shared counting allocator (support/counting_allocator),
 # optimised too for its Monte Carlo flights (one level per executable: the linker keeps one copy
 # of each inline Eigen function, and an -O0 copy would slow the optimised callers).
@@ -94,8 +95,9 @@ uavkf_test_group(eval SOURCES
   eval/test_attitude_error.cpp
   eval/test_consistency_metrics.cpp
   eval/test_tracking_monte_carlo.cpp)
-uavkf_test_group(sysid SOURCES
-  sysid/test_recursive_least_squares.cpp)
+uavkf_test_group(sysid OPTIMISED SOURCES
+  sysid/test_recursive_least_squares.cpp
+  sysid/test_battery_soc.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
@@ -190,6 +192,17 @@ if(TARGET uavkf_cli)
                  --estimator kalman)
   uavkf_cli_test(cli_identify_missing_file 2 "" identify --thrust-stand ${CMAKE_CURRENT_BINARY_DIR}/no_such.csv)
   uavkf_cli_test(cli_identify_not_a_thrust_stand 1 "" identify --thrust-stand ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenario.toml)
+  # The shipped battery config: every parameter with its estimate, σ and truth, and the SOC
+  # error 60 s after a 30% error at the start.
+  uavkf_cli_test(cli_identify_battery_json 0
+                 "\"parameters\": \{.*\"SOC\": \{[^}]*\"estimate\": 0\\.[0-9]+,[^}]*\"sigma\": [0-9.e-]+,[^}]*\"truth\": 0\\.[0-9]+.*\"R0\".*\"R1\".*\"C1\".*\"capacity\".*\"soc_error\": \{[^}]*\"at_s\": 60"
+                 identify ${PROJECT_SOURCE_DIR}/identify/battery.toml --json)
+  add_test(NAME cli_identify_bad_config
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=identify;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identify.toml"
+                   -DEXPECTED=1 "-DERROR_MATCH=bad_identify.toml:7: prior\\.state_of_charge_sigma: unknown key"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  uavkf_cli_test(cli_identify_nothing_to_identify 2 "" identify)
   set(UAVKF_THRUST_STAND_CSV ${PROJECT_SOURCE_DIR}/../shared/data/crazyflie_thrust_stand/cf2.1-stock-prop.csv)
   if(EXISTS ${UAVKF_THRUST_STAND_CSV})
     uavkf_cli_test(cli_identify_thrust_stand_json 0

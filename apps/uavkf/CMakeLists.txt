@@ -18,6 +18,7 @@ add_executable(uavkf_cli
   compare_command.cpp
   flight_cases.cpp
   identify_command.cpp
+  identify_config.cpp
   replay_command.cpp
   report_command.cpp
   simulate_command.cpp

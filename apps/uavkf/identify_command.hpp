@@ -1,17 +1,28 @@
 #pragma once
-// `uavkf identify --thrust-stand FILE.csv [--json]`: the rotor coefficients of a thrust-stand
-// sweep (sysid/thrust_stand_fit.hpp), each with its σ, and the same fit on the sweep's rising
-// and falling halves (two sweeps of one vehicle: how far apart they come out).
+// `uavkf identify`: system identification.
+//   uavkf identify CONFIG.toml [--json] [-o DIR]   a model, its priors and the data (a simulated
+//                                                  flight, so every parameter has a truth), by the
+//                                                  method the config names (docs/sysid.md)
+//   uavkf identify --thrust-stand FILE.csv [--json] the rotor coefficients of a thrust-stand sweep
+//                                                  (sysid/thrust_stand_fit.hpp), each with its σ,
+//                                                  and the same fit on the sweep's rising and
+//                                                  falling halves
+// Both print a table of estimates with σ (and the truth where known); --json prints
+// {"parameters": {NAME: {"estimate", "sigma", "truth"}}, ...}; -o DIR also writes
+// DIR/identification.json with the estimates over time (the convergence plot's data).
 #include <filesystem>
 
 namespace uavkf::app {
 
 struct IdentifyOptions {
+  std::filesystem::path config;
   std::filesystem::path thrust_stand;
+  std::filesystem::path output_dir;
   bool json = false;
 };
 
-/// Throws io::FormatError on a malformed file.
+/// Throws io::FormatError on a malformed file, scenario::ScenarioError on a malformed config
+/// ("FILE:LINE: key: reason").
 void identify_command(const IdentifyOptions& options);
 
 }  // namespace uavkf::app

@@ -112,12 +112,17 @@ int main(int argc, char** argv) {
   uavkf::app::IdentifyOptions identify_options;
   CLI::App* identify_cmd = app.add_subcommand(
       "identify",
-      "System identification: rotor thrust, power and speed coefficients from a thrust-stand sweep");
-  identify_cmd
-      ->add_option("--thrust-stand", identify_options.thrust_stand,
-                   "A thrust-stand CSV (docs/data_formats.md)")
-      ->required()
+      "System identification: a model's parameters with their sigma from a config (docs/sysid.md), or the "
+      "rotor coefficients of a thrust-stand sweep");
+  identify_cmd->add_option("config", identify_options.config, "An identification config (identify/*.toml)")
       ->check(CLI::ExistingFile);
+  CLI::Option* thrust_stand_opt = identify_cmd
+                                      ->add_option("--thrust-stand", identify_options.thrust_stand,
+                                                   "A thrust-stand CSV (docs/data_formats.md)")
+                                      ->check(CLI::ExistingFile);
+  identify_cmd->add_option("-o,--output", identify_options.output_dir,
+                           "Also write DIR/identification.json (the estimates over time)");
+  identify_cmd->get_option("config")->excludes(thrust_stand_opt);
   identify_cmd->add_flag("--json", identify_options.json, "Print the results as one JSON object");
 
   try {
@@ -147,6 +152,10 @@ int main(int argc, char** argv) {
       return kSuccess;
     }
     if (*identify_cmd) {
+      if (identify_options.config.empty() && identify_options.thrust_stand.empty()) {
+        fmt::print(stderr, "uavkf identify: give a config (identify/*.toml) or --thrust-stand FILE.csv\n");
+        return kUsageError;
+      }
       uavkf::app::identify_command(identify_options);
       return kSuccess;
     }

@@ -33,10 +33,13 @@ void battery(Table t, sim::BatteryParams& b) {
   b.capacity_ah = t.positive("capacity_ah", b.capacity_ah);
   b.initial_soc = t.number("initial_soc", b.initial_soc, 0.0, 1.0);
   b.r0_ohm = t.positive("r0_ohm", b.r0_ohm);
+  b.r1_ohm = t.positive("r1_ohm", b.r1_ohm);
+  b.c1_f = t.positive("c1_f", b.c1_f);
   b.avionics_current_a = t.number("avionics_current_a", b.avionics_current_a, 0.0);
   b.monitor.rate_hz = t.positive("monitor_rate_hz", b.monitor.rate_hz);
   b.monitor.voltage_sigma_v = t.number("voltage_sigma_v", b.monitor.voltage_sigma_v, 0.0);
   b.monitor.current_sigma_a = t.number("current_sigma_a", b.monitor.current_sigma_a, 0.0);
+  b.monitor.current_bias_a = t.number("current_bias_a", b.monitor.current_bias_a);
   t.finish();
 }
 

@@ -16,15 +16,6 @@ OcvTable lipo_ocv_chen_rincon_mora_2006() {
            3.6978, 3.7104, 3.7250, 3.7477, 3.7729, 3.8034, 3.8411, 3.8880, 3.9460, 4.0170, 4.1029}};
 }
 
-double cell_ocv_v(const OcvTable& table, double soc) {
-  soc = std::clamp(soc, 0.0, 1.0);
-  // Segment [i, i + 1] holding soc; soc = 1 falls in the last one.
-  const auto upper = std::upper_bound(table.soc.begin() + 1, table.soc.end() - 1, soc);
-  const auto i = static_cast<std::size_t>(upper - table.soc.begin()) - 1;
-  const double t = (soc - table.soc[i]) / (table.soc[i + 1] - table.soc[i]);
-  return table.cell_v[i] + t * (table.cell_v[i + 1] - table.cell_v[i]);
-}
-
 // The defaults, representative of a 4S 5000 mAh 30C-class hobby pack rather than one product:
 // R0 = 4 mΩ per cell (a new pack's DC resistance); R1 ≈ 0.6 R0 and τ1 = R1 C1 = 33 s, the ratio
 // and time constant of Chen & Rincón-Mora's short RC pair at 50% SOC (R = 0.0467 Ω,
@@ -124,13 +115,14 @@ void Battery::step(double current_a, double dt_s) {
 }
 
 BatteryMonitor::BatteryMonitor(BatteryMonitorParams p, std::uint64_t seed) : p_(p), rng_(seed) {
-  if (!(p_.rate_hz > 0.0) || !(p_.voltage_sigma_v >= 0.0) || !(p_.current_sigma_a >= 0.0))
-    throw std::invalid_argument("battery monitor: rate_hz must be > 0 and the sigmas >= 0");
+  if (!(p_.rate_hz > 0.0) || !(p_.voltage_sigma_v >= 0.0) || !(p_.current_sigma_a >= 0.0) ||
+      !std::isfinite(p_.current_bias_a))
+    throw std::invalid_argument("battery monitor: rate_hz must be > 0, the sigmas >= 0 and the bias finite");
 }
 
 BatterySample BatteryMonitor::measure(double t_s, const Battery& battery) {
   const double v = battery.terminal_voltage_v() + p_.voltage_sigma_v * normal_(rng_);
-  const double i = battery.state().current_a + p_.current_sigma_a * normal_(rng_);
+  const double i = battery.state().current_a + p_.current_bias_a + p_.current_sigma_a * normal_(rng_);
   return {t_s, v, i};
 }
 

@@ -30,15 +30,10 @@
 #include <vector>
 
 #include "uavkf/data/flight_log.hpp"
+#include "uavkf/data/ocv_table.hpp"
 #include "uavkf/sim/quadrotor.hpp"
 
 namespace uavkf::sim {
-
-/// Per-cell open-circuit voltage against SOC, linearly interpolated between breakpoints.
-struct OcvTable {
-  std::vector<double> soc;     ///< breakpoints, strictly increasing, first 0, last 1
-  std::vector<double> cell_v;  ///< OCV at each breakpoint, V, strictly increasing
-};
 
 /// Chen & Rincón-Mora's (2006) V_OC(SOC) fit to a TCL PL-383562 850 mAh polymer Li-ion (LiPo)
 /// cell charged to 4.1 V: OCV = −1.031 e^(−35 SOC) + 3.685 + 0.2156 SOC − 0.1178 SOC²
@@ -46,14 +41,12 @@ struct OcvTable {
 /// the fit, within 2 mV above 20% SOC). 2.654 V at 0%, 4.103 V at 100%.
 OcvTable lipo_ocv_chen_rincon_mora_2006();
 
-/// OCV of one cell at soc (clamped to [0, 1]), V.
-double cell_ocv_v(const OcvTable& table, double soc);
-
 /// The pack's voltage and current sensor (a power module), each sample with white noise.
 struct BatteryMonitorParams {
   double rate_hz = 10.0;
   double voltage_sigma_v = 0.02;  ///< 1σ per sample
   double current_sigma_a = 0.1;   ///< 1σ per sample
+  double current_bias_a = 0.0;    ///< constant offset of the current sensor (a zero error), A
 };
 
 /// Pack parameters, SI units; the defaults are the 450 mm preset.

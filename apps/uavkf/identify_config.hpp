@@ -1,0 +1,31 @@
+#pragma once
+// Identification configs (TOML, `uavkf identify CONFIG.toml`): which model, which method, the
+// priors and the data. Strict like the scenario files: an unknown key, a wrong type or a value
+// out of range is a scenario::ScenarioError "FILE:LINE: key: reason". Schema: docs/sysid.md;
+// identify/ has one config per model.
+#include <filesystem>
+#include <string>
+
+#include "uavkf/sim/simulator.hpp"
+#include "uavkf/sysid/battery_soc.hpp"
+
+namespace uavkf::app {
+
+/// model = "battery": SOC and the Thevenin parameters from a simulated flight's battery monitor.
+struct BatteryIdentificationConfig {
+  std::string scenario_name;     ///< the flight's scenario file, as written in the config
+  sim::SimulationConfig flight;  ///< the simulated flight (its battery is the truth)
+  sysid::TheveninPrior prior;    ///< cells and OCV curve from the flight's pack (known)
+  sysid::BatteryEstimationOptions options;
+  double soc_error_at_s = 60.0;  ///< the SOC error is reported this long after the first sample
+};
+
+struct IdentificationConfig {
+  std::string source;  ///< the config file
+  std::string model;   ///< "battery"
+  BatteryIdentificationConfig battery;
+};
+
+IdentificationConfig load_identification_config(const std::filesystem::path& file);
+
+}  // namespace uavkf::app

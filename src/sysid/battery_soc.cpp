@@ -1,0 +1,221 @@
+#include "uavkf/sysid/battery_soc.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "uavkf/filters/adaptive/sage_husa_noise.hpp"
+#include "uavkf/filters/ekf.hpp"
+#include "uavkf/filters/ukf.hpp"
+
+namespace uavkf::sysid {
+namespace {
+
+using State = Vec<6>;  // SOC, V1 (V), ln R0, ln R1, ln τ1, ln Q (Ah)
+enum : int { kSoc, kV1, kLnR0, kLnR1, kLnTau, kLnQ };
+
+// The discrete Thevenin model over one step with the measured current held (eq. in the header).
+struct TheveninProcess {
+  using State = sysid::State;
+  double current_a = 0.0;  // measured, held over the step
+  double current_sigma_a = 0.0;
+  double random_walk = 0.0;
+  double r1_ohm = 0.0, tau1_s = 1.0;  // the present estimates, for Q
+
+  double capacity_ah = 1.0;  // the present estimate, for Q
+
+  template <class T>
+  VecT<T, 6> operator()(const VecT<T, 6>& x, double dt) const {
+    using std::exp;
+    VecT<T, 6> y = x;
+    y(kSoc) = x(kSoc) - current_a * dt / (3600.0 * exp(x(kLnQ)));
+    const T a = exp(-dt / exp(x(kLnTau)));
+    y(kV1) = a * x(kV1) + (1.0 - a) * exp(x(kLnR1)) * current_a;
+    return y;
+  }
+  Mat<6, 6> Q(double dt) const {
+    Mat<6, 6> q = Mat<6, 6>::Zero();
+    const double soc_sigma = current_sigma_a * dt / (3600.0 * capacity_ah);
+    const double v1_sigma = (1.0 - std::exp(-dt / tau1_s)) * r1_ohm * current_sigma_a;
+    q(kSoc, kSoc) = soc_sigma * soc_sigma;
+    q(kV1, kV1) = v1_sigma * v1_sigma;
+    for (int i = kLnR0; i <= kLnTau; ++i) q(i, i) = random_walk * random_walk * dt;
+    // The same current error moves SOC and V1: their noise is correlated (sign: I up, both down/up).
+    q(kSoc, kV1) = q(kV1, kSoc) = -soc_sigma * v1_sigma;
+    return q;
+  }
+};
+
+struct TerminalVoltage {
+  static constexpr int kDim = 1;
+  const OcvTable* ocv = nullptr;
+  int cells = 1;
+  double current_a = 0.0;
+
+  template <class T>
+  VecT<T, 1> operator()(const VecT<T, 6>& x) const {
+    using std::exp;
+    VecT<T, 1> v;
+    v(0) = static_cast<double>(cells) * cell_ocv_v(*ocv, x(kSoc)) - current_a * exp(x(kLnR0)) - x(kV1);
+    return v;
+  }
+};
+
+void require(bool ok, const char* field, const char* why) {
+  if (!ok) throw std::invalid_argument(std::string("battery prior: ") + field + ": " + why);
+}
+
+void check(const TheveninPrior& p) {
+  require(p.cells >= 1, "cells", "must be >= 1");
+  require(p.ocv.soc.size() >= 2 && p.ocv.soc.size() == p.ocv.cell_v.size(), "ocv",
+          "needs >= 2 breakpoints and one voltage per breakpoint");
+  for (std::size_t i = 1; i < p.ocv.soc.size(); ++i)
+    require(p.ocv.soc[i] > p.ocv.soc[i - 1], "ocv.soc", "must be strictly increasing");
+  require(p.soc >= 0.0 && p.soc <= 1.0, "soc", "must be in [0, 1]");
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  require(positive(p.soc_sigma), "soc_sigma", "must be > 0");
+  require(positive(p.v1_sigma_v), "v1_sigma_v", "must be > 0");
+  for (const auto& [q, name] : {std::pair{p.r0_ohm, "r0_ohm"},
+                                {p.r1_ohm, "r1_ohm"},
+                                {p.tau1_s, "tau1_s"},
+                                {p.capacity_ah, "capacity_ah"}})
+    require(positive(q.median) && positive(q.log_sigma), name, "median and log_sigma must be > 0");
+  require(positive(p.voltage_sigma_v), "voltage_sigma_v", "must be > 0");
+  require(p.current_sigma_a >= 0.0 && std::isfinite(p.current_sigma_a), "current_sigma_a", "must be >= 0");
+  require(p.parameter_random_walk >= 0.0 && std::isfinite(p.parameter_random_walk), "parameter_random_walk",
+          "must be >= 0");
+}
+
+bool usable(const BatterySample& s, double previous_t) {
+  return std::isfinite(s.t_s) && std::isfinite(s.voltage_v) && std::isfinite(s.current_a) &&
+         s.voltage_v >= 0.0 && s.t_s > previous_t;
+}
+
+// A positive parameter estimated as its logarithm: the median e^μ, σ by the delta method.
+std::pair<double, double> from_log(double mu, double var) {
+  return {std::exp(mu), std::exp(mu) * std::sqrt(var)};
+}
+
+void record(const Gaussian<State>& b, double t, bool parameters, Identification& out) {
+  const auto [r0, r0_s] = from_log(b.mean(kLnR0), b.cov(kLnR0, kLnR0));
+  const auto [r1, r1_s] = from_log(b.mean(kLnR1), b.cov(kLnR1, kLnR1));
+  // ln C1 = ln τ1 − ln R1.
+  const auto [c1, c1_s] = from_log(b.mean(kLnTau) - b.mean(kLnR1),
+                                   b.cov(kLnTau, kLnTau) + b.cov(kLnR1, kLnR1) - 2.0 * b.cov(kLnTau, kLnR1));
+  const auto [q, q_s] = from_log(b.mean(kLnQ), b.cov(kLnQ, kLnQ));
+  ConvergenceSample row{t, {b.mean(kSoc)}, {std::sqrt(b.cov(kSoc, kSoc))}};
+  if (parameters) {
+    row.estimate.insert(row.estimate.end(), {r0, r1, c1, q});
+    row.sigma.insert(row.sigma.end(), {r0_s, r1_s, c1_s, q_s});
+  }
+  out.history.push_back(std::move(row));
+}
+
+std::string method_name(const BatteryEstimationOptions& o) {
+  switch (o.method) {
+    case BatteryMethod::CoulombCounting:
+      return "coulomb_counting";
+    case BatteryMethod::Ekf:
+      return o.adaptive_noise ? "adaptive_ekf" : "ekf";
+    case BatteryMethod::Ukf:
+      return o.adaptive_noise ? "adaptive_ukf" : "ukf";
+  }
+  return "";
+}
+
+// One pass over the samples with either filter (the model is per step: the held current).
+template <class Filter>
+Identification run(Filter filter, std::span<const BatterySample> samples, const TheveninPrior& prior,
+                   const BatteryEstimationOptions& options, std::size_t* skipped) {
+  const auto start = std::chrono::steady_clock::now();
+  const bool coulomb = options.method == BatteryMethod::CoulombCounting;
+  Identification out;
+  out.model = "battery";
+  out.method = method_name(options);
+  out.parameters.push_back({"SOC", "", 0.0, 0.0, {}});
+  if (!coulomb) {
+    out.parameters.push_back({"R0", "ohm", 0.0, 0.0, {}});
+    out.parameters.push_back({"R1", "ohm", 0.0, 0.0, {}});
+    out.parameters.push_back({"C1", "F", 0.0, 0.0, {}});
+    out.parameters.push_back({"capacity", "Ah", 0.0, 0.0, {}});
+  }
+
+  Gaussian<State> b;
+  b.mean << prior.soc, 0.0, std::log(prior.r0_ohm.median), std::log(prior.r1_ohm.median),
+      std::log(prior.tau1_s.median), std::log(prior.capacity_ah.median);
+  const auto sq = [](double v) { return v * v; };
+  b.cov = (Vec<6>() << sq(prior.soc_sigma), sq(prior.v1_sigma_v), sq(prior.r0_ohm.log_sigma),
+           sq(prior.r1_ohm.log_sigma), sq(prior.tau1_s.log_sigma), sq(prior.capacity_ah.log_sigma))
+              .finished()
+              .asDiagonal();
+  SageHusaNoise<1> adaptive(options.sage_husa_forgetting);
+
+  std::size_t bad = 0;
+  double previous_t = -std::numeric_limits<double>::infinity(), previous_i = 0.0, next_history = 0.0,
+         t0 = 0.0;
+  bool first = true;
+  for (const BatterySample& s : samples) {
+    if (!usable(s, previous_t)) {
+      ++bad;
+      continue;
+    }
+    if (!first) {
+      Filter step = filter;
+      // The current between two samples: their mean (trapezoid), with an error of the
+      // noise of the mean and of how much it moved (a ramp's deviation from its mean, ΔI/√12).
+      step.model.current_a = 0.5 * (previous_i + s.current_a);
+      step.model.current_sigma_a = std::sqrt(0.5 * prior.current_sigma_a * prior.current_sigma_a +
+                                             std::pow(s.current_a - previous_i, 2) / 12.0);
+      step.model.r1_ohm = std::exp(b.mean(kLnR1));
+      step.model.tau1_s = std::exp(b.mean(kLnTau));
+      step.model.capacity_ah = std::exp(b.mean(kLnQ));
+      if (step.predict(b, s.t_s - previous_t) != Status::Accepted) ++bad;
+    }
+    if (!coulomb) {
+      const TerminalVoltage h{&prior.ocv, prior.cells, s.current_a};
+      const double r0 = std::exp(b.mean(kLnR0));
+      const double r =
+          prior.voltage_sigma_v * prior.voltage_sigma_v + std::pow(r0 * prior.current_sigma_a, 2);
+      const Vec<1> z(s.voltage_v);
+      const Mat<1, 1> R(r);
+      const bool adapt = options.adaptive_noise && s.t_s - t0 >= options.adaptation_delay_s;
+      const Status st = adapt ? filter.update(b, h, z, R, adaptive).status : filter.update(b, h, z, R).status;
+      if (st != Status::Accepted) ++bad;
+    }
+    if (first) next_history = t0 = s.t_s;
+    if (s.t_s >= next_history) {
+      record(b, s.t_s, !coulomb, out);
+      next_history += options.history_period_s;
+    }
+    first = false;
+    previous_t = s.t_s;
+    previous_i = s.current_a;
+  }
+  if (first) throw std::invalid_argument("battery samples: none is usable (finite, increasing in time)");
+  if (out.history.empty() || out.history.back().t_s != previous_t) record(b, previous_t, !coulomb, out);
+  const ConvergenceSample& last = out.history.back();
+  for (std::size_t i = 0; i < out.parameters.size(); ++i) {
+    out.parameters[i].estimate = last.estimate[i];
+    out.parameters[i].sigma = last.sigma[i];
+  }
+  out.cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (skipped) *skipped = bad;
+  return out;
+}
+
+}  // namespace
+
+Identification identify_battery(std::span<const BatterySample> samples, const TheveninPrior& prior,
+                                const BatteryEstimationOptions& options, std::size_t* skipped) {
+  check(prior);
+  TheveninProcess process;
+  process.current_sigma_a = prior.current_sigma_a;
+  process.random_walk = prior.parameter_random_walk;
+  if (options.method == BatteryMethod::Ukf)
+    return run(Ukf<TheveninProcess>(process), samples, prior, options, skipped);
+  return run(Ekf<TheveninProcess>(process, EkfOptions{options.iterations}), samples, prior, options, skipped);
+}
+
+}  // namespace uavkf::sysid

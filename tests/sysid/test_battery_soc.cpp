@@ -1,0 +1,159 @@
+// Battery SOC and Thevenin parameters (sysid/battery_soc.hpp) against the simulator's pack
+// (sim/battery.hpp, the truth): the estimator's model is the simulator's to rounding, and on
+// a simulated flight with a 30% SOC error at the start, a 10% capacity error and a biased
+// current sensor the adaptive EKF finds the SOC and the parameters.
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "uavkf/sim/battery.hpp"
+#include "uavkf/sim/simulator.hpp"
+#include "uavkf/sysid/battery_soc.hpp"
+
+namespace uavkf::sysid {
+namespace {
+
+// Noise-free samples of a pack whose current ramps linearly between samples (integrated in
+// 100 substeps): the estimator's trapezoid over a step is then exact for the SOC, and with
+// the true parameters, a known start and no noise its SOC is the truth to rounding.
+TEST(BatterySoc, WithTheTrueParametersTheModelIsTheSimulatorsPack) {
+  sim::BatteryParams p = sim::battery_450mm();
+  p.initial_soc = 0.8;
+  sim::Battery pack(p);
+  std::vector<BatterySample> samples;
+  for (int k = 0; k <= 600; ++k) {
+    const double i = 10.0 + 8.0 * std::sin(0.05 * k) + (k / 50 % 2 ? 6.0 : 0.0);
+    if (k > 0)
+      for (int j = 1; j <= 100; ++j) {
+        const double before = samples.back().current_a;
+        pack.step(before + (i - before) * (j - 0.5) / 100.0, 0.001);
+      }
+    samples.push_back({0.1 * k, 0.0, i});
+    pack.step(i, 0.0);  // the held current now i: the voltage it reads
+    samples.back().voltage_v = pack.terminal_voltage_v();
+  }
+  TheveninPrior prior;
+  prior.cells = p.cells;
+  prior.capacity_ah = {p.capacity_ah, 1e-9};
+  prior.ocv = p.ocv;
+  prior.soc = 0.8;
+  prior.soc_sigma = 1e-9;
+  prior.v1_sigma_v = 1e-9;
+  prior.r0_ohm = {p.r0_ohm, 1e-9};
+  prior.r1_ohm = {p.r1_ohm, 1e-9};
+  prior.tau1_s = {p.r1_ohm * p.c1_f, 1e-9};
+  prior.current_sigma_a = 0.0;
+  const Identification id =
+      identify_battery(samples, prior, {.method = BatteryMethod::Ekf, .adaptive_noise = false});
+  // Rounding of 600 steps of O(1) quantities: 1e-10 is far above it and far below any model error.
+  EXPECT_NEAR(id.parameters[0].estimate, pack.state().soc, 1e-10);
+  EXPECT_NEAR(id.parameters[1].estimate, p.r0_ohm, 1e-12);
+}
+
+// A five-minute flight with a 0.3 A current-sensor bias: climbs and descents between
+// waypoints swing the current between ≈ 12 and 40 A, which is what separates R0 (instant), R1
+// and τ1 (the sag that follows) from the SOC. Physics at 500 Hz (the battery monitor samples
+// at 10 Hz; the vehicle's fastest mode, the 33 ms motor, is well resolved).
+sim::SimulationConfig battery_flight(std::uint64_t seed) {
+  sim::SimulationConfig c;
+  c.trajectory = sim::Waypoints{{Vec<3>(0, 0, -2), Vec<3>(0, 0, -12), Vec<3>(6, 0, -4), Vec<3>(6, 6, -14),
+                                 Vec<3>(0, 6, -3), Vec<3>(0, 0, -12), Vec<3>(0, 0, -2)},
+                                4.0};
+  c.battery.initial_soc = 0.9;
+  c.battery.monitor.current_bias_a = 0.3;
+  c.duration_s = 300.0;
+  c.physics_rate_hz = 500.0;
+  c.seed = seed;
+  return c;
+}
+
+TheveninPrior wrong_prior(const sim::BatteryParams& truth) {
+  TheveninPrior p;
+  p.cells = truth.cells;
+  p.capacity_ah = {truth.capacity_ah / 0.9, 0.15};  // the pack has lost 10% of its rated capacity
+  p.ocv = truth.ocv;
+  p.soc = truth.initial_soc - 0.3;
+  p.soc_sigma = 0.3;
+  p.voltage_sigma_v = 0.1;  // the datasheet says 0.1 V; the monitor does 0.02 V
+  return p;
+}
+
+double soc_at(const FlightLog& log, double t) {
+  for (const TruthSample& s : log.truth)
+    if (s.t_s >= t) return s.battery_soc;
+  return log.truth.back().battery_soc;
+}
+
+double soc_error_at(const Identification& id, const FlightLog& log, double t) {
+  for (const ConvergenceSample& h : id.history)
+    if (h.t_s >= t) return h.estimate[0] - soc_at(log, h.t_s);
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// Three flights; per method the SOC error 60 s after a 30% error at the start (the survey's
+// [20] target: ≤ 2%) and each parameter's error and its ratio to σ. Measured (seeds 1–3):
+// coulomb counting keeps the 30% error (−29% at 60 s); the adaptive UKF is within 1.6% at
+// 60 s, the final SOC within 1.5%, R0 −3..−6%, R1 +5..+8%, capacity +1..+2% (the 10% loss
+// found), but C1 −13..−16% (τ1 −10%; ≤ 3.3σ): the 0.3 A current bias, which no state carries
+// (battery_soc.hpp), scales the current the RC pair sees. The adaptive EKF diverged on one
+// flight in three (R1 +169%, 23σ) and the plain EKF is consistent but looser (R1 +10..+17%).
+TEST(BatterySoc, AdaptiveUkfFindsSocAndParametersOnAFlight) {
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const sim::SimulationConfig c = battery_flight(seed);
+    const FlightLog log = sim::simulate(c);
+    ASSERT_FALSE(log.battery.empty());
+    const TheveninPrior prior = wrong_prior(c.battery);
+    const double truth[] = {log.truth.back().battery_soc, c.battery.r0_ohm, c.battery.r1_ohm, c.battery.c1_f,
+                            c.battery.capacity_ah};
+    const Identification coulomb =
+        identify_battery(log.battery, prior, {.method = BatteryMethod::CoulombCounting});
+    EXPECT_GT(std::abs(soc_error_at(coulomb, log, 60.0)), 0.25);  // nothing corrects the start
+    const Identification id = identify_battery(log.battery, prior, {.method = BatteryMethod::Ukf});
+    ASSERT_EQ(id.method, "adaptive_ukf");
+    EXPECT_LE(std::abs(soc_error_at(id, log, 60.0)), 0.02) << "seed " << seed;
+    // Relative tolerances: the measured spread above with a margin of about a third.
+    const double tolerance[] = {0.02 / truth[0], 0.08, 0.10, 0.22, 0.04};
+    for (std::size_t i = 0; i < id.parameters.size(); ++i) {
+      const IdentifiedParameter& p = id.parameters[i];
+      std::printf("seed %d %s %s %.5g ± %.2g (%+.1f%%, %.1fσ)\n", static_cast<int>(seed), id.method.c_str(),
+                  p.name.c_str(), p.estimate, p.sigma, 100.0 * (p.estimate / truth[i] - 1.0),
+                  (p.estimate - truth[i]) / p.sigma);
+      EXPECT_NEAR(p.estimate / truth[i], 1.0, tolerance[i]) << p.name << ", seed " << seed;
+      EXPECT_LE(std::abs(p.estimate - truth[i]), 4.0 * p.sigma) << p.name << ", seed " << seed;
+    }
+  }
+}
+
+TEST(BatterySoc, BadSamplesAreSkippedAndAnEmptyRecordIsRefused) {
+  const TheveninPrior prior = wrong_prior(sim::battery_450mm());
+  EXPECT_THROW(identify_battery({}, prior, {}), std::invalid_argument);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<BatterySample> s{{0.0, 15.5, 10.0},
+                                     {0.1, nan, 10.0},
+                                     {0.1, 15.4, 10.0},
+                                     {0.05, 15.4, 10.0},
+                                     {0.2, 15.4, std::numeric_limits<double>::infinity()}};
+  std::size_t skipped = 0;
+  const Identification id = identify_battery(s, prior, {}, &skipped);
+  EXPECT_EQ(skipped, 3u);  // NaN voltage, time going back, infinite current
+  EXPECT_TRUE(std::isfinite(id.parameters[0].estimate));
+  TheveninPrior bad = prior;
+  bad.r0_ohm.median = -1.0;
+  EXPECT_THROW(
+      {
+        try {
+          identify_battery(s, bad, {});
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("r0_ohm"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace uavkf::sysid
