@@ -35,10 +35,11 @@ BatteryParams battery_crazyflie_2_1() {
   p.r1_ohm = 0.06;
   p.c1_f = 550.0;
   p.avionics_current_a = 0.24;  // the same table at 0% PWM (motors off)
-  // η = 1, deliberately: Förster's k_Q (crazyflie_2_1()) puts k_Q ω³ at hover at 10.1 W, above
-  // the ≈ 7.7 W electrical Bitcraze measured near hover (2.11 A at 3.67 V for 28.6 g of thrust)
-  // — k_Q overstates the aerodynamic power — so any η < 1 would move the current further from
-  // the measurement; the model hovers at ≈ 2.9 A against the measured ≈ 2 A.
+  // η = 1: crazyflie_2_1()'s k_Q is the thrust stand's electrical k_Q/η (quadrotor.hpp), so
+  // k_Q ω³ is already the motors' electrical power. At hover that is 4.6 W; the stand's own
+  // power map adds an offset of 1.79 W where this model has the avionics' 0.24 A. The model
+  // hovers at 1.40 A (tests/sim/test_battery.cpp) against ≈ 2 A in Bitcraze's 2015 table
+  // (2.11 A at 3.67 V for 28.6 g); with Förster's 2.0 coefficients it drew 2.9 A.
   p.propulsion_efficiency = 1.0;
   // The stock Crazyflie measures only the battery voltage (ADC); the current channel stands
   // for an add-on power monitor. Representative noise.

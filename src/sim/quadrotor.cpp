@@ -9,14 +9,12 @@ namespace uavkf::sim {
 QuadrotorParams quadrotor_450mm() { return {}; }
 
 QuadrotorParams crazyflie_2_1() {
-  constexpr double kRpmToRadps = 2.0 * 3.14159265358979323846 / 60.0;
-  constexpr double kPerRpm2 = 1.0 / (kRpmToRadps * kRpmToRadps);  // (rad/s)² per rpm²
   QuadrotorParams p;
   p.mass_kg = 0.027;
   p.inertia_kgm2 = Vec3{16.571710e-6, 16.655602e-6, 29.261652e-6};
   p.arm_m = 0.046;
-  p.thrust_coefficient = 3.1582e-10 * kPerRpm2;
-  p.torque_coefficient = 7.9379e-12 * kPerRpm2;
+  p.thrust_coefficient = 2.136e-8;   // the 2.1 thrust stand (quadrotor.hpp)
+  p.torque_coefficient = 2.112e-10;  // its k_Q/η with η = 1
   p.motor_time_constant_s = 0.02;
   p.rotor_speed_max_radps = 2600.0;  // ≈ 25 000 rpm
   // Förster's drag F = −K_aero (Σ ωᵢ) v_b with K_aero = diag(9.1785, 9.1785, 10.311)e-7 kg/rad:

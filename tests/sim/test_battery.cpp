@@ -132,15 +132,16 @@ TEST(Battery, HoverCurrentSolvesThePowerBalance) {
     EXPECT_GT(load.current_a, 15.0);
     EXPECT_LT(load.current_a, 30.0);
   }
-  // The Crazyflie: Bitcraze measured ≈ 2 A near hover; the model, with Förster's k_Q, ≈ 2.9 A
-  // (battery.cpp). The range brackets both: 1.5–4 A.
+  // The Crazyflie: Bitcraze measured ≈ 2 A near hover, the 2.1 thrust stand's power map
+  // ≈ 1.7 A at 3.7 V; the model, on the stand's coefficients, 1.40 A (battery.cpp). The range
+  // brackets them within 25%: 1.2–2.5 A.
   const QuadrotorParams cf = crazyflie_2_1();
   const Battery b(battery_crazyflie_2_1());
   const BatteryLoad load = b.load_for_shaft_power(shaft_power_w(cf, hovering(cf)));
   std::printf("Crazyflie hover: shaft %.2f W, %.2f A\n", shaft_power_w(cf, hovering(cf)), load.current_a);
   EXPECT_FALSE(load.saturated);
-  EXPECT_GT(load.current_a, 1.5);
-  EXPECT_LT(load.current_a, 4.0);
+  EXPECT_GT(load.current_a, 1.2);
+  EXPECT_LT(load.current_a, 2.5);
 }
 
 TEST(Battery, DemandAboveTheMaximumPowerSaturatesAtTheMaximumPowerPoint) {

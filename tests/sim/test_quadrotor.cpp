@@ -34,7 +34,7 @@ TEST(Quadrotor, HoverThrustEqualsWeightAndTheVehicleStaysPut) {
     EXPECT_LT(x.p_n.norm(), 1e-9);  // 5 s of hover: round-off only
     EXPECT_LT(x.omega_b.norm(), 1e-12);
   }
-  EXPECT_GT(QuadrotorDynamics(crazyflie_2_1()).hover_rotor_speed(), 1000.0);  // ≈ 1516 rad/s
+  EXPECT_GT(QuadrotorDynamics(crazyflie_2_1()).hover_rotor_speed(), 1000.0);  // ≈ 1760 rad/s
   EXPECT_LT(QuadrotorDynamics(crazyflie_2_1()).hover_rotor_speed(), 2000.0);
 }
 

@@ -49,12 +49,16 @@ struct QuadrotorParams {
 /// (F450 class: thrust-to-weight 2.0, hover at 70% of the top rotor speed), not one vehicle.
 QuadrotorParams quadrotor_450mm();
 
-/// Bitcraze Crazyflie 2.x: 27 g, 46 mm arm; thrust and torque coefficients and the principal
-/// moments of inertia identified by Förster (2015), "System identification of the
-/// Crazyflie 2.0 nano quadrocopter", ETH Zürich (C_T = 3.1582e-10 N/rpm²,
-/// C_D = 7.9379e-12 N·m/rpm², J = diag(16.57, 16.66, 29.26)e-6 kg·m², products of inertia
-/// dropped; drag K_aero = diag(9.1785, 9.1785, 10.311)e-7 kg/rad times Σω). Motor time
-/// constant and top speed are representative, not identified there.
+/// Bitcraze Crazyflie 2.1: 27 g, 46 mm arm. The thrust coefficient and the rotor's power map
+/// are identified on the Crazyflie 2.1 thrust-stand sweep (../shared/data/crazyflie_thrust_stand,
+/// `uavkf identify --thrust-stand`, docs/sysid.md): k_T = 2.136e-8 N/(rad/s)² (Förster's 2.0
+/// value, 2.88e-8, is 35% above it) and k_Q/η = 2.112e-10 W/(rad/s)³, taken as k_Q with η = 1
+/// (the stand measures electrical power, so this k_Q is an upper bound of the aerodynamic one
+/// and k_Q ω³ the motors' electrical power). The principal moments of inertia and the drag are
+/// Förster (2015), "System identification of the Crazyflie 2.0 nano quadrocopter", ETH Zürich
+/// (J = diag(16.57, 16.66, 29.26)e-6 kg·m², products of inertia dropped; drag K_aero =
+/// diag(9.1785, 9.1785, 10.311)e-7 kg/rad times Σω). Motor time constant and top speed are
+/// representative, not identified there.
 QuadrotorParams crazyflie_2_1();
 
 /// The full simulated state (truth).
