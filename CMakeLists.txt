@@ -94,6 +94,7 @@ uavkf_layer(nav DEPENDS uavkf_data SOURCES
 uavkf_layer(sim DEPENDS uavkf_data SOURCES
   src/sim/battery.cpp
   src/sim/faults.cpp
+  src/sim/fixed_wing_short_period.cpp
   src/sim/flight_controller.cpp
   src/sim/imu.cpp
   src/sim/optical_flow.cpp
@@ -118,7 +119,9 @@ enable_language(C)  # FindHDF5 probes its C library with a C compile
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_link_libraries(uavkf_io PRIVATE HDF5::HDF5)
 uavkf_layer(sysid DEPENDS uavkf_data SOURCES
-  src/sysid/battery_soc.cpp)
+  src/sysid/battery_soc.cpp
+  src/sysid/quadrotor_identification.cpp
+  src/sysid/short_period_identification.cpp)
 add_library(uavkf INTERFACE)
 target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid)
 foreach(c ${UAVKF_COMPONENTS})

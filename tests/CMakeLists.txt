@@ -97,7 +97,9 @@ uavkf_test_group(eval SOURCES
   eval/test_tracking_monte_carlo.cpp)
 uavkf_test_group(sysid OPTIMISED SOURCES
   sysid/test_recursive_least_squares.cpp
-  sysid/test_battery_soc.cpp)
+  sysid/test_battery_soc.cpp
+  sysid/test_quadrotor_identification.cpp
+  sysid/test_short_period.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)

@@ -1,10 +1,14 @@
 #include "identify_command.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <span>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -80,51 +84,174 @@ double soc_at(const FlightLog& log, double t) {
   return log.truth.back().battery_soc;
 }
 
-void identify_battery(const IdentificationConfig& config, const IdentifyOptions& options) {
-  const BatteryIdentificationConfig& c = config.battery;
-  const FlightLog log = sim::simulate(c.flight);
-  std::size_t skipped = 0;
-  sysid::Identification id = sysid::identify_battery(log.battery, c.prior, c.options, &skipped);
-  const sim::BatteryParams& truth = c.flight.battery;
+nlohmann::ordered_json number_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
+// One identification on the flight simulated with `seed`: the estimates with their truths,
+// what the data were, and the model's own figures.
+struct Run {
+  sysid::Identification id;
+  std::size_t samples = 0, skipped = 0;
+  nlohmann::ordered_json extra = nlohmann::ordered_json::object();
+};
+
+Run run_battery(const BatteryIdentificationConfig& c, std::uint64_t seed) {
+  sim::SimulationConfig flight = c.flight;
+  flight.seed = seed;
+  const FlightLog log = sim::simulate(flight);
+  Run r;
+  r.samples = log.battery.size();
+  r.id = sysid::identify_battery(log.battery, c.prior, c.options, &r.skipped);
+  const sim::BatteryParams& truth = flight.battery;
   const double truths[] = {log.truth.back().battery_soc, truth.r0_ohm, truth.r1_ohm, truth.c1_f,
                            truth.capacity_ah};
-  for (std::size_t i = 0; i < id.parameters.size(); ++i) id.parameters[i].truth = truths[i];
+  for (std::size_t i = 0; i < r.id.parameters.size(); ++i) r.id.parameters[i].truth = truths[i];
   // The SOC error at the stated time after the first sample (the survey's [20] criterion).
   double soc_error = NAN, at = NAN;
-  for (const sysid::ConvergenceSample& h : id.history)
-    if (h.t_s - id.history.front().t_s >= c.soc_error_at_s) {
+  for (const sysid::ConvergenceSample& h : r.id.history)
+    if (h.t_s - r.id.history.front().t_s >= c.soc_error_at_s) {
       at = h.t_s;
       soc_error = h.estimate[0] - soc_at(log, h.t_s);
       break;
     }
-  const nlohmann::ordered_json soc = {
-      {"at_s", std::isnan(at) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(at)},
-      {"error", std::isnan(soc_error) ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(soc_error)}};
-  nlohmann::ordered_json out = {{"model", id.model},
-                                {"method", id.method},
-                                {"source", config.source},
-                                {"scenario", c.scenario_name},
-                                {"samples", log.battery.size()},
-                                {"skipped", skipped},
-                                {"parameters", to_json(id)},
-                                {"soc_error", soc},
-                                {"cost_s", id.cost_s}};
+  r.extra["soc_error"] = {{"at_s", number_or_null(at)}, {"error", number_or_null(soc_error)}};
+  return r;
+}
+
+Run run_quadrotor(const QuadrotorIdentificationConfig& c, std::uint64_t seed) {
+  sim::SimulationConfig flight = c.flight;
+  flight.seed = seed;
+  const FlightLog log = sim::simulate(flight);
+  // An excitation that the controller cannot fly loses the vehicle (it falls, at tens of
+  // m/s): whatever the estimator then finds is not of this flight.
+  double tracking_error = 0.0;
+  for (const TruthSample& s : log.truth)
+    tracking_error =
+        std::max(tracking_error, (s.p_n - sim::reference_at(flight.trajectory, s.t_s).p_n).norm());
+  if (tracking_error > 5.0)
+    throw std::runtime_error(fmt::format(
+        "seed {}: the flight leaves its reference by {:.0f} m: the controller cannot fly this excitation "
+        "(make the trajectory gentler)",
+        seed, tracking_error));
+  Run r;
+  r.samples = log.imu.size();
+  r.extra["tracking_error_max_m"] = tracking_error;
+  r.id = sysid::identify_quadrotor(log, c.knowns, c.prior, c.noise, c.options, &r.skipped);
+  const sim::QuadrotorParams& v = flight.vehicle;
+  const double truths[] = {v.mass_kg,
+                           v.thrust_coefficient,
+                           v.torque_coefficient,
+                           v.linear_drag_nspm.x(),
+                           v.linear_drag_nspm.z(),
+                           v.rotor_drag_nspmrad,
+                           v.inertia_kgm2.x(),
+                           v.inertia_kgm2.y(),
+                           v.inertia_kgm2.z(),
+                           v.motor_time_constant_s};
+  for (std::size_t i = 0; i < r.id.parameters.size(); ++i) r.id.parameters[i].truth = truths[i];
+  return r;
+}
+
+Run run_once(const IdentificationConfig& config, std::uint64_t seed) {
+  if (config.model == "battery") return run_battery(config.battery, seed);
+  return run_quadrotor(config.quadrotor, seed);
+}
+
+std::uint64_t seed_of(const IdentificationConfig& config) {
+  return config.model == "battery" ? config.battery.flight.seed : config.quadrotor.flight.seed;
+}
+
+void print_extra(const nlohmann::ordered_json& extra) {
+  if (extra.contains("soc_error") && extra["soc_error"]["error"].is_number())
+    fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * extra["soc_error"]["error"].get<double>(),
+               extra["soc_error"]["at_s"].get<double>());
+}
+
+void identify_one(const IdentificationConfig& config, const IdentifyOptions& options) {
+  const Run r = run_once(config, seed_of(config));
+  nlohmann::ordered_json out = {{"model", r.id.model},        {"method", r.id.method},
+                                {"source", config.source},    {"seed", seed_of(config)},
+                                {"samples", r.samples},       {"skipped", r.skipped},
+                                {"parameters", to_json(r.id)}};
+  for (const auto& [k, v] : r.extra.items()) out[k] = v;
+  out["cost_s"] = r.id.cost_s;
   if (!options.output_dir.empty()) {
     std::filesystem::create_directories(options.output_dir);
     nlohmann::ordered_json file = out;
-    file["history"] = history_json(id);
+    file["history"] = history_json(r.id);
     std::ofstream(options.output_dir / "identification.json") << file.dump(1) << "\n";
   }
   if (options.json) {
     fmt::print("{}\n", out.dump(2));
     return;
   }
-  fmt::print("battery: {} by {} on {} ({} monitor samples, {} skipped, {:.3f} s)\n", config.source, id.method,
-             c.scenario_name, log.battery.size(), skipped, id.cost_s);
-  print_table(id);
-  if (!std::isnan(soc_error)) fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * soc_error, at);
+  fmt::print("{}: {} by {} ({} samples, {} refused, {:.3f} s of estimation)\n", r.id.model, config.source,
+             r.id.method, r.samples, r.skipped, r.id.cost_s);
+  print_table(r.id);
+  print_extra(r.extra);
   if (!options.output_dir.empty())
     fmt::print("  written to {}/identification.json\n", options.output_dir.string());
+}
+
+// The same identification on `runs` flights (seeds seed, seed + 1, ...): per parameter the mean
+// and RMS relative error, the share of runs whose 95% interval (±1.96σ) holds the truth and
+// the mean normalised squared error (e/σ)², which is 1 for a consistent estimator.
+void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOptions& options) {
+  const std::uint64_t first = seed_of(config);
+  std::vector<Run> runs(static_cast<std::size_t>(options.monte_carlo));
+  std::atomic<std::size_t> next{0};
+  std::vector<std::thread> workers;
+  std::mutex failure_mutex;
+  std::string failure;
+  for (int w = 0; w < std::max(1, options.threads); ++w)
+    workers.emplace_back([&] {
+      for (std::size_t k; (k = next++) < runs.size();) {
+        try {
+          runs[k] = run_once(config, first + k);
+        } catch (const std::exception& e) {
+          const std::lock_guard lock(failure_mutex);
+          failure = "seed " + std::to_string(first + k) + ": " + e.what();
+        }
+      }
+    });
+  for (std::thread& w : workers) w.join();
+  if (!failure.empty()) throw std::runtime_error(failure);
+  const std::vector<sysid::IdentifiedParameter>& names = runs.front().id.parameters;
+  nlohmann::ordered_json params = nlohmann::ordered_json::object();
+  if (!options.json)
+    fmt::print("{}: {} by {}, {} runs (seeds {}..{})\n  {:<20} {:>10} {:>10} {:>11} {:>9}\n",
+               runs.front().id.model, config.source, runs.front().id.method, runs.size(), first,
+               first + runs.size() - 1, "parameter", "mean err", "rms err", "95% cover", "(e/s)^2");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    double sum = 0.0, sum2 = 0.0, nees = 0.0;
+    std::size_t covered = 0;
+    for (const Run& r : runs) {
+      const sysid::IdentifiedParameter& p = r.id.parameters[i];
+      const double e = p.estimate / *p.truth - 1.0, z = (p.estimate - *p.truth) / p.sigma;
+      sum += e;
+      sum2 += e * e;
+      nees += z * z;
+      covered += std::abs(z) <= 1.959964;
+    }
+    const double n = static_cast<double>(runs.size());
+    const double coverage = static_cast<double>(covered) / n;
+    params[names[i].name] = {{"mean_relative_error", sum / n},
+                             {"rms_relative_error", std::sqrt(sum2 / n)},
+                             {"coverage_95", coverage},
+                             {"mean_normalised_squared_error", nees / n}};
+    if (!options.json)
+      fmt::print("  {:<20} {:>9.2f}% {:>9.2f}% {:>10.0f}% {:>9.2f}\n", names[i].name, 100.0 * sum / n,
+                 100.0 * std::sqrt(sum2 / n), 100.0 * coverage, nees / n);
+  }
+  if (options.json)
+    fmt::print("{}\n",
+               nlohmann::ordered_json{
+                   {"model", runs.front().id.model},
+                   {"method", runs.front().id.method},
+                   {"source", config.source},
+                   {"monte_carlo", {{"runs", runs.size()}, {"first_seed", first}, {"parameters", params}}}}
+                   .dump(2));
 }
 
 void identify_thrust_stand(const IdentifyOptions& options) {
@@ -172,7 +299,10 @@ void identify_thrust_stand(const IdentifyOptions& options) {
 void identify_command(const IdentifyOptions& options) {
   if (!options.thrust_stand.empty()) return identify_thrust_stand(options);
   const IdentificationConfig config = load_identification_config(options.config);
-  if (config.model == "battery") identify_battery(config, options);
+  if (options.monte_carlo > 0)
+    identify_monte_carlo(config, options);
+  else
+    identify_one(config, options);
 }
 
 }  // namespace uavkf::app

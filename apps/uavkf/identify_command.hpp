@@ -9,7 +9,9 @@
 //                                                  falling halves
 // Both print a table of estimates with σ (and the truth where known); --json prints
 // {"parameters": {NAME: {"estimate", "sigma", "truth"}}, ...}; -o DIR also writes
-// DIR/identification.json with the estimates over time (the convergence plot's data).
+// DIR/identification.json with the estimates over time (the convergence plot's data);
+// --monte-carlo N flies N seeds and prints each parameter's error statistics and the coverage
+// of its 95% interval.
 #include <filesystem>
 
 namespace uavkf::app {
@@ -19,6 +21,8 @@ struct IdentifyOptions {
   std::filesystem::path thrust_stand;
   std::filesystem::path output_dir;
   bool json = false;
+  int monte_carlo = 0;  ///< > 0: that many flights (seeds from the scenario's), the errors' statistics
+  int threads = 1;
 };
 
 /// Throws io::FormatError on a malformed file, scenario::ScenarioError on a malformed config

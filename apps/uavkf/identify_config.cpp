@@ -18,6 +18,59 @@ sysid::LogNormalPrior log_normal(Table& t, const std::string& key, const std::st
   return {t.positive(key, fallback.median), t.positive(sigma_key, fallback.log_sigma)};
 }
 
+// The flight: `scenario`, a path relative to the config (so the shipped configs run from any
+// directory).
+sim::SimulationConfig flight_of(Table& top, const std::filesystem::path& file, std::string& name) {
+  const toml::node* node = top.get("scenario");
+  if (!node || !node->is_string())
+    top.fail(node, "scenario", "expected the flight's scenario file (a path relative to this file)");
+  name = *node->value<std::string>();
+  const std::filesystem::path flight = file.parent_path() / name;
+  if (!std::filesystem::is_regular_file(flight))
+    top.fail(node, "scenario", "'" + flight.string() + "' is not a readable file");
+  return scenario::load_scenario(flight).config;
+}
+
+void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentificationConfig& c) {
+  const std::string method = top.text("method", "ekf", {"ekf", "iekf", "ukf"});
+  c.options.method = method == "ukf"    ? sysid::QuadrotorMethod::Ukf
+                     : method == "iekf" ? sysid::QuadrotorMethod::Iekf
+                                        : sysid::QuadrotorMethod::Ekf;
+  c.flight = flight_of(top, file, c.scenario_name);
+  // Known: the airframe's geometry and limits, the drive's efficiency and the avionics' load
+  // (bench figures), and how the simulator stamps its log (a command at the end of the physics
+  // step it drove, an IMU sample at the end of the steps it averages; see QuadrotorKnowns).
+  const sim::SimulationConfig& f = c.flight;
+  sysid::QuadrotorKnowns& k = c.knowns;
+  k.arm_m = f.vehicle.arm_m;
+  k.gravity_mps2 = f.vehicle.gravity_mps2;
+  k.rotor_speed_min_radps = f.vehicle.rotor_speed_min_radps;
+  k.rotor_speed_max_radps = f.vehicle.rotor_speed_max_radps;
+  k.propulsion_efficiency = f.battery.propulsion_efficiency;
+  k.avionics_current_a = f.battery.avionics_current_a;
+  k.command_hold = sysid::QuadrotorKnowns::CommandHold::UntilStamp;
+  k.imu_time_offset_s = -0.5 * (1.0 / f.imu.rate_hz - 1.0 / f.physics_rate_hz);
+  k.power_time_offset_s = -1.0 / f.physics_rate_hz;
+  c.noise.voltage_sigma_v = f.battery.monitor.voltage_sigma_v;
+  c.noise.current_sigma_a = f.battery.monitor.current_sigma_a;
+  Table t = top.sub("prior");
+  sysid::QuadrotorPrior& p = c.prior;
+  p.mass_kg = log_normal(t, "mass_kg", "mass_log_sigma", p.mass_kg);
+  p.thrust_coefficient =
+      log_normal(t, "thrust_coefficient", "thrust_coefficient_log_sigma", p.thrust_coefficient);
+  p.torque_coefficient =
+      log_normal(t, "torque_coefficient", "torque_coefficient_log_sigma", p.torque_coefficient);
+  p.drag_xy_nspm = log_normal(t, "drag_xy_nspm", "drag_xy_log_sigma", p.drag_xy_nspm);
+  p.drag_z_nspm = log_normal(t, "drag_z_nspm", "drag_z_log_sigma", p.drag_z_nspm);
+  p.rotor_drag_nspmrad = log_normal(t, "rotor_drag_nspmrad", "rotor_drag_log_sigma", p.rotor_drag_nspmrad);
+  p.inertia_x_kgm2 = log_normal(t, "inertia_x_kgm2", "inertia_x_log_sigma", p.inertia_x_kgm2);
+  p.inertia_y_kgm2 = log_normal(t, "inertia_y_kgm2", "inertia_y_log_sigma", p.inertia_y_kgm2);
+  p.inertia_z_kgm2 = log_normal(t, "inertia_z_kgm2", "inertia_z_log_sigma", p.inertia_z_kgm2);
+  p.motor_time_constant_s =
+      log_normal(t, "motor_time_constant_s", "motor_time_constant_log_sigma", p.motor_time_constant_s);
+  t.finish();
+}
+
 void battery(Table& top, const std::filesystem::path& file, BatteryIdentificationConfig& c) {
   const std::string method =
       top.text("method", "adaptive_ukf", {"coulomb_counting", "ekf", "adaptive_ekf", "ukf", "adaptive_ukf"});
@@ -26,15 +79,7 @@ void battery(Table& top, const std::filesystem::path& file, BatteryIdentificatio
                                                   : sysid::BatteryMethod::Ekf;
   c.options.adaptive_noise = method.starts_with("adaptive");
   c.soc_error_at_s = top.number("soc_error_at_s", c.soc_error_at_s, 0.0);
-  const toml::node* scenario_node = top.get("scenario");
-  if (!scenario_node || !scenario_node->is_string())
-    top.fail(scenario_node, "scenario", "expected the flight's scenario file (a path relative to this file)");
-  c.scenario_name = *scenario_node->value<std::string>();
-  // Relative to the config, so the shipped configs run from any directory.
-  const std::filesystem::path flight = file.parent_path() / c.scenario_name;
-  if (!std::filesystem::is_regular_file(flight))
-    top.fail(scenario_node, "scenario", "'" + flight.string() + "' is not a readable file");
-  c.flight = scenario::load_scenario(flight).config;
+  c.flight = flight_of(top, file, c.scenario_name);
 
   sysid::TheveninPrior& p = c.prior;
   p.cells = c.flight.battery.cells;  // what the pack is: known, not estimated
@@ -70,9 +115,10 @@ IdentificationConfig load_identification_config(const std::filesystem::path& fil
                                   std::string(e.description()));
   }
   Table top(root, "", c.source);
-  c.model = top.text("model", "", {"battery"});
-  if (c.model.empty()) top.fail(nullptr, "model", "missing: which model to identify (battery)");
+  c.model = top.text("model", "", {"battery", "quadrotor"});
+  if (c.model.empty()) top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor)");
   if (c.model == "battery") battery(top, file, c.battery);
+  if (c.model == "quadrotor") quadrotor(top, file, c.quadrotor);
   top.finish();
   return c;
 }

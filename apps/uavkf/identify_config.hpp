@@ -8,6 +8,7 @@
 
 #include "uavkf/sim/simulator.hpp"
 #include "uavkf/sysid/battery_soc.hpp"
+#include "uavkf/sysid/quadrotor_identification.hpp"
 
 namespace uavkf::app {
 
@@ -20,10 +21,21 @@ struct BatteryIdentificationConfig {
   double soc_error_at_s = 60.0;  ///< the SOC error is reported this long after the first sample
 };
 
+/// model = "quadrotor": the vehicle's parameters from a simulated flight (its preset is the truth).
+struct QuadrotorIdentificationConfig {
+  std::string scenario_name;
+  sim::SimulationConfig flight;
+  sysid::QuadrotorKnowns knowns;  ///< from the flight's vehicle and battery, and its log's time stamps
+  sysid::QuadrotorPrior prior;
+  sysid::QuadrotorIdentificationNoise noise;
+  sysid::QuadrotorIdentificationOptions options;
+};
+
 struct IdentificationConfig {
   std::string source;  ///< the config file
-  std::string model;   ///< "battery"
+  std::string model;   ///< "battery" | "quadrotor"
   BatteryIdentificationConfig battery;
+  QuadrotorIdentificationConfig quadrotor;
 };
 
 IdentificationConfig load_identification_config(const std::filesystem::path& file);

@@ -55,8 +55,11 @@ sim::Trajectory trajectory(Table t) {
     out = sim::Circle{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("radius_m", 2.0),
                       t.positive("period_s", 10.0), t.boolean("face_forward", false)};
   } else if (kind == "figure_eight") {
-    out = sim::FigureEight{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("size_m", 3.0),
-                           t.positive("period_s", 12.0)};
+    out = sim::FigureEight{
+        t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("size_m", 3.0),
+        t.positive("period_s", 12.0),         t.number("vertical_amplitude_m", 0.0, 0.0),
+        t.positive("vertical_period_s", 7.0), t.number("yaw_amplitude_deg", 0.0, 0.0, 180.0) * kDeg,
+        t.positive("yaw_period_s", 5.0)};
   } else {
     sim::Waypoints w;
     const toml::node* n = t.get("points_n");
@@ -140,6 +143,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   c.duration_s = t.positive("duration_s", c.duration_s);
   c.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0.0, 9.0e15));
   c.physics_rate_hz = t.positive("physics_rate_hz", c.physics_rate_hz);
+  c.truth_rate_hz = t.positive("truth_rate_hz", c.truth_rate_hz);
   vehicle(t.sub("vehicle"), c);
   battery(t.sub("battery"), c.battery);
   c.trajectory = trajectory(t.sub("trajectory"));
@@ -176,6 +180,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
     c.imu.accel.noise_density = i.number("accel_noise_density", c.imu.accel.noise_density, 0.0);
     c.imu.accel.bias_random_walk = i.number("accel_bias_random_walk", c.imu.accel.bias_random_walk, 0.0);
     c.imu.accel.turn_on_bias_sigma = i.number("accel_turn_on_bias", c.imu.accel.turn_on_bias_sigma, 0.0);
+    // Per-axis scale-factor errors and misalignments: `calibrated = true` removes them (a bench
+    // calibration), else the preset's (sim::mems_imu()).
+    if (i.boolean("calibrated", false))
+      for (sim::InertialSensorParams* s : {&c.imu.gyro, &c.imu.accel}) {
+        s->scale_factor.setZero();
+        s->misalignment_rad.setZero();
+      }
     i.finish();
   }
   {

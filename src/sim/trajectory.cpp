@@ -26,8 +26,12 @@ Reference at(const FigureEight& f, double t) {
   const double w = 2.0 * std::numbers::pi / f.period_s, a = f.size_m;
   const double s1 = std::sin(w * t), c1 = std::cos(w * t);
   const double s2 = std::sin(2.0 * w * t), c2 = std::cos(2.0 * w * t);
-  return {f.center_n + Vec3{a * s1, 0.5 * a * s2, 0.0}, Vec3{a * w * c1, a * w * c2, 0.0},
-          Vec3{-a * w * w * s1, -2.0 * a * w * w * s2, 0.0}, 0.0};
+  const double wz = 2.0 * std::numbers::pi / f.vertical_period_s, h = f.vertical_amplitude_m;
+  const double wy = 2.0 * std::numbers::pi / f.yaw_period_s;
+  return {f.center_n + Vec3{a * s1, 0.5 * a * s2, h * std::sin(wz * t)},
+          Vec3{a * w * c1, a * w * c2, h * wz * std::cos(wz * t)},
+          Vec3{-a * w * w * s1, -2.0 * a * w * w * s2, -h * wz * wz * std::sin(wz * t)},
+          f.yaw_amplitude_rad * std::sin(wy * t)};
 }
 
 Reference at(const Waypoints& wp, double t) {

@@ -39,11 +39,18 @@ struct Circle {
   bool face_forward = false;
 };
 
-/// Lemniscate of Gerono in the horizontal plane: x = a sin(ωt), y = (a/2) sin(2ωt).
+/// Lemniscate of Gerono in the horizontal plane: x = a sin(ωt), y = (a/2) sin(2ωt); optionally
+/// with a vertical oscillation z = h sin(2πt/T_z) and a yaw oscillation ψ = ψ₀ sin(2πt/T_ψ), so
+/// that one flight moves along and about every axis (an identification manoeuvre: the
+/// vertical drag and the yaw inertia need vertical speed and yaw acceleration).
 struct FigureEight {
   Vec<3> center_n = Vec<3>::Zero();
   double size_m = 3.0;  ///< a: half the length of the figure
   double period_s = 12.0;
+  double vertical_amplitude_m = 0.0;  ///< h
+  double vertical_period_s = 7.0;     ///< T_z
+  double yaw_amplitude_rad = 0.0;     ///< ψ₀
+  double yaw_period_s = 5.0;          ///< T_ψ
 };
 
 /// Straight segments between waypoints at a cruise speed, with a smooth (cosine) speed
