@@ -199,6 +199,17 @@ if(TARGET uavkf_cli)
   uavkf_cli_test(cli_identify_battery_json 0
                  "\"parameters\": \{.*\"SOC\": \{[^}]*\"estimate\": 0\\.[0-9]+,[^}]*\"sigma\": [0-9.e-]+,[^}]*\"truth\": 0\\.[0-9]+.*\"R0\".*\"R1\".*\"C1\".*\"capacity\".*\"soc_error\": \{[^}]*\"at_s\": 60"
                  identify ${PROJECT_SOURCE_DIR}/identify/battery.toml --json)
+  # The quadrotor (joint state-parameter EKF on a simulated excitation flight) and the
+  # fixed-wing short-period derivatives: one parameter per coefficient, with σ and truth.
+  uavkf_cli_test(cli_identify_quadrotor_json 0
+                 "\"parameters\": \{.*\"mass\": \{[^}]*\"truth\": 1\\.5.*\"k_T\": \{[^}]*\"estimate\": 6\\.[0-9]+e-06,[^}]*\"sigma\".*\"k_Q\".*\"drag_xy\".*\"drag_z\".*\"rotor_drag\".*\"J_x\".*\"J_y\".*\"J_z\".*\"motor_time_constant\""
+                 identify ${PROJECT_SOURCE_DIR}/identify/quadrotor.toml --json)
+  uavkf_cli_test(cli_identify_fixed_wing_json 0
+                 "\"parameters\": \{.*\"C_L_alpha\": \{[^}]*\"estimate\": 5\\.[0-9]+,[^}]*\"truth\": 5\\.61.*\"C_L_delta_e\".*\"C_m_alpha\".*\"C_m_q\".*\"C_m_delta_e\""
+                 identify ${PROJECT_SOURCE_DIR}/identify/fixed_wing.toml --json)
+  uavkf_cli_test(cli_identify_fixed_wing_monte_carlo 0
+                 "20 runs.*C_m_alpha.*%"
+                 identify ${PROJECT_SOURCE_DIR}/identify/fixed_wing.toml --monte-carlo 20 --threads 2)
   add_test(NAME cli_identify_bad_config
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
                    "-DARGS=identify;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identify.toml"

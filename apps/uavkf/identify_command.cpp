@@ -153,13 +153,47 @@ Run run_quadrotor(const QuadrotorIdentificationConfig& c, std::uint64_t seed) {
   return r;
 }
 
+// The filters know the sensors' noise and the turbulence's intensity and scale at the flight's
+// altitude (sim/wind.hpp), as a flight-test engineer knows the sensors and the day's air.
+Run run_fixed_wing(const FixedWingIdentificationConfig& c, std::uint64_t seed) {
+  sim::ShortPeriodFlightParams flight = c.flight;
+  flight.seed = seed;
+  const sim::ShortPeriodFlight record = sim::simulate_short_period(flight);
+  const ShortPeriodDerivatives& truth = flight.aircraft.derivatives;
+  const ShortPeriodDerivatives guess{c.guess_fraction * truth.C_L_alpha, c.guess_fraction * truth.C_L_delta_e,
+                                     c.guess_fraction * truth.C_m_alpha, c.guess_fraction * truth.C_m_q,
+                                     c.guess_fraction * truth.C_m_delta_e};
+  const ShortPeriodGeometry& g = flight.aircraft.geometry;
+  Run r;
+  r.samples = record.measured.size();
+  if (c.method == "output_error") {
+    sysid::OutputErrorOptions o;
+    o.noise = flight.noise;
+    r.id = sysid::identify_short_period_output_error(record.measured, g, guess, o, truth);
+    return r;
+  }
+  const sim::DrydenScales scales = sim::dryden_scales(flight.turbulence, flight.altitude_m);
+  sysid::ShortPeriodFilterOptions o;
+  o.noise = flight.noise;
+  o.gust_sigma_mps = scales.sigma_mps.z();
+  o.gust_length_m = scales.length_m.z();
+  o.iterations = c.method == "iekf" ? 2 : 1;
+  const sysid::ShortPeriodPrior prior = sysid::relative_prior(guess, c.relative_sigma);
+  r.id = c.method == "ukf" ? sysid::identify_short_period_ukf(record.measured, g, prior, o, truth)
+                           : sysid::identify_short_period_ekf(record.measured, g, prior, o, truth);
+  return r;
+}
+
 Run run_once(const IdentificationConfig& config, std::uint64_t seed) {
   if (config.model == "battery") return run_battery(config.battery, seed);
+  if (config.model == "fixed_wing") return run_fixed_wing(config.fixed_wing, seed);
   return run_quadrotor(config.quadrotor, seed);
 }
 
 std::uint64_t seed_of(const IdentificationConfig& config) {
-  return config.model == "battery" ? config.battery.flight.seed : config.quadrotor.flight.seed;
+  if (config.model == "battery") return config.battery.flight.seed;
+  if (config.model == "fixed_wing") return config.fixed_wing.flight.seed;
+  return config.quadrotor.flight.seed;
 }
 
 void print_extra(const nlohmann::ordered_json& extra) {

@@ -71,6 +71,62 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
   t.finish();
 }
 
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+void fixed_wing(Table& top, FixedWingIdentificationConfig& c) {
+  c.method = top.text("method", "ekf", {"ekf", "iekf", "ukf", "output_error"});
+  sim::ShortPeriodFlightParams& f = c.flight;
+  {
+    Table a = top.sub("aircraft");
+    a.text("preset", "aerosonde", {"aerosonde"});  // the one preset (models/short_period.hpp)
+    f.aircraft = aerosonde_short_period();
+    a.finish();
+  }
+  {
+    Table t = top.sub("flight");
+    f.duration_s = t.positive("duration_s", 30.0);
+    f.sample_rate_hz = t.positive("sample_rate_hz", 50.0);
+    f.physics_rate_hz = t.positive("physics_rate_hz", 200.0);
+    f.turbulence.wind_speed_20ft_mps = t.number("turbulence_w20_mps", 0.0, 0.0, 50.0);
+    f.altitude_m = t.positive("altitude_m", f.altitude_m);
+    f.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0.0, 9e15));
+    t.finish();
+  }
+  {
+    Table n = top.sub("noise");
+    f.noise.alpha_sigma_rad = n.positive("alpha_sigma_deg", f.noise.alpha_sigma_rad / kDeg) * kDeg;
+    f.noise.q_sigma_radps = n.positive("q_sigma_dps", f.noise.q_sigma_radps / kDeg) * kDeg;
+    f.noise.a_z_sigma_mps2 = n.positive("a_z_sigma_mps2", f.noise.a_z_sigma_mps2);
+    n.finish();
+  }
+  {
+    Table p = top.sub("prior");
+    c.guess_fraction = p.positive("guess_fraction", c.guess_fraction);
+    c.relative_sigma = p.positive("relative_sigma", c.relative_sigma);
+    p.finish();
+  }
+  // [[manoeuvres]]: 3-2-1-1s, doublets and steps of the elevator.
+  const toml::node* m = top.get("manoeuvres");
+  if (!m) top.fail(m, "manoeuvres", "missing: the elevator inputs ([[manoeuvres]] tables)");
+  const toml::array* list = m->as_array();
+  if (!list || list->empty()) top.fail(m, "manoeuvres", "expected an array of [[manoeuvres]] tables");
+  for (std::size_t i = 0; i < list->size(); ++i) {
+    const toml::table* e = (*list)[i].as_table();
+    if (!e) top.fail(&(*list)[i], "manoeuvres", "expected a table");
+    Table t(*e, "manoeuvres[" + std::to_string(i) + "]", top.source_name());
+    const std::string input = t.text("input", "3211", {"3211", "doublet", "step"});
+    sim::ElevatorManoeuvre em;
+    em.input = input == "3211"      ? sim::ElevatorInput::ThreeTwoOneOne
+               : input == "doublet" ? sim::ElevatorInput::Doublet
+                                    : sim::ElevatorInput::Step;
+    em.start_s = t.number("start_s", em.start_s, 0.0);
+    em.pulse_width_s = t.positive("pulse_width_s", em.pulse_width_s);
+    em.amplitude_rad = t.number("amplitude_deg", em.amplitude_rad / kDeg, -30.0, 30.0) * kDeg;
+    t.finish();
+    f.manoeuvres.push_back(em);
+  }
+}
+
 void battery(Table& top, const std::filesystem::path& file, BatteryIdentificationConfig& c) {
   const std::string method =
       top.text("method", "adaptive_ukf", {"coulomb_counting", "ekf", "adaptive_ekf", "ukf", "adaptive_ukf"});
@@ -115,10 +171,12 @@ IdentificationConfig load_identification_config(const std::filesystem::path& fil
                                   std::string(e.description()));
   }
   Table top(root, "", c.source);
-  c.model = top.text("model", "", {"battery", "quadrotor"});
-  if (c.model.empty()) top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor)");
+  c.model = top.text("model", "", {"battery", "quadrotor", "fixed_wing"});
+  if (c.model.empty())
+    top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor, fixed_wing)");
   if (c.model == "battery") battery(top, file, c.battery);
   if (c.model == "quadrotor") quadrotor(top, file, c.quadrotor);
+  if (c.model == "fixed_wing") fixed_wing(top, c.fixed_wing);
   top.finish();
   return c;
 }

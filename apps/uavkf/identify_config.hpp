@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <string>
 
+#include "uavkf/sim/fixed_wing_short_period.hpp"
 #include "uavkf/sim/simulator.hpp"
 #include "uavkf/sysid/battery_soc.hpp"
 #include "uavkf/sysid/quadrotor_identification.hpp"
+#include "uavkf/sysid/short_period_identification.hpp"
 
 namespace uavkf::app {
 
@@ -31,11 +33,20 @@ struct QuadrotorIdentificationConfig {
   sysid::QuadrotorIdentificationOptions options;
 };
 
+/// model = "fixed_wing": the short-period derivatives from simulated elevator manoeuvres.
+struct FixedWingIdentificationConfig {
+  std::string method = "ekf";           ///< "ekf" | "iekf" | "ukf" | "output_error"
+  sim::ShortPeriodFlightParams flight;  ///< its aircraft is the truth
+  double guess_fraction = 0.7;          ///< the estimators start at this fraction of the truth
+  double relative_sigma = 0.5;          ///< the filters' prior 1σ, a fraction of the guess
+};
+
 struct IdentificationConfig {
   std::string source;  ///< the config file
-  std::string model;   ///< "battery" | "quadrotor"
+  std::string model;   ///< "battery" | "quadrotor" | "fixed_wing"
   BatteryIdentificationConfig battery;
   QuadrotorIdentificationConfig quadrotor;
+  FixedWingIdentificationConfig fixed_wing;
 };
 
 IdentificationConfig load_identification_config(const std::filesystem::path& file);

@@ -40,3 +40,4 @@
 #include "uavkf/models/constant_velocity.hpp"
 #include "uavkf/models/linear.hpp"
 #include "uavkf/models/range_bearing.hpp"
+#include "uavkf/models/short_period.hpp"
