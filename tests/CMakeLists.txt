@@ -216,6 +216,11 @@ if(TARGET uavkf_cli)
                    -DEXPECTED=1 "-DERROR_MATCH=bad_identify.toml:7: prior\\.state_of_charge_sigma: unknown key"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   uavkf_cli_test(cli_identify_nothing_to_identify 2 "" identify)
+  add_test(NAME cli_identify_quadrotor_needs_every_command
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=identify;${CMAKE_CURRENT_SOURCE_DIR}/cli/quadrotor_identify_on_hover.toml"
+                   -DEXPECTED=1 "-DERROR_MATCH=quadrotor_identify_on_hover.toml:4: scenario: truth_rate_hz must equal physics_rate_hz"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   set(UAVKF_THRUST_STAND_CSV ${PROJECT_SOURCE_DIR}/../shared/data/crazyflie_thrust_stand/cf2.1-stock-prop.csv)
   if(EXISTS ${UAVKF_THRUST_STAND_CSV})
     uavkf_cli_test(cli_identify_thrust_stand_json 0

@@ -214,7 +214,10 @@ void identify_one(const IdentificationConfig& config, const IdentifyOptions& opt
     std::filesystem::create_directories(options.output_dir);
     nlohmann::ordered_json file = out;
     file["history"] = history_json(r.id);
-    std::ofstream(options.output_dir / "identification.json") << file.dump(1) << "\n";
+    const std::filesystem::path path = options.output_dir / "identification.json";
+    std::ofstream out_file(path);
+    out_file << file.dump(1) << "\n";
+    if (!out_file) throw std::runtime_error(path.string() + ": cannot write");
   }
   if (options.json) {
     fmt::print("{}\n", out.dump(2));
@@ -238,14 +241,19 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
   std::vector<std::thread> workers;
   std::mutex failure_mutex;
   std::string failure;
+  std::size_t failed_run = runs.size();
   for (int w = 0; w < std::max(1, options.threads); ++w)
     workers.emplace_back([&] {
       for (std::size_t k; (k = next++) < runs.size();) {
         try {
           runs[k] = run_once(config, first + k);
         } catch (const std::exception& e) {
+          // The lowest seed's failure, whatever the threads' order.
           const std::lock_guard lock(failure_mutex);
-          failure = "seed " + std::to_string(first + k) + ": " + e.what();
+          if (k < failed_run) {
+            failed_run = k;
+            failure = "seed " + std::to_string(first + k) + ": " + e.what();
+          }
         }
       }
     });
@@ -254,17 +262,19 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
   const std::vector<sysid::IdentifiedParameter>& names = runs.front().id.parameters;
   nlohmann::ordered_json params = nlohmann::ordered_json::object();
   if (!options.json)
-    fmt::print("{}: {} by {}, {} runs (seeds {}..{})\n  {:<20} {:>10} {:>10} {:>11} {:>9}\n",
+    fmt::print("{}: {} by {}, {} runs (seeds {}..{})\n  {:<20} {:>10} {:>10} {:>10} {:>11} {:>9}\n",
                runs.front().id.model, config.source, runs.front().id.method, runs.size(), first,
-               first + runs.size() - 1, "parameter", "mean err", "rms err", "95% cover", "(e/s)^2");
+               first + runs.size() - 1, "parameter", "mean err", "rms err", "max err", "95% cover",
+               "(e/s)^2");
   for (std::size_t i = 0; i < names.size(); ++i) {
-    double sum = 0.0, sum2 = 0.0, nees = 0.0;
+    double sum = 0.0, sum2 = 0.0, nees = 0.0, worst = 0.0;
     std::size_t covered = 0;
     for (const Run& r : runs) {
       const sysid::IdentifiedParameter& p = r.id.parameters[i];
       const double e = p.estimate / *p.truth - 1.0, z = (p.estimate - *p.truth) / p.sigma;
       sum += e;
       sum2 += e * e;
+      worst = std::max(worst, std::abs(e));
       nees += z * z;
       covered += std::abs(z) <= 1.959964;
     }
@@ -272,11 +282,12 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
     const double coverage = static_cast<double>(covered) / n;
     params[names[i].name] = {{"mean_relative_error", sum / n},
                              {"rms_relative_error", std::sqrt(sum2 / n)},
+                             {"max_abs_relative_error", worst},
                              {"coverage_95", coverage},
                              {"mean_normalised_squared_error", nees / n}};
     if (!options.json)
-      fmt::print("  {:<20} {:>9.2f}% {:>9.2f}% {:>10.0f}% {:>9.2f}\n", names[i].name, 100.0 * sum / n,
-                 100.0 * std::sqrt(sum2 / n), 100.0 * coverage, nees / n);
+      fmt::print("  {:<20} {:>9.2f}% {:>9.2f}% {:>9.2f}% {:>10.0f}% {:>9.2f}\n", names[i].name,
+                 100.0 * sum / n, 100.0 * std::sqrt(sum2 / n), 100.0 * worst, 100.0 * coverage, nees / n);
   }
   if (options.json)
     fmt::print("{}\n",

@@ -37,6 +37,19 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
                      : method == "iekf" ? sysid::QuadrotorMethod::Iekf
                                         : sysid::QuadrotorMethod::Ekf;
   c.flight = flight_of(top, file, c.scenario_name);
+  // What the estimator's model assumes of the flight (sysid/quadrotor_identification.hpp).
+  const sim::SimulationConfig& sc = c.flight;
+  const auto require = [&](bool ok, const std::string& why) {
+    if (!ok) top.fail(top.get("scenario"), "scenario", why);
+  };
+  require(sc.truth_rate_hz == sc.physics_rate_hz,
+          "truth_rate_hz must equal physics_rate_hz: the estimator needs every command the motors followed");
+  require(
+      sc.wind.mean_n_mps.isZero() && sc.wind.turbulence.wind_speed_20ft_mps == 0.0 && sc.wind.gusts.empty(),
+      "the flight must be in still air: the estimator's drag is against the air and it has no wind state");
+  require(sc.imu.accel.scale_factor.isZero() && sc.imu.accel.misalignment_rad.isZero() &&
+              sc.imu.gyro.scale_factor.isZero() && sc.imu.gyro.misalignment_rad.isZero(),
+          "[imu] calibrated = true: the estimator has no scale-factor or misalignment states");
   // Known: the airframe's geometry and limits, the drive's efficiency and the avionics' load
   // (bench figures), and how the simulator stamps its log (a command at the end of the physics
   // step it drove, an IMU sample at the end of the steps it averages; see QuadrotorKnowns).
@@ -60,9 +73,10 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
       log_normal(t, "thrust_coefficient", "thrust_coefficient_log_sigma", p.thrust_coefficient);
   p.torque_coefficient =
       log_normal(t, "torque_coefficient", "torque_coefficient_log_sigma", p.torque_coefficient);
-  p.drag_xy_nspm = log_normal(t, "drag_xy_nspm", "drag_xy_log_sigma", p.drag_xy_nspm);
+  p.drag_xy_nspm = log_normal(t, "drag_xy_nspm", "drag_xy_relative_sigma", p.drag_xy_nspm);
   p.drag_z_nspm = log_normal(t, "drag_z_nspm", "drag_z_log_sigma", p.drag_z_nspm);
-  p.rotor_drag_nspmrad = log_normal(t, "rotor_drag_nspmrad", "rotor_drag_log_sigma", p.rotor_drag_nspmrad);
+  p.rotor_drag_nspmrad =
+      log_normal(t, "rotor_drag_nspmrad", "rotor_drag_relative_sigma", p.rotor_drag_nspmrad);
   p.inertia_x_kgm2 = log_normal(t, "inertia_x_kgm2", "inertia_x_log_sigma", p.inertia_x_kgm2);
   p.inertia_y_kgm2 = log_normal(t, "inertia_y_kgm2", "inertia_y_log_sigma", p.inertia_y_kgm2);
   p.inertia_z_kgm2 = log_normal(t, "inertia_z_kgm2", "inertia_z_log_sigma", p.inertia_z_kgm2);
@@ -84,9 +98,9 @@ void fixed_wing(Table& top, FixedWingIdentificationConfig& c) {
   }
   {
     Table t = top.sub("flight");
-    f.duration_s = t.positive("duration_s", 30.0);
-    f.sample_rate_hz = t.positive("sample_rate_hz", 50.0);
-    f.physics_rate_hz = t.positive("physics_rate_hz", 200.0);
+    f.duration_s = t.positive("duration_s", f.duration_s);
+    f.sample_rate_hz = t.positive("sample_rate_hz", f.sample_rate_hz);
+    f.physics_rate_hz = t.positive("physics_rate_hz", f.physics_rate_hz);
     f.turbulence.wind_speed_20ft_mps = t.number("turbulence_w20_mps", 0.0, 0.0, 50.0);
     f.altitude_m = t.positive("altitude_m", f.altitude_m);
     f.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0.0, 9e15));
@@ -144,7 +158,9 @@ void battery(Table& top, const std::filesystem::path& file, BatteryIdentificatio
   p.soc = t.number("soc", p.soc, 0.0, 1.0);
   p.soc_sigma = t.positive("soc_sigma", p.soc_sigma);
   p.v1_sigma_v = t.positive("v1_sigma_v", p.v1_sigma_v);
-  p.capacity_ah = log_normal(t, "capacity_ah", "capacity_log_sigma", {c.flight.battery.capacity_ah, 0.15});
+  // The rated capacity must be stated: a default would be the simulated pack's, the truth.
+  if (!t.get("capacity_ah")) t.fail(nullptr, "capacity_ah", "missing: the pack's rated capacity (Ah)");
+  p.capacity_ah = log_normal(t, "capacity_ah", "capacity_log_sigma", p.capacity_ah);
   p.r0_ohm = log_normal(t, "r0_ohm", "r0_log_sigma", p.r0_ohm);
   p.r1_ohm = log_normal(t, "r1_ohm", "r1_log_sigma", p.r1_ohm);
   p.tau1_s = log_normal(t, "tau1_s", "tau1_log_sigma", p.tau1_s);

@@ -120,14 +120,16 @@ int main(int argc, char** argv) {
                                       ->add_option("--thrust-stand", identify_options.thrust_stand,
                                                    "A thrust-stand CSV (docs/data_formats.md)")
                                       ->check(CLI::ExistingFile);
-  identify_cmd->add_option("-o,--output", identify_options.output_dir,
-                           "Also write DIR/identification.json (the estimates over time)");
+  CLI::Option* output_opt =
+      identify_cmd->add_option("-o,--output", identify_options.output_dir,
+                               "Also write DIR/identification.json (the estimates over time)");
   identify_cmd->get_option("config")->excludes(thrust_stand_opt);
   identify_cmd
       ->add_option("--monte-carlo", identify_options.monte_carlo,
                    "Fly N seeds: each parameter's error statistics and the coverage of its 95% interval")
       ->check(CLI::Range(1, 100000))
-      ->excludes(thrust_stand_opt);
+      ->excludes(thrust_stand_opt)
+      ->excludes(output_opt);
   identify_cmd->add_option("--threads", identify_options.threads, "Flights at once (--monte-carlo)")
       ->check(CLI::Range(1, 256));
   identify_cmd->add_flag("--json", identify_options.json, "Print the results as one JSON object");

@@ -41,7 +41,7 @@ struct TheveninProcess {
     const double v1_sigma = (1.0 - std::exp(-dt / tau1_s)) * r1_ohm * current_sigma_a;
     q(kSoc, kSoc) = soc_sigma * soc_sigma;
     q(kV1, kV1) = v1_sigma * v1_sigma;
-    for (int i = kLnR0; i <= kLnTau; ++i) q(i, i) = random_walk * random_walk * dt;
+    for (int i = kLnR0; i <= kLnQ; ++i) q(i, i) = random_walk * random_walk * dt;
     // The same current error moves SOC and V1: their noise is correlated (sign: I up, both down/up).
     q(kSoc, kV1) = q(kV1, kSoc) = -soc_sigma * v1_sigma;
     return q;
@@ -71,8 +71,11 @@ void check(const TheveninPrior& p) {
   require(p.cells >= 1, "cells", "must be >= 1");
   require(p.ocv.soc.size() >= 2 && p.ocv.soc.size() == p.ocv.cell_v.size(), "ocv",
           "needs >= 2 breakpoints and one voltage per breakpoint");
-  for (std::size_t i = 1; i < p.ocv.soc.size(); ++i)
+  require(p.ocv.soc.front() == 0.0 && p.ocv.soc.back() == 1.0, "ocv.soc", "must run from 0 to 1");
+  for (std::size_t i = 1; i < p.ocv.soc.size(); ++i) {
     require(p.ocv.soc[i] > p.ocv.soc[i - 1], "ocv.soc", "must be strictly increasing");
+    require(p.ocv.cell_v[i] > p.ocv.cell_v[i - 1], "ocv.cell_v", "must be strictly increasing");
+  }
   require(p.soc >= 0.0 && p.soc <= 1.0, "soc", "must be in [0, 1]");
   const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
   require(positive(p.soc_sigma), "soc_sigma", "must be > 0");
@@ -161,6 +164,7 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
       ++bad;
       continue;
     }
+    if (first) next_history = t0 = s.t_s;
     if (!first) {
       Filter step = filter;
       // The current between two samples: their mean (trapezoid), with an error of the
@@ -184,7 +188,6 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
       const Status st = adapt ? filter.update(b, h, z, R, adaptive).status : filter.update(b, h, z, R).status;
       if (st != Status::Accepted) ++bad;
     }
-    if (first) next_history = t0 = s.t_s;
     if (s.t_s >= next_history) {
       record(b, s.t_s, !coulomb, out);
       next_history += options.history_period_s;

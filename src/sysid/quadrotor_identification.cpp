@@ -226,6 +226,8 @@ void check(const QuadrotorKnowns& k, const QuadrotorPrior& p) {
     fail("propulsion_efficiency", "must be in (0, 1]");
   if (!(k.rotor_speed_max_radps > k.rotor_speed_min_radps))
     fail("rotor_speed_max_radps", "must be > the minimum");
+  for (const double offset : {k.imu_time_offset_s, k.power_time_offset_s})
+    if (std::isinf(offset)) fail("imu_time_offset_s/power_time_offset_s", "must be finite (imu: or NaN)");
   for (const auto& [q, name] : {std::pair{p.mass_kg, "mass_kg"},
                                 {p.thrust_coefficient, "thrust_coefficient"},
                                 {p.torque_coefficient, "torque_coefficient"},
@@ -257,11 +259,49 @@ void record(const Gaussian<State>& b, double t, const Layout& layout, Identifica
   out.history.push_back(std::move(row));
 }
 
+// The samples the estimator can use: a stamp, a command or an attitude that is not finite
+// cannot be placed or held (a measured value that is not finite is refused by its update).
+struct UsableLog {
+  std::vector<TruthSample> truth;
+  std::vector<MotorSample> motors;
+  std::vector<ImuSample> imu;
+  std::vector<GnssSample> gnss;
+  std::vector<BatterySample> battery;
+  std::size_t dropped = 0;
+};
+
+UsableLog usable(const FlightLog& log) {
+  UsableLog u;
+  const auto keep = [&u](auto& out, const auto& in, auto ok) {
+    for (const auto& s : in) {
+      if (ok(s))
+        out.push_back(s);
+      else
+        ++u.dropped;
+    }
+  };
+  keep(u.truth, log.truth,
+       [](const TruthSample& s) { return std::isfinite(s.t_s) && s.q_nb.coeffs().allFinite(); });
+  keep(u.motors, log.motors, [](const MotorSample& s) {
+    return std::isfinite(s.t_s) && s.command_radps.allFinite() && s.speed_radps.allFinite();
+  });
+  keep(u.imu, log.imu, [](const ImuSample& s) { return std::isfinite(s.t_s) && std::isfinite(s.dt_s); });
+  keep(u.gnss, log.gnss, [](const GnssSample& s) { return std::isfinite(s.t_s); });
+  keep(u.battery, log.battery, [](const BatterySample& s) { return std::isfinite(s.t_s); });
+  return u;
+}
+
 template <class Filter>
-Identification run(Filter filter, const FlightLog& log, const QuadrotorKnowns& knowns,
+Identification run(Filter filter, const FlightLog& raw, const QuadrotorKnowns& knowns,
                    const QuadrotorPrior& prior, const QuadrotorIdentificationNoise& noise,
                    const QuadrotorIdentificationOptions& options, std::size_t* skipped) {
   const auto start = std::chrono::steady_clock::now();
+  const UsableLog log = usable(raw);
+  const auto first_velocity =
+      std::find_if(log.gnss.begin(), log.gnss.end(), [](const GnssSample& g) { return g.v_n.allFinite(); });
+  if (log.truth.empty() || log.motors.empty() || log.imu.empty() || first_velocity == log.gnss.end())
+    throw std::invalid_argument(
+        "quadrotor identification: no usable attitude (truth/mocap), motor, IMU or GNSS velocity sample");
   const Layout& layout = *filter.model.layout;
   std::vector<Event> events;
   events.reserve(log.imu.size() + log.motors.size() + log.gnss.size() + log.battery.size());
@@ -278,11 +318,11 @@ Identification run(Filter filter, const FlightLog& log, const QuadrotorKnowns& k
   std::stable_sort(events.begin(), events.end(),
                    [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
 
-  // The start: velocity and rotor speeds from the first samples, biases zero, parameters at
-  // their priors' medians.
+  // The start: velocity and rotor speeds from the first usable samples, biases zero,
+  // parameters at their priors' medians.
   Gaussian<State> b;
   b.mean.setZero();
-  b.mean.segment<3>(kV) = log.gnss.front().v_n;
+  b.mean.segment<3>(kV) = first_velocity->v_n;
   b.mean.segment<4>(kRotor) = log.motors.front().speed_radps;
   const LogNormalPrior priors[kParams] = {
       prior.mass_kg,        prior.thrust_coefficient,   prior.torque_coefficient, prior.drag_xy_nspm,
@@ -306,7 +346,7 @@ Identification run(Filter filter, const FlightLog& log, const QuadrotorKnowns& k
   out.model = "quadrotor";
   for (int i = 0; i < kParams; ++i) out.parameters.push_back({kNames[i], kUnits[i], 0.0, 0.0, {}});
   AttitudeTrack attitude(log.truth);
-  std::size_t command_index = 0, bad = 0;
+  std::size_t command_index = 0, bad = log.dropped;
   double t = events.front().t_s, next_history = t;
   const Mat<6, 6> R_imu =
       (Vec<6>() << Vec<3>::Constant(sq(noise.accel_sigma_mps2)), Vec<3>::Constant(sq(noise.gyro_sigma_radps)))
@@ -375,9 +415,27 @@ Identification identify_quadrotor(const FlightLog& log, const QuadrotorKnowns& k
                                   const QuadrotorPrior& prior, const QuadrotorIdentificationNoise& noise,
                                   const QuadrotorIdentificationOptions& options, std::size_t* skipped) {
   check(knowns, prior);
-  if (log.truth.empty() || log.imu.empty() || log.motors.empty() || log.gnss.empty())
-    throw std::invalid_argument(
-        "quadrotor identification: the log needs the attitude (truth/mocap), IMU, motor and GNSS samples");
+  const auto fail = [](const char* field, const char* why) {
+    throw std::invalid_argument(std::string("quadrotor identification: ") + field + ": " + why);
+  };
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!positive(options.history_period_s)) fail("history_period_s", "must be > 0");
+  if (!(options.ukf_alpha > 0.0 && options.ukf_alpha <= 1.0)) fail("ukf_alpha", "must be in (0, 1]");
+  for (const auto& [v, name] : {std::pair{noise.accel_sigma_mps2, "accel_sigma_mps2"},
+                                {noise.gyro_sigma_radps, "gyro_sigma_radps"},
+                                {noise.rotor_speed_sigma_radps, "rotor_speed_sigma_radps"},
+                                {noise.voltage_sigma_v, "voltage_sigma_v"},
+                                {noise.current_sigma_a, "current_sigma_a"},
+                                {noise.accel_bias_sigma_mps2, "accel_bias_sigma_mps2"},
+                                {noise.gyro_bias_sigma_radps, "gyro_bias_sigma_radps"}})
+    if (!positive(v)) fail(name, "must be > 0");
+  for (const auto& [v, name] : {std::pair{noise.accel_bias_random_walk, "accel_bias_random_walk"},
+                                {noise.gyro_bias_random_walk, "gyro_bias_random_walk"},
+                                {noise.velocity_process_sigma, "velocity_process_sigma"},
+                                {noise.rate_process_sigma, "rate_process_sigma"},
+                                {noise.rotor_process_sigma, "rotor_process_sigma"},
+                                {noise.parameter_random_walk, "parameter_random_walk"}})
+    if (!(v >= 0.0 && std::isfinite(v))) fail(name, "must be >= 0");
   const Layout layout(knowns.arm_m, prior.drag_xy_nspm.median, prior.rotor_drag_nspmrad.median);
   RigidBodyProcess process;
   process.knowns = &knowns;
@@ -391,6 +449,7 @@ Identification identify_quadrotor(const FlightLog& log, const QuadrotorKnowns& k
       id.method = "ukf";
       break;
     case QuadrotorMethod::Iekf:
+      // Three linearisations: a fourth moved no estimate by 0.01% on the excitation flight.
       id = run(Ekf<RigidBodyProcess>(process, EkfOptions{3}), log, knowns, prior, noise, options, skipped);
       id.method = "iekf";
       break;

@@ -74,8 +74,8 @@ void print(const Identification& id, const std::array<double, 10>& truth) {
   }
 }
 
-// The priors (QuadrotorPrior's defaults) are off by 18–100% (k_T 5e-6 against 6.1e-6, J_z 0.05
-// against 0.055, τ_m 50 ms against 33 ms) but for the mass, weighed to 2%.
+// The priors (QuadrotorPrior's defaults) are 9–52% off (k_T −18%, k_Q −33%, D_xy +50%, D_z −33%,
+// k_rd −40%, J_x +38%, J_y −31%, J_z −9%, τ_m +52%) but for the mass, weighed to 2%.
 // Measured, seed 1: EKF and IEKF every parameter within 0.7% and 0.7σ (the in-plane drag pair
 // D_xy, k_rd, the least separable: both multiply the in-plane velocity, k_rd through Σw).
 TEST(QuadrotorIdentification, ExcitationFlightFindsEveryParameterWithin5PercentAnd3Sigma) {
@@ -103,13 +103,13 @@ TEST(QuadrotorIdentification, ExcitationFlightFindsEveryParameterWithin5PercentA
 }
 
 // Hover (from the hover point): hardly any velocity or angular acceleration, so the in-plane
-// drag, the inertias and the motor time constant keep most of their prior σ (measured: 0.57–1.00
-// of it) and their estimates stay where the prior put them (J_x +52%: "not identified", not a
-// wrong answer). Identified: the thrust coefficient (hover thrust = weight, the mass weighed;
-// −0.1%) and the torque coefficient (the power channel). The vertical drag is where the
-// covariance overstates what a hover tells: σ falls to 0.28 of the prior's, the estimate is
-// −55% (6.3σ) — the controller's millimetre-per-second vertical corrections are too small
-// against the accelerometer bias it shares the axis with.
+// drag, the inertias and the motor time constant keep most of their prior σ (measured: 0.56–1.00
+// of it) and their estimates wander within it (J_x +78%: "not identified", not a wrong answer).
+// Identified: the thrust coefficient (hover thrust = weight, the mass weighed; −0.1%) and the
+// torque coefficient (the power channel). The vertical drag is where the covariance overstates
+// what a hover tells: σ falls to 0.28 of the prior's, the estimate is −55% (6.3σ) — the
+// controller's millimetre-per-second vertical corrections are too small against the
+// accelerometer bias it shares the axis with.
 TEST(QuadrotorIdentification, HoverCannotIdentifyTheDragOrTheInertiasAndTheCovarianceSaysSo) {
   const sim::SimulationConfig c = flight(sim::Hover{Vec<3>(0, 0, -5)}, 2);
   const FlightLog log = sim::simulate(c);

@@ -12,13 +12,13 @@
 // drifts the SOC by I·t·ΔQ/Q² and biases the rest. A current sensor's zero error b is not in
 // the state: in flight it drifts the SOC as a capacity error of b/Ī does (and shifts V by
 // b·R0, a few mV, which an OCV offset of a few 0.01% SOC also explains), so the two are not
-// separable from V and I; the capacity estimate absorbs it (Q·Ī/(Ī − b); measured in
-// tests/sysid/test_battery_soc.cpp: with b = 0.3 A, a state for b stayed at its prior σ).
+// separable from V and I; the capacity estimate absorbs it (Q·Ī/(Ī − b)). Tried while this was
+// built (not kept as a test): with b = 0.3 A, a state for b stayed at its prior σ (0.49 of 0.5 A).
 // The parameters are constant in the model (a random walk of σ per √s when asked: a pack
 // warms and ages). Methods on the same samples:
 //   coulomb counting  SOC integrated from the prior; nothing corrects it (the baseline);
-//   EKF               the model above, R from the monitor's nominal voltage noise;
-//   adaptive EKF      the same with R learned by Sage–Husa (filters/adaptive/sage_husa_noise.hpp),
+//   EKF, UKF          the model above, R from the monitor's nominal voltage noise;
+//   adaptive EKF/UKF  the same with R learned by Sage–Husa (filters/adaptive/sage_husa_noise.hpp),
 //                     for a monitor whose noise is not what the datasheet says.
 // The current sensor's noise σ_I enters as process noise (SOC by σ_I Δt/3600Q, V1 by
 // (1 − a) R1 σ_I) and as measurement noise (R0 σ_I).

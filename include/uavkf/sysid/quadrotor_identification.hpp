@@ -20,8 +20,9 @@
 // Observability: forces and torques scale with the parameters together, so the flight gives
 // k_T/m, D/m, k_rd/m, k_T l/J_x, k_T l/J_y, k_Q/J_z and τ_m; the mass comes from its prior (a
 // scale) and k_Q from the power channel, which needs the drive's efficiency η (known here, as
-// from a motor bench). In hover the drag and the inertias stay at their priors — the
-// covariance says so (tests/sysid/test_quadrotor_identification.cpp).
+// from a motor bench). In a hover the in-plane drag and the inertias keep most of their prior
+// σ, but the vertical drag's σ shrinks more than its error does (measured in
+// tests/sysid/test_quadrotor_identification.cpp: −55% at 6.3σ).
 #include <limits>
 
 #include "uavkf/data/flight_log.hpp"
@@ -58,11 +59,13 @@ struct QuadrotorPrior {
   LogNormalPrior mass_kg{1.5, 0.02};  ///< weighed: the flight cannot tell the mass (above)
   LogNormalPrior thrust_coefficient{5e-6, 0.5};
   LogNormalPrior torque_coefficient{1e-7, 0.5};
-  LogNormalPrior drag_xy_nspm{0.1, 0.7};
+  /// The in-plane pair is estimated linearly: its `log_sigma` is then the prior's σ relative to
+  /// its median (a Gaussian, not a log-normal).
+  LogNormalPrior drag_xy_nspm{0.15, 0.7};
   LogNormalPrior drag_z_nspm{0.1, 0.7};
-  LogNormalPrior rotor_drag_nspmrad{5e-5, 0.7};
-  LogNormalPrior inertia_x_kgm2{0.03, 0.5};
-  LogNormalPrior inertia_y_kgm2{0.03, 0.5};
+  LogNormalPrior rotor_drag_nspmrad{3e-5, 0.7};
+  LogNormalPrior inertia_x_kgm2{0.04, 0.5};
+  LogNormalPrior inertia_y_kgm2{0.02, 0.5};
   LogNormalPrior inertia_z_kgm2{0.05, 0.5};
   LogNormalPrior motor_time_constant_s{0.05, 0.5};
 };
@@ -77,7 +80,7 @@ struct QuadrotorIdentificationNoise {
   double accel_bias_random_walk = 4e-4, gyro_bias_random_walk = 3e-5;  ///< per √s
   double velocity_process_sigma = 0.02;  ///< m/s/√s: what the rigid-body model leaves out
   double rate_process_sigma = 0.01;      ///< rad/s/√s
-  double rotor_process_sigma = 2.0;      ///< rad/s/√s: commands between the logged ones
+  double rotor_process_sigma = 2.0;      ///< rad/s/√s: what the first-order motor model leaves out
   double parameter_random_walk = 0.0;    ///< σ of each log-parameter per √s
 };
 
@@ -86,7 +89,7 @@ enum class QuadrotorMethod { Ekf, Iekf, Ukf };
 struct QuadrotorIdentificationOptions {
   QuadrotorMethod method = QuadrotorMethod::Ekf;
   double history_period_s = 0.5;
-  double ukf_alpha = 0.5;  ///< the UKF's sigma-point spread (Merwe's α)
+  double ukf_alpha = 0.5;  ///< the UKF's sigma-point spread (Merwe's α), (0, 1]
 };
 
 /// Parameters in this order: "mass", "k_T", "k_Q", "drag_xy", "drag_z", "rotor_drag",
