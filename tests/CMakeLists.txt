@@ -100,6 +100,7 @@ uavkf_test_group(sysid OPTIMISED SOURCES
   sysid/test_battery_soc.cpp
   sysid/test_quadrotor_identification.cpp
   sysid/test_short_period.cpp)
+target_link_libraries(test_sysid PRIVATE uavkf_scenario)  # scenario/simulated_quadrotor.hpp
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)

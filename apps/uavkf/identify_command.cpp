@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "identify_config.hpp"
+#include "scenario/simulated_quadrotor.hpp"
 #include "uavkf/io/thrust_stand_csv.hpp"
 #include "uavkf/sysid/thrust_stand_fit.hpp"
 
@@ -138,17 +139,7 @@ Run run_quadrotor(const QuadrotorIdentificationConfig& c, std::uint64_t seed) {
   r.samples = log.imu.size();
   r.extra["tracking_error_max_m"] = tracking_error;
   r.id = sysid::identify_quadrotor(log, c.knowns, c.prior, c.noise, c.options, &r.skipped);
-  const sim::QuadrotorParams& v = flight.vehicle;
-  const double truths[] = {v.mass_kg,
-                           v.thrust_coefficient,
-                           v.torque_coefficient,
-                           v.linear_drag_nspm.x(),
-                           v.linear_drag_nspm.z(),
-                           v.rotor_drag_nspmrad,
-                           v.inertia_kgm2.x(),
-                           v.inertia_kgm2.y(),
-                           v.inertia_kgm2.z(),
-                           v.motor_time_constant_s};
+  const auto truths = scenario::quadrotor_truth(flight.vehicle);
   for (std::size_t i = 0; i < r.id.parameters.size(); ++i) r.id.parameters[i].truth = truths[i];
   return r;
 }

@@ -6,6 +6,7 @@
 #include <toml++/toml.h>
 
 #include "scenario/scenario.hpp"
+#include "scenario/simulated_quadrotor.hpp"
 #include "scenario/toml_table.hpp"
 
 namespace uavkf::app {
@@ -50,20 +51,8 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
   require(sc.imu.accel.scale_factor.isZero() && sc.imu.accel.misalignment_rad.isZero() &&
               sc.imu.gyro.scale_factor.isZero() && sc.imu.gyro.misalignment_rad.isZero(),
           "[imu] calibrated = true: the estimator has no scale-factor or misalignment states");
-  // Known: the airframe's geometry and limits, the drive's efficiency and the avionics' load
-  // (bench figures), and how the simulator stamps its log (a command at the end of the physics
-  // step it drove, an IMU sample at the end of the steps it averages; see QuadrotorKnowns).
   const sim::SimulationConfig& f = c.flight;
-  sysid::QuadrotorKnowns& k = c.knowns;
-  k.arm_m = f.vehicle.arm_m;
-  k.gravity_mps2 = f.vehicle.gravity_mps2;
-  k.rotor_speed_min_radps = f.vehicle.rotor_speed_min_radps;
-  k.rotor_speed_max_radps = f.vehicle.rotor_speed_max_radps;
-  k.propulsion_efficiency = f.battery.propulsion_efficiency;
-  k.avionics_current_a = f.battery.avionics_current_a;
-  k.command_hold = sysid::QuadrotorKnowns::CommandHold::UntilStamp;
-  k.imu_time_offset_s = -0.5 * (1.0 / f.imu.rate_hz - 1.0 / f.physics_rate_hz);
-  k.power_time_offset_s = -1.0 / f.physics_rate_hz;
+  c.knowns = scenario::quadrotor_knowns(f);
   c.noise.voltage_sigma_v = f.battery.monitor.voltage_sigma_v;
   c.noise.current_sigma_a = f.battery.monitor.current_sigma_a;
   Table t = top.sub("prior");

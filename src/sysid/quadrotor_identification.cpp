@@ -217,7 +217,8 @@ Vec<4> command_over(const std::vector<MotorSample>& motors, double a, double b,
   return motors[k].command_radps;
 }
 
-void check(const QuadrotorKnowns& k, const QuadrotorPrior& p) {
+void check(const QuadrotorKnowns& k, const QuadrotorPrior& p, const QuadrotorIdentificationNoise& noise,
+           const QuadrotorIdentificationOptions& options) {
   const auto fail = [](const std::string& field, const char* why) {
     throw std::invalid_argument("quadrotor identification: " + field + ": " + why);
   };
@@ -240,6 +241,24 @@ void check(const QuadrotorKnowns& k, const QuadrotorPrior& p) {
                                 {p.motor_time_constant_s, "motor_time_constant_s"}})
     if (!(q.median > 0.0 && q.log_sigma > 0.0 && std::isfinite(q.median) && std::isfinite(q.log_sigma)))
       fail(name, "median and log_sigma must be > 0");
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  if (!positive(options.history_period_s)) fail("history_period_s", "must be > 0");
+  if (!(options.ukf_alpha > 0.0 && options.ukf_alpha <= 1.0)) fail("ukf_alpha", "must be in (0, 1]");
+  for (const auto& [v, name] : {std::pair{noise.accel_sigma_mps2, "accel_sigma_mps2"},
+                                {noise.gyro_sigma_radps, "gyro_sigma_radps"},
+                                {noise.rotor_speed_sigma_radps, "rotor_speed_sigma_radps"},
+                                {noise.voltage_sigma_v, "voltage_sigma_v"},
+                                {noise.current_sigma_a, "current_sigma_a"},
+                                {noise.accel_bias_sigma_mps2, "accel_bias_sigma_mps2"},
+                                {noise.gyro_bias_sigma_radps, "gyro_bias_sigma_radps"}})
+    if (!positive(v)) fail(name, "must be > 0");
+  for (const auto& [v, name] : {std::pair{noise.accel_bias_random_walk, "accel_bias_random_walk"},
+                                {noise.gyro_bias_random_walk, "gyro_bias_random_walk"},
+                                {noise.velocity_process_sigma, "velocity_process_sigma"},
+                                {noise.rate_process_sigma, "rate_process_sigma"},
+                                {noise.rotor_process_sigma, "rotor_process_sigma"},
+                                {noise.parameter_random_walk, "parameter_random_walk"}})
+    if (!(v >= 0.0 && std::isfinite(v))) fail(name, "must be >= 0");
 }
 
 const char* kNames[kParams] = {"mass",       "k_T", "k_Q", "drag_xy", "drag_z",
@@ -414,28 +433,7 @@ Identification run(Filter filter, const FlightLog& raw, const QuadrotorKnowns& k
 Identification identify_quadrotor(const FlightLog& log, const QuadrotorKnowns& knowns,
                                   const QuadrotorPrior& prior, const QuadrotorIdentificationNoise& noise,
                                   const QuadrotorIdentificationOptions& options, std::size_t* skipped) {
-  check(knowns, prior);
-  const auto fail = [](const char* field, const char* why) {
-    throw std::invalid_argument(std::string("quadrotor identification: ") + field + ": " + why);
-  };
-  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
-  if (!positive(options.history_period_s)) fail("history_period_s", "must be > 0");
-  if (!(options.ukf_alpha > 0.0 && options.ukf_alpha <= 1.0)) fail("ukf_alpha", "must be in (0, 1]");
-  for (const auto& [v, name] : {std::pair{noise.accel_sigma_mps2, "accel_sigma_mps2"},
-                                {noise.gyro_sigma_radps, "gyro_sigma_radps"},
-                                {noise.rotor_speed_sigma_radps, "rotor_speed_sigma_radps"},
-                                {noise.voltage_sigma_v, "voltage_sigma_v"},
-                                {noise.current_sigma_a, "current_sigma_a"},
-                                {noise.accel_bias_sigma_mps2, "accel_bias_sigma_mps2"},
-                                {noise.gyro_bias_sigma_radps, "gyro_bias_sigma_radps"}})
-    if (!positive(v)) fail(name, "must be > 0");
-  for (const auto& [v, name] : {std::pair{noise.accel_bias_random_walk, "accel_bias_random_walk"},
-                                {noise.gyro_bias_random_walk, "gyro_bias_random_walk"},
-                                {noise.velocity_process_sigma, "velocity_process_sigma"},
-                                {noise.rate_process_sigma, "rate_process_sigma"},
-                                {noise.rotor_process_sigma, "rotor_process_sigma"},
-                                {noise.parameter_random_walk, "parameter_random_walk"}})
-    if (!(v >= 0.0 && std::isfinite(v))) fail(name, "must be >= 0");
+  check(knowns, prior, noise, options);
   const Layout layout(knowns.arm_m, prior.drag_xy_nspm.median, prior.rotor_drag_nspmrad.median);
   RigidBodyProcess process;
   process.knowns = &knowns;

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scenario/simulated_quadrotor.hpp"
 #include "uavkf/sim/simulator.hpp"
 #include "uavkf/sysid/quadrotor_identification.hpp"
 
@@ -37,33 +38,9 @@ sim::SimulationConfig flight(const sim::Trajectory& trajectory, std::uint64_t se
 // The excitation: a figure-eight with vertical and yaw oscillations (every axis moves).
 const sim::Trajectory kExcitation = sim::FigureEight{Vec<3>(0, 0, -5), 6.0, 10.0, 2.5, 6.0, 0.8, 4.0};
 
-// What is known of the simulated vehicle, and when the simulator's log stamps its samples.
-QuadrotorKnowns knowns_of(const sim::SimulationConfig& c) {
-  QuadrotorKnowns k;
-  k.arm_m = c.vehicle.arm_m;
-  k.gravity_mps2 = c.vehicle.gravity_mps2;
-  k.rotor_speed_min_radps = c.vehicle.rotor_speed_min_radps;
-  k.rotor_speed_max_radps = c.vehicle.rotor_speed_max_radps;
-  k.propulsion_efficiency = c.battery.propulsion_efficiency;
-  k.avionics_current_a = c.battery.avionics_current_a;
-  k.command_hold = QuadrotorKnowns::CommandHold::UntilStamp;
-  k.imu_time_offset_s = -0.5 * (1.0 / c.imu.rate_hz - 1.0 / c.physics_rate_hz);
-  k.power_time_offset_s = -1.0 / c.physics_rate_hz;
-  return k;
-}
-
-std::array<double, 10> truth_of(const sim::QuadrotorParams& v) {
-  return {v.mass_kg,
-          v.thrust_coefficient,
-          v.torque_coefficient,
-          v.linear_drag_nspm.x(),
-          v.linear_drag_nspm.z(),
-          v.rotor_drag_nspmrad,
-          v.inertia_kgm2.x(),
-          v.inertia_kgm2.y(),
-          v.inertia_kgm2.z(),
-          v.motor_time_constant_s};
-}
+// What is known of the simulated vehicle (and when its log stamps its samples), and the truth.
+using scenario::quadrotor_knowns;
+using scenario::quadrotor_truth;
 
 void print(const Identification& id, const std::array<double, 10>& truth) {
   std::printf("%s: %.2f s\n", id.method.c_str(), id.cost_s);
@@ -81,7 +58,7 @@ void print(const Identification& id, const std::array<double, 10>& truth) {
 TEST(QuadrotorIdentification, ExcitationFlightFindsEveryParameterWithin5PercentAnd3Sigma) {
   const sim::SimulationConfig c = flight(kExcitation, 1);
   const FlightLog log = sim::simulate(c);
-  const auto truth = truth_of(c.vehicle);
+  const auto truth = quadrotor_truth(c.vehicle);
   // The controller flies it (a harder excitation, ±3 m every 5 s with the yaw, loses the
   // vehicle, which then falls at 50 m/s; this one lags its reference by up to 3.2 m).
   double tracking_error = 0.0;
@@ -90,7 +67,7 @@ TEST(QuadrotorIdentification, ExcitationFlightFindsEveryParameterWithin5PercentA
   ASSERT_LT(tracking_error, 5.0);
   for (const QuadrotorMethod m : {QuadrotorMethod::Ekf, QuadrotorMethod::Iekf}) {
     std::size_t refused = 0;
-    const Identification id = identify_quadrotor(log, knowns_of(c), {}, {}, {.method = m}, &refused);
+    const Identification id = identify_quadrotor(log, quadrotor_knowns(c), {}, {}, {.method = m}, &refused);
     print(id, truth);
     EXPECT_EQ(refused, 0u);
     for (std::size_t i = 0; i < id.parameters.size(); ++i) {
@@ -113,7 +90,7 @@ TEST(QuadrotorIdentification, ExcitationFlightFindsEveryParameterWithin5PercentA
 TEST(QuadrotorIdentification, HoverCannotIdentifyTheDragOrTheInertiasAndTheCovarianceSaysSo) {
   const sim::SimulationConfig c = flight(sim::Hover{Vec<3>(0, 0, -5)}, 2);
   const FlightLog log = sim::simulate(c);
-  const auto truth = truth_of(c.vehicle);
+  const auto truth = quadrotor_truth(c.vehicle);
   const QuadrotorPrior prior;
   const double prior_log_sigma[] = {prior.mass_kg.log_sigma,
                                     prior.thrust_coefficient.log_sigma,
@@ -125,7 +102,7 @@ TEST(QuadrotorIdentification, HoverCannotIdentifyTheDragOrTheInertiasAndTheCovar
                                     prior.inertia_y_kgm2.log_sigma,
                                     prior.inertia_z_kgm2.log_sigma,
                                     prior.motor_time_constant_s.log_sigma};
-  const Identification id = identify_quadrotor(log, knowns_of(c), prior, {}, {});
+  const Identification id = identify_quadrotor(log, quadrotor_knowns(c), prior, {}, {});
   print(id, truth);
   for (std::size_t i = 0; i < id.parameters.size(); ++i) {
     const IdentifiedParameter& p = id.parameters[i];
@@ -150,16 +127,16 @@ TEST(QuadrotorIdentification, BadSamplesAreRefusedAndAnIncompleteLogIsAnError) {
   log.imu[100].accel_mps2.x() = std::numeric_limits<double>::quiet_NaN();
   log.gnss[3].v_n.z() = std::numeric_limits<double>::infinity();
   std::size_t refused = 0;
-  const Identification id = identify_quadrotor(log, knowns_of(c), {}, {}, {}, &refused);
+  const Identification id = identify_quadrotor(log, quadrotor_knowns(c), {}, {}, {}, &refused);
   EXPECT_EQ(refused, 2u);
   for (const IdentifiedParameter& p : id.parameters)
     EXPECT_TRUE(std::isfinite(p.estimate) && std::isfinite(p.sigma));
   FlightLog no_motors = log;
   no_motors.motors.clear();
-  EXPECT_THROW(identify_quadrotor(no_motors, knowns_of(c), {}, {}, {}), std::invalid_argument);
+  EXPECT_THROW(identify_quadrotor(no_motors, quadrotor_knowns(c), {}, {}, {}), std::invalid_argument);
   QuadrotorPrior bad;
   bad.inertia_z_kgm2.median = 0.0;
-  EXPECT_THROW(identify_quadrotor(log, knowns_of(c), bad, {}, {}), std::invalid_argument);
+  EXPECT_THROW(identify_quadrotor(log, quadrotor_knowns(c), bad, {}, {}), std::invalid_argument);
 }
 
 }  // namespace
