@@ -153,10 +153,14 @@ install(FILES ${PROJECT_BINARY_DIR}/uavkfConfig.cmake
               ${PROJECT_BINARY_DIR}/uavkfConfigVersion.cmake
         DESTINATION ${UAVKF_CMAKE_DIR})
 
-# Scenario files (TOML) for the tool and the tests: internal, not installed, so the installed
-# package has no TOML dependency.
+# Scenario files and identification configs (TOML) and the identification runs, for the tool,
+# the Python module and the tests: internal, not installed, so the installed package has no
+# TOML dependency.
 find_package(tomlplusplus REQUIRED)
-add_library(uavkf_scenario STATIC src/scenario/scenario.cpp)
+add_library(uavkf_scenario STATIC
+  src/scenario/identification_config.cpp
+  src/scenario/identification_run.cpp
+  src/scenario/scenario.cpp)
 target_include_directories(uavkf_scenario PUBLIC ${PROJECT_SOURCE_DIR}/src/scenario/include)  # its headers only
 target_link_libraries(uavkf_scenario PUBLIC uavkf PRIVATE tomlplusplus::tomlplusplus)
 set_target_properties(uavkf_scenario PROPERTIES POSITION_INDEPENDENT_CODE ON)  # linked into the Python module

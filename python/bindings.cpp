@@ -12,16 +12,19 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include "scenario/identification_run.hpp"
 #include "scenario/scenario.hpp"
 #include "uavkf/io/broad.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
 #include "uavkf/io/px4_log.hpp"
 #include "uavkf/io/px4_replay_csv.hpp"
+#include "uavkf/io/thrust_stand_csv.hpp"
 #include "uavkf/nav/ins_replay.hpp"
 #include "uavkf/nav/kalman_ahrs.hpp"
 #include "uavkf/nav/madgwick.hpp"
 #include "uavkf/nav/mahony.hpp"
 #include "uavkf/sim/simulator.hpp"
+#include "uavkf/sysid/thrust_stand_fit.hpp"
 #include "uavkf/uavkf.hpp"
 
 namespace py = pybind11;
@@ -288,6 +291,44 @@ py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_ran
   return out;
 }
 
+// A config argument is a file when it is one line ending in .toml, else the config's text.
+bool is_toml_file(const std::string& config) {
+  return config.find('\n') == std::string::npos && config.ends_with(".toml");
+}
+
+// One identification as the CLI's --json prints it, with the history as numpy arrays.
+py::dict identification_dict(const scenario::IdentificationRun& r, const std::string& source, std::uint64_t seed) {
+  py::dict params;
+  py::list names;
+  for (const sysid::IdentifiedParameter& p : r.id.parameters) {
+    params[py::str(p.name)] = py::dict(py::arg("estimate") = p.estimate, py::arg("sigma") = p.sigma,
+                                       py::arg("truth") = p.truth ? py::object(py::float_(*p.truth)) : py::none(),
+                                       py::arg("unit") = p.unit);
+    names.append(p.name);
+  }
+  const auto rows = static_cast<py::ssize_t>(r.id.history.size());
+  const auto cols = static_cast<py::ssize_t>(r.id.parameters.size());
+  py::array_t<double> t(rows), estimate({rows, cols}), sigma({rows, cols});
+  auto tv = t.mutable_unchecked<1>();
+  auto ev = estimate.mutable_unchecked<2>();
+  auto sv = sigma.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < rows; ++i) {
+    const sysid::ConvergenceSample& h = r.id.history[static_cast<std::size_t>(i)];
+    tv(i) = h.t_s;
+    for (py::ssize_t j = 0; j < cols; ++j) {
+      ev(i, j) = h.estimate[static_cast<std::size_t>(j)];
+      sv(i, j) = h.sigma[static_cast<std::size_t>(j)];
+    }
+  }
+  py::dict figures;
+  for (const auto& [name, value] : r.figures) figures[py::str(name)] = value;
+  return py::dict(py::arg("model") = r.id.model, py::arg("method") = r.id.method, py::arg("source") = source,
+                  py::arg("seed") = seed, py::arg("samples") = r.samples, py::arg("skipped") = r.skipped,
+                  py::arg("cost_s") = r.id.cost_s, py::arg("parameters") = params, py::arg("figures") = figures,
+                  py::arg("history") = py::dict(py::arg("parameters") = names, py::arg("t_s") = t,
+                                                py::arg("estimate") = estimate, py::arg("sigma") = sigma));
+}
+
 // The attitude estimators share one Python shape: update(gyro, accel, mag=None, dt) and q_nb.
 template <class Filter>
 void bind_complementary(py::class_<Filter>& c) {
@@ -469,8 +510,7 @@ PYBIND11_MODULE(_uavkf, m) {
   m.def(
       "simulate",
       [](const std::string& scenario, std::optional<std::uint64_t> seed, std::optional<double> duration_s) {
-        const bool is_file = scenario.find('\n') == std::string::npos && scenario.ends_with(".toml");
-        const scenario::Scenario s = is_file ? scenario::load_scenario(scenario)
+        const scenario::Scenario s = is_toml_file(scenario) ? scenario::load_scenario(scenario)
                                              : scenario::parse_scenario(scenario, "<scenario text>");
         sim::SimulationConfig c = s.config;
         if (seed) c.seed = *seed;
@@ -480,6 +520,41 @@ PYBIND11_MODULE(_uavkf, m) {
       },
       py::arg("scenario"), py::arg("seed") = py::none(), py::arg("duration_s") = py::none(),
       "Flies a scenario (a .toml file or its text) in the quadrotor simulator");
+  m.def(
+      "identify",
+      [](const std::string& config, std::optional<std::string> method, std::optional<std::uint64_t> seed) {
+        scenario::IdentificationConfig c = is_toml_file(config)
+                                               ? scenario::load_identification_config(config)
+                                               : scenario::parse_identification_config(
+                                                     config, "<identification config>", std::filesystem::current_path());
+        if (method) c = scenario::with_method(std::move(c), *method);
+        const std::uint64_t s = seed ? *seed : c.seed();
+        scenario::IdentificationRun r;
+        {
+          py::gil_scoped_release release;
+          r = scenario::run_identification(c, s);
+        }
+        return identification_dict(r, c.source, s);
+      },
+      py::arg("config"), py::arg("method") = py::none(), py::arg("seed") = py::none(),
+      "System identification (`uavkf identify`): an identification config (a .toml file or its text, "
+      "identify/*.toml), by its method or `method`, on its flight or the one of `seed`. Returns a dict: "
+      "model, method, source, seed, samples, skipped, cost_s, parameters {name: {estimate, sigma, truth, "
+      "unit}}, figures {name: value} and history {parameters, t_s, estimate (rows x parameters), sigma}");
+  m.def(
+      "identify_thrust_stand",
+      [](const std::filesystem::path& csv) {
+        const ThrustStandSweep sweep = io::read_thrust_stand_csv(csv);
+        const sysid::ThrustStandFit f = sysid::fit_thrust_stand(std::span<const ThrustStandSample>(sweep.samples));
+        py::dict params;
+        for (const auto& [name, e] : sysid::named_parameters(f))
+          params[name] = py::dict(py::arg("estimate") = e.estimate, py::arg("sigma") = e.sigma,
+                                  py::arg("truth") = py::none());
+        return py::dict(py::arg("source") = sweep.source, py::arg("samples") = f.samples,
+                        py::arg("parameters") = params, py::arg("thrust_residual_rms_N") = f.thrust_residual_rms_n);
+      },
+      py::arg("csv"),
+      "The rotor coefficients of a thrust-stand sweep (`uavkf identify --thrust-stand`), each with its sigma");
   m.def(
       "read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); },
       py::arg("dir"));

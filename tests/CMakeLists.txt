@@ -182,6 +182,16 @@ if(TARGET uavkf_cli)
                    -DEXPECTED=1 "-DERROR_MATCH=bad_suite.toml:7: scenario\\[0\\]\\.estimators: 'Kalman' is not one of"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   uavkf_cli_test(cli_compare_missing_suite 2 "" compare ${CMAKE_CURRENT_BINARY_DIR}/no_such_suite.toml)
+  # The identification application: a config by file and one inline, the filters against the
+  # batch fit, parameter errors in percent; a method the model does not have is refused.
+  uavkf_cli_test(cli_compare_identification 0
+                 "8 runs made.*== fixed wing \\(identification, nominal, config [^)]*fixed_wing\\.toml\\).*EKF +EKF +0\\.[0-9]+ .*output error +batch .*parameter RMS relative error.*over the whole run at once: output error.*== fixed wing, inline.*IEKF"
+                 compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/identification_suite.toml -o ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_identification --threads 2 --no-progress)
+  add_test(NAME cli_compare_identification_wrong_method
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identification_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_bad_identification"
+                   -DEXPECTED=1 "-DERROR_MATCH=bad_identification_suite.toml:7: scenario\\[0\\]\\.estimators: 'coulomb counting' is not one of: EKF, IEKF, UKF, output error"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   uavkf_cli_test(cli_report_no_results 1 "" report ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   uavkf_cli_test(cli_simulate 0 "simulating hover.*samples: truth 6000, imu 15000, gnss 300.*written to"
                  simulate ${PROJECT_SOURCE_DIR}/scenarios/hover.toml
@@ -279,10 +289,10 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
                    "-DARGS=demo;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_demo;--no-progress"
                    -DEXPECTED=0
-                   "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*report written to .*report.html"
+                   "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*== fixed-wing short-period identification.*output error.*report written to .*report.html"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600 DEPENDS cli_compare_clean)
-  foreach(t filters sim_nav readers report)
+  foreach(t filters sim_nav readers report identify)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
     set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)

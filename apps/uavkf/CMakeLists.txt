@@ -17,8 +17,8 @@ add_executable(uavkf_cli
   campaign.cpp
   compare_command.cpp
   flight_cases.cpp
+  identification_cases.cpp
   identify_command.cpp
-  identify_config.cpp
   replay_command.cpp
   report_command.cpp
   simulate_command.cpp

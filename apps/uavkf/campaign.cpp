@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "flight_cases.hpp"
+#include "identification_cases.hpp"
 #include "tracking_cases.hpp"
 #include "uavkf/eval/run_aggregates.hpp"
 
@@ -199,6 +200,10 @@ const std::vector<ApplicationInfo>& applications() {
       {"altitude",
        "height above ground from the range finder (and barometer) and the accelerometer: the altitude KF",
        "height RMSE (m)", 2, 1, altitude_flight_estimators()},
+      {"identification",
+       "a model's parameters from a simulated record (system identification): NEES and 'in 95%' are per "
+       "parameter, over the parameters",
+       "parameter RMS relative error (%)", 1, 1, identification_estimators()},
   };
   return all;
 }
@@ -319,6 +324,7 @@ ordered_json to_json(const CampaignResult& r) {
                        {"condition", s.spec.condition},
                        {"case", s.spec.tracking_case},
                        {"flight", s.spec.flight_source},
+                       {"identification_config", s.spec.identification_source},
                        {"rmse_label", s.app->rmse_label},
                        {"nees_dof", s.app->nees_dof},
                        {"nis_dof", s.app->nis_dof},

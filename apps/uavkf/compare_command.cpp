@@ -27,9 +27,10 @@ std::string duration(double ns) {
 
 void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   const ApplicationInfo& app = *s.app;
-  fmt::print(
-      out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition,
-      s.spec.tracking_case.empty() ? ", flight " + s.spec.flight_source : ", case " + s.spec.tracking_case);
+  const std::string data = !s.spec.tracking_case.empty()        ? ", case " + s.spec.tracking_case
+                           : !s.spec.identification_source.empty() ? ", config " + s.spec.identification_source
+                                                                   : ", flight " + s.spec.flight_source;
+  fmt::print(out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition, data);
   std::size_t w = 9;
   for (const EstimatorSummary& e : s.estimators) w = std::max(w, e.estimator.size());
   fmt::print(out, "{:<{}} {:<19} {:>9} {:>8} {:>7} {:>8} {:>10} {:>8}  {}\n", "estimator", w, "family",
@@ -44,12 +45,14 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label,
              s.estimators.empty() ? 0 : s.estimators.front().seeds);
 
-  // In words. The smoothers use every measurement of the run, so the filters are ranked
-  // without them; the best smoother is named after.
+  // In words. The smoothers and batch fits use every measurement of the run, so the filters
+  // are ranked without them; the best of those is named after.
   std::vector<const EstimatorSummary*> by_rmse, smoothers;
   for (const EstimatorSummary& e : s.estimators)
     if (std::isfinite(e.rmse))
-      (e.family == eval::EstimatorFamily::Smoother ? smoothers : by_rmse).push_back(&e);
+      (e.family == eval::EstimatorFamily::Smoother || e.family == eval::EstimatorFamily::Batch ? smoothers
+                                                                                               : by_rmse)
+          .push_back(&e);
   if (by_rmse.empty()) return;
   std::sort(by_rmse.begin(), by_rmse.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
   const EstimatorSummary& best = *by_rmse.front();
@@ -61,7 +64,7 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   if (!smoothers.empty()) {
     const EstimatorSummary& smoothed = **std::min_element(smoothers.begin(), smoothers.end(),
                                                           [](auto* a, auto* b) { return a->rmse < b->rmse; });
-    words += fmt::format(" (smoothed over the whole run: {} {})", smoothed.estimator, cell(smoothed.rmse));
+    words += fmt::format(" (over the whole run at once: {} {})", smoothed.estimator, cell(smoothed.rmse));
   }
   std::vector<std::string> consistent, over;
   for (const EstimatorSummary& e : s.estimators) {

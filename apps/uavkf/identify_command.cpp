@@ -15,31 +15,20 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "identify_config.hpp"
-#include "scenario/simulated_quadrotor.hpp"
+#include "scenario/identification_run.hpp"
 #include "uavkf/io/thrust_stand_csv.hpp"
 #include "uavkf/sysid/thrust_stand_fit.hpp"
 
 namespace uavkf::app {
 namespace {
 
-using sysid::ParameterEstimate;
-using sysid::ThrustStandFit;
+using scenario::IdentificationConfig;
 
-// The parameters in print order, named as in the JSON (truth: none, the stand is real).
-std::vector<std::pair<std::string, ParameterEstimate>> parameters(const ThrustStandFit& f) {
-  std::vector<std::pair<std::string, ParameterEstimate>> p{{"k_T", f.k_thrust}};  // one for the rotors
-  p.emplace_back("thrust_offset_N", f.thrust_offset_n);
-  p.emplace_back("k_Q_over_efficiency", f.k_power);
-  p.emplace_back("power_offset_W", f.power_offset_w);
-  p.emplace_back("rotor_speed_per_pwm", f.speed_per_pwm);
-  p.emplace_back("rotor_speed_offset_radps", f.speed_offset_radps);
-  return p;
-}
+using sysid::ThrustStandFit;
 
 nlohmann::ordered_json to_json(const ThrustStandFit& f) {
   nlohmann::ordered_json params = nlohmann::ordered_json::object();
-  for (const auto& [name, e] : parameters(f))
+  for (const auto& [name, e] : sysid::named_parameters(f))  // truth: none, the stand is real
     params[name] = {{"estimate", e.estimate}, {"sigma", e.sigma}, {"truth", nullptr}};
   return params;
 }
@@ -79,127 +68,38 @@ void print_table(const sysid::Identification& id) {
   }
 }
 
-double soc_at(const FlightLog& log, double t) {
-  for (const TruthSample& s : log.truth)
-    if (s.t_s >= t) return s.battery_soc;
-  return log.truth.back().battery_soc;
-}
-
 nlohmann::ordered_json number_or_null(double v) {
   return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
 }
 
-// One identification on the flight simulated with `seed`: the estimates with their truths,
-// what the data were, and the model's own figures.
-struct Run {
-  sysid::Identification id;
-  std::size_t samples = 0, skipped = 0;
-  nlohmann::ordered_json extra = nlohmann::ordered_json::object();
-};
-
-Run run_battery(const BatteryIdentificationConfig& c, std::uint64_t seed) {
-  sim::SimulationConfig flight = c.flight;
-  flight.seed = seed;
-  const FlightLog log = sim::simulate(flight);
-  Run r;
-  r.samples = log.battery.size();
-  r.id = sysid::identify_battery(log.battery, c.prior, c.options, &r.skipped);
-  const sim::BatteryParams& truth = flight.battery;
-  const double truths[] = {log.truth.back().battery_soc, truth.r0_ohm, truth.r1_ohm, truth.c1_f,
-                           truth.capacity_ah};
-  for (std::size_t i = 0; i < r.id.parameters.size(); ++i) r.id.parameters[i].truth = truths[i];
-  // The SOC error at the stated time after the first sample (the survey's [20] criterion).
-  double soc_error = NAN, at = NAN;
-  for (const sysid::ConvergenceSample& h : r.id.history)
-    if (h.t_s - r.id.history.front().t_s >= c.soc_error_at_s) {
-      at = h.t_s;
-      soc_error = h.estimate[0] - soc_at(log, h.t_s);
-      break;
-    }
-  r.extra["soc_error"] = {{"at_s", number_or_null(at)}, {"error", number_or_null(soc_error)}};
-  return r;
+double figure(const scenario::IdentificationRun& r, const std::string& name) {
+  const auto f = r.figures.find(name);
+  return f == r.figures.end() ? NAN : f->second;
 }
 
-Run run_quadrotor(const QuadrotorIdentificationConfig& c, std::uint64_t seed) {
-  sim::SimulationConfig flight = c.flight;
-  flight.seed = seed;
-  const FlightLog log = sim::simulate(flight);
-  // An excitation that the controller cannot fly loses the vehicle (it falls, at tens of
-  // m/s): whatever the estimator then finds is not of this flight.
-  double tracking_error = 0.0;
-  for (const TruthSample& s : log.truth)
-    tracking_error =
-        std::max(tracking_error, (s.p_n - sim::reference_at(flight.trajectory, s.t_s).p_n).norm());
-  if (tracking_error > 5.0)
-    throw std::runtime_error(fmt::format(
-        "seed {}: the flight leaves its reference by {:.0f} m: the controller cannot fly this excitation "
-        "(make the trajectory gentler)",
-        seed, tracking_error));
-  Run r;
-  r.samples = log.imu.size();
-  r.extra["tracking_error_max_m"] = tracking_error;
-  r.id = sysid::identify_quadrotor(log, c.knowns, c.prior, c.noise, c.options, &r.skipped);
-  const auto truths = scenario::quadrotor_truth(flight.vehicle);
-  for (std::size_t i = 0; i < r.id.parameters.size(); ++i) r.id.parameters[i].truth = truths[i];
-  return r;
+// The model's figures as the JSON shows them.
+nlohmann::ordered_json figures_json(const scenario::IdentificationRun& r) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  if (r.id.model == "battery")
+    j["soc_error"] = {{"at_s", number_or_null(figure(r, "soc_error_at_s"))},
+                      {"error", number_or_null(figure(r, "soc_error"))}};
+  if (r.figures.contains("tracking_error_max_m")) j["tracking_error_max_m"] = figure(r, "tracking_error_max_m");
+  return j;
 }
 
-// The filters know the sensors' noise and the turbulence's intensity and scale at the flight's
-// altitude (sim/wind.hpp), as a flight-test engineer knows the sensors and the day's air.
-Run run_fixed_wing(const FixedWingIdentificationConfig& c, std::uint64_t seed) {
-  sim::ShortPeriodFlightParams flight = c.flight;
-  flight.seed = seed;
-  const sim::ShortPeriodFlight record = sim::simulate_short_period(flight);
-  const ShortPeriodDerivatives& truth = flight.aircraft.derivatives;
-  const ShortPeriodDerivatives guess{c.guess_fraction * truth.C_L_alpha, c.guess_fraction * truth.C_L_delta_e,
-                                     c.guess_fraction * truth.C_m_alpha, c.guess_fraction * truth.C_m_q,
-                                     c.guess_fraction * truth.C_m_delta_e};
-  const ShortPeriodGeometry& g = flight.aircraft.geometry;
-  Run r;
-  r.samples = record.measured.size();
-  if (c.method == "output_error") {
-    sysid::OutputErrorOptions o;
-    o.noise = flight.noise;
-    r.id = sysid::identify_short_period_output_error(record.measured, g, guess, o, truth);
-    return r;
-  }
-  const sim::DrydenScales scales = sim::dryden_scales(flight.turbulence, flight.altitude_m);
-  sysid::ShortPeriodFilterOptions o;
-  o.noise = flight.noise;
-  o.gust_sigma_mps = scales.sigma_mps.z();
-  o.gust_length_m = scales.length_m.z();
-  o.iterations = c.method == "iekf" ? 2 : 1;
-  const sysid::ShortPeriodPrior prior = sysid::relative_prior(guess, c.relative_sigma);
-  r.id = c.method == "ukf" ? sysid::identify_short_period_ukf(record.measured, g, prior, o, truth)
-                           : sysid::identify_short_period_ekf(record.measured, g, prior, o, truth);
-  return r;
-}
-
-Run run_once(const IdentificationConfig& config, std::uint64_t seed) {
-  if (config.model == "battery") return run_battery(config.battery, seed);
-  if (config.model == "fixed_wing") return run_fixed_wing(config.fixed_wing, seed);
-  return run_quadrotor(config.quadrotor, seed);
-}
-
-std::uint64_t seed_of(const IdentificationConfig& config) {
-  if (config.model == "battery") return config.battery.flight.seed;
-  if (config.model == "fixed_wing") return config.fixed_wing.flight.seed;
-  return config.quadrotor.flight.seed;
-}
-
-void print_extra(const nlohmann::ordered_json& extra) {
-  if (extra.contains("soc_error") && extra["soc_error"]["error"].is_number())
-    fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * extra["soc_error"]["error"].get<double>(),
-               extra["soc_error"]["at_s"].get<double>());
+void print_figures(const scenario::IdentificationRun& r) {
+  if (r.figures.contains("soc_error"))
+    fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * figure(r, "soc_error"), figure(r, "soc_error_at_s"));
 }
 
 void identify_one(const IdentificationConfig& config, const IdentifyOptions& options) {
-  const Run r = run_once(config, seed_of(config));
+  const scenario::IdentificationRun r = scenario::run_identification(config, config.seed());
   nlohmann::ordered_json out = {{"model", r.id.model},        {"method", r.id.method},
-                                {"source", config.source},    {"seed", seed_of(config)},
+                                {"source", config.source},    {"seed", config.seed()},
                                 {"samples", r.samples},       {"skipped", r.skipped},
                                 {"parameters", to_json(r.id)}};
-  for (const auto& [k, v] : r.extra.items()) out[k] = v;
+  const nlohmann::ordered_json figures = figures_json(r);  // items() does not extend a temporary's life
+  for (const auto& [k, v] : figures.items()) out[k] = v;
   out["cost_s"] = r.id.cost_s;
   if (!options.output_dir.empty()) {
     std::filesystem::create_directories(options.output_dir);
@@ -217,7 +117,7 @@ void identify_one(const IdentificationConfig& config, const IdentifyOptions& opt
   fmt::print("{}: {} by {} ({} samples, {} refused, {:.3f} s of estimation)\n", r.id.model, config.source,
              r.id.method, r.samples, r.skipped, r.id.cost_s);
   print_table(r.id);
-  print_extra(r.extra);
+  print_figures(r);
   if (!options.output_dir.empty())
     fmt::print("  written to {}/identification.json\n", options.output_dir.string());
 }
@@ -226,8 +126,8 @@ void identify_one(const IdentificationConfig& config, const IdentifyOptions& opt
 // and RMS relative error, the share of runs whose 95% interval (±1.96σ) holds the truth and
 // the mean normalised squared error (e/σ)², which is 1 for a consistent estimator.
 void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOptions& options) {
-  const std::uint64_t first = seed_of(config);
-  std::vector<Run> runs(static_cast<std::size_t>(options.monte_carlo));
+  const std::uint64_t first = config.seed();
+  std::vector<scenario::IdentificationRun> runs(static_cast<std::size_t>(options.monte_carlo));
   std::atomic<std::size_t> next{0};
   std::vector<std::thread> workers;
   std::mutex failure_mutex;
@@ -237,7 +137,7 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
     workers.emplace_back([&] {
       for (std::size_t k; (k = next++) < runs.size();) {
         try {
-          runs[k] = run_once(config, first + k);
+          runs[k] = scenario::run_identification(config, first + k);
         } catch (const std::exception& e) {
           // The lowest seed's failure, whatever the threads' order.
           const std::lock_guard lock(failure_mutex);
@@ -260,9 +160,9 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
   for (std::size_t i = 0; i < names.size(); ++i) {
     double sum = 0.0, sum2 = 0.0, nees = 0.0, worst = 0.0;
     std::size_t covered = 0;
-    for (const Run& r : runs) {
+    for (const scenario::IdentificationRun& r : runs) {
       const sysid::IdentifiedParameter& p = r.id.parameters[i];
-      const double e = p.estimate / *p.truth - 1.0, z = (p.estimate - *p.truth) / p.sigma;
+      const double e = sysid::relative_error(p), z = sysid::normalised_error(p);
       sum += e;
       sum2 += e * e;
       worst = std::max(worst, std::abs(e));
@@ -320,7 +220,7 @@ void identify_thrust_stand(const IdentifyOptions& options) {
   fmt::print("thrust stand: {} ({} rows, {} with the rotors spinning)\n", sweep.source, fit.samples,
              fit.spinning_samples);
   fmt::print("  {:<26} {:>13} {:>11}\n", "parameter", "estimate", "sigma");
-  for (const auto& [name, e] : parameters(fit))
+  for (const auto& [name, e] : sysid::named_parameters(fit))
     fmt::print("  {:<26} {:>13.5g} {:>11.3g}\n", name, e.estimate, e.sigma);
   fmt::print("  thrust residual RMS {:.4f} N\n", fit.thrust_residual_rms_n);
   if (halves)
@@ -334,7 +234,7 @@ void identify_thrust_stand(const IdentifyOptions& options) {
 
 void identify_command(const IdentifyOptions& options) {
   if (!options.thrust_stand.empty()) return identify_thrust_stand(options);
-  const IdentificationConfig config = load_identification_config(options.config);
+  const IdentificationConfig config = scenario::load_identification_config(options.config);
   if (options.monte_carlo > 0)
     identify_monte_carlo(config, options);
   else

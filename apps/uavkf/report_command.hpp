@@ -1,5 +1,6 @@
 #pragma once
-// `uavkf report DIR [-o FILE]`: the self-contained HTML report of a comparison campaign
+// `uavkf report DIR [-o FILE]`: the self-contained HTML report of a comparison campaign, or
+// the convergence page of one identification (`uavkf identify CONFIG -o DIR`)
 // (plots by matplotlib, through the Python package's uavkf.report). The command finds the
 // package beside the tool — build/python in a build tree, the installed site-packages
 // folder in an install tree — or in $UAVKF_PYTHONPATH, and runs it with the interpreter the

@@ -11,12 +11,62 @@
 #include "campaign.hpp"
 #include "scenario/scenario.hpp"
 #include "scenario/toml_table.hpp"
+#include "identification_cases.hpp"
+#include "scenario/identification_config.hpp"
 #include "tracking_cases.hpp"
 
 namespace uavkf::app {
 namespace {
 
 using Table = scenario::TomlTable<SuiteError>;
+
+std::string file_text(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// identify = "FILE" or [scenario.identify]: the config, checked now (a bad one fails the suite,
+// not the campaign's first run).
+void identification_of(Table& t, const std::filesystem::path& base_dir, ScenarioSpec& s) {
+  const toml::node* node = t.get("identify");
+  if (node && node->is_table()) {
+    std::ostringstream text;
+    text << *node->as_table();
+    s.identification_text = text.str();
+    s.identification_source = fmt::format("{}: scenario '{}': identify", t.source_name(), s.name);
+    s.identification_dir = base_dir;
+  } else if (node && node->is_string()) {
+    const std::filesystem::path file = base_dir / *node->value<std::string>();
+    if (!std::filesystem::is_regular_file(file))
+      t.fail(node, "identify", file.string() + ": cannot open the identification config");
+    s.identification_text = file_text(file);
+    s.identification_source = file.string();
+    s.identification_dir = file.parent_path();
+  } else {
+    t.fail(node, "identify",
+           "expected an identification config (a path, relative to the suite) or a [scenario.identify] table");
+  }
+  try {
+    const scenario::IdentificationConfig c = scenario::parse_identification_config(
+        s.identification_text, s.identification_source, s.identification_dir);
+    s.identification_model = c.model;
+    const std::string& flight = c.model == "battery" ? c.battery.scenario_name : c.quadrotor.scenario_name;
+    s.identification_inputs =
+        s.identification_text + (c.model == "fixed_wing" ? "" : file_text(s.identification_dir / flight));
+  } catch (const scenario::ScenarioError& e) {
+    throw SuiteError(e.what());
+  }
+}
+
+// Whether an estimator of the scenario's application runs in it.
+bool applies(const ScenarioSpec& s, const std::string& estimator) {
+  if (s.application == "tracking") return tracking_case_has(s.tracking_case, estimator);
+  if (s.application != "identification") return true;
+  const std::vector<std::string>& methods = scenario::identification_methods(s.identification_model);
+  return std::find(methods.begin(), methods.end(), identification_method(estimator)) != methods.end();
+}
 
 ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   ScenarioSpec s;
@@ -47,6 +97,8 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
         std::find(cases.begin(), cases.end(), *c->value<std::string>()) == cases.end())
       t.fail(c, "case", fmt::format("expected one of: {}", fmt::join(cases, ", ")));
     s.tracking_case = *c->value<std::string>();
+  } else if (s.application == "identification") {
+    identification_of(t, base_dir, s);
   } else {
     const toml::node* f = t.get("flight");
     if (f && f->is_table()) {
@@ -76,7 +128,7 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   }
   std::vector<std::string> names;
   for (const EstimatorInfo& e : info.estimators)
-    if (s.application != "tracking" || tracking_case_has(s.tracking_case, e.name)) names.push_back(e.name);
+    if (applies(s, e.name)) names.push_back(e.name);
   s.estimators = t.strings("estimators", names);
   for (std::size_t i = 0; i < s.estimators.size(); ++i)
     if (std::find(s.estimators.begin(), s.estimators.begin() + i, s.estimators[i]) !=
@@ -91,8 +143,9 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
 
 std::string ScenarioSpec::fingerprint() const {
   // The flight's content, not its file name: an edited scenario is a different one.
-  return fmt::format("{}|{}|{}|{}|{}|{}", application, condition, tracking_case,
-                     std::hash<std::string>{}(flight_text), duration_s ? *duration_s : -1.0, name);
+  return fmt::format("{}|{}|{}|{}|{}|{}|{}", application, condition, tracking_case,
+                     std::hash<std::string>{}(flight_text), std::hash<std::string>{}(identification_inputs),
+                     duration_s ? *duration_s : -1.0, name);
 }
 
 std::string slug(const std::string& name) {

@@ -5,7 +5,7 @@ import subprocess
 
 import pytest
 
-from conftest import environment_without_preload
+from conftest import SOURCE_DIR, environment_without_preload
 
 SUITE = """
 name = "report check"
@@ -25,6 +25,11 @@ duration_s = 4
 [scenario.flight.trajectory]
 kind = "hover"
 position_n = [0, 0, -2]
+[[scenario]]
+name = "fixed wing"
+application = "identification"
+identify = "IDENTIFY"
+estimators = ["EKF", "output error"]
 """
 
 
@@ -37,18 +42,30 @@ def chromium():
 
 def test_report_renders_with_its_images(cli, tmp_path):
     suite = tmp_path / "suite.toml"
-    suite.write_text(SUITE)
+    suite.write_text(SUITE.replace("IDENTIFY", str(SOURCE_DIR / "identify" / "fixed_wing.toml")))
     out = tmp_path / "results"
     subprocess.run([cli, "compare", str(suite), "-o", str(out), "--no-progress"], check=True, capture_output=True)
     subprocess.run([cli, "report", str(out)], check=True, capture_output=True)
     page = out / "report.html"
     text = page.read_text()
     images = len(re.findall(r"<img ", text))
-    assert images >= 7  # per scenario: accuracy, estimates, errors (+ consistency)
+    assert images >= 9  # per scenario: accuracy, estimates, errors (+ consistency); accuracy, convergence
     assert "Huber-KF" in text and "mahony" in text
+    assert 'alt="fixed wing convergence"' in text  # the identification's parameter convergence
     dom = subprocess.run([chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=10000",
                           "--user-data-dir=" + str(tmp_path / "chromium"), "--dump-dom", page.as_uri()],
                          check=True, capture_output=True, text=True, timeout=120, env=environment_without_preload())
     loaded = re.search(r'data-images="(\d+)/(\d+)"', dom.stdout)
     assert loaded, dom.stdout[:500]
     assert loaded.group(1) == loaded.group(2) == str(images)
+
+
+def test_identification_page(cli, tmp_path):
+    out = tmp_path / "identified"
+    subprocess.run([cli, "identify", str(SOURCE_DIR / "identify" / "fixed_wing.toml"), "-o", str(out)], check=True,
+                   capture_output=True)
+    subprocess.run([cli, "report", str(out)], check=True, capture_output=True)
+    text = (out / "report.html").read_text()
+    assert 'alt="parameter convergence"' in text
+    for name in ["C_L_alpha", "C_L_delta_e", "C_m_alpha", "C_m_q", "C_m_delta_e"]:
+        assert f"<td>{name}</td>" in text

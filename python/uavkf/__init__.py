@@ -7,6 +7,8 @@ The C++ core through pybind11, numpy arrays in and out:
   ``RtsSmoother`` over their tracks (``predict_with_cross_covariance``), ``ImmKf`` over two
   ``Kf`` modes;
 - the quadrotor simulator: ``simulate(scenario_toml, seed=None, duration_s=None)``;
+- system identification: ``identify(config_toml, method=None, seed=None)`` (``uavkf identify``:
+  estimates, sigmas, truths and the convergence history) and ``identify_thrust_stand(csv)``;
 - navigation: ``replay_ins(log, smooth=False)``, ``AttitudeMekf``, ``Madgwick``, ``Mahony``;
 - readers: ``read_flight_log``, ``read_ulog``, ``read_px4_replay_csv``, ``read_broad_trial``;
 - ``uavkf.report``: the HTML report of a ``uavkf compare`` run (matplotlib).
@@ -30,6 +32,8 @@ from ._uavkf import (  # noqa: F401
     read_broad_trial,
     read_flight_log,
     read_px4_replay_csv,
+    identify,
+    identify_thrust_stand,
     read_ulog,
     replay_ins,
     simulate,
@@ -37,6 +41,6 @@ from ._uavkf import (  # noqa: F401
 
 __all__ = [
     "AttitudeMekf", "Ekf", "FlightLog", "Gaussian", "Kf", "Madgwick", "Mahony", "Status", "Ukf",
-    "UpdateReport", "read_broad_trial", "read_flight_log", "read_px4_replay_csv", "read_ulog",
-    "replay_ins", "simulate",
+    "UpdateReport", "identify", "identify_thrust_stand", "read_broad_trial", "read_flight_log",
+    "read_px4_replay_csv", "read_ulog", "replay_ins", "simulate",
 ]

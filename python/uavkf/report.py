@@ -1,11 +1,15 @@
-"""The HTML report of a comparison campaign (``uavkf compare`` / ``uavkf demo``).
+"""The HTML report of a comparison campaign (``uavkf compare`` / ``uavkf demo``) or of one
+identification (``uavkf identify CONFIG -o DIR``).
 
     python3 -m uavkf.report DIR [-o FILE]
 
 Reads DIR/results.json and the traces in DIR/traces/ and writes one self-contained HTML file
 (the plots are PNGs inlined as data URIs): per scenario the comparison table, the estimate
 against the truth, the errors with their ±3σ bounds, and NEES / NIS per step against the
-per-step 95% chi-square interval. The plots are drawn by matplotlib (Agg backend).
+per-step 95% chi-square interval; for an identification scenario, each parameter's
+convergence (estimate ± 2σ against time, the truth dashed) instead of the estimates and
+errors. A DIR with identification.json and no results.json gets the convergence page of
+that one identification. The plots are drawn by matplotlib (Agg backend).
 """
 import argparse
 import base64
@@ -129,6 +133,48 @@ def consistency_figure(scenario, traces):
     return _png(fig)
 
 
+def convergence_figure(title, components, runs, truths):
+    """One panel per parameter: each run's estimate with its ±2σ band against time, the truth
+    dashed. runs: {name: (t, estimates[component][step], sigmas[component][step])};
+    truths: one value (or None) per component."""
+    runs = {name: run for name, run in runs.items() if len(run[0])}  # a batch fit has no history
+    fig, axes = plt.subplots(len(components), 1, figsize=(9, 1.9 * len(components)), sharex=True, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, label in enumerate(components):
+        ax = axes[c][0]
+        for i, (name, (t, est, sig)) in enumerate(runs.items()):
+            color = colors[i % len(colors)]
+            time, x, s = _array(t), _array(est[c]), _array(sig[c])
+            ax.plot(time, x, color=color, lw=1.0, label=name)
+            if np.isfinite(s).any():
+                ax.fill_between(time, x - 2 * s, x + 2 * s, color=color, alpha=0.15, lw=0)
+        if truths[c] is not None:
+            ax.axhline(truths[c], color="black", ls="--", lw=1.2, label="truth")
+        # The band of a diffuse prior would flatten the converged part: show the estimates' range.
+        values = np.concatenate([_array(est[c]) for _, est, _ in runs.values()]
+                                + [np.array([truths[c]], dtype=float) if truths[c] is not None else np.array([])])
+        values = values[np.isfinite(values)]
+        if values.size:
+            lo, hi = np.percentile(values, [2, 100])
+            pad = 0.25 * (hi - lo) if hi > lo else 0.1 * abs(hi) + 1e-12
+            ax.set_ylim(lo - pad, hi + pad)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1][0].set_xlabel("time (s)")
+    axes[0][0].legend(fontsize=7, ncol=5, loc="best", framealpha=0.8)
+    fig.tight_layout()
+    fig.suptitle(title, y=1.01)
+    return _png(fig)
+
+
+def trace_convergence_figure(scenario, traces):
+    first = next(iter(traces.values()))
+    truths = [_array(v)[0] if len(v) else None for v in first["truth"]]
+    runs = {name: (t["t_s"], t["estimate"], t["sigma"]) for name, t in traces.items()}
+    return convergence_figure(f"{scenario['name']}: parameter convergence, estimate ± 2σ (seed 1)",
+                              first["components"], runs, truths)
+
+
 def rmse_figure(scenario):
     est = [e for e in scenario["estimators"] if e["rmse"] is not None]
     if not est:
@@ -196,7 +242,7 @@ img {{ max-width: 100%; display: block; margin: 0.5em 0; }}
 <body data-images="pending">
 <h1>{title}</h1>
 <p class="meta">{meta}</p>
-<h2>Contents</h2><ul>{toc}</ul>
+{toc}
 {sections}
 <script>
 // How many of the page's images decoded (the report test reads this attribute).
@@ -210,8 +256,53 @@ window.addEventListener("load", function () {{
 """
 
 
+def _data_source(scenario):
+    if scenario["case"]:
+        return f'; case: {html.escape(scenario["case"])}'
+    if scenario.get("identification_config"):
+        return f'; config: {html.escape(scenario["identification_config"])}'
+    return f'; flight: {html.escape(scenario["flight"])}'
+
+
+def write_identification_report(results_dir, output=None):
+    """The page of one identification (DIR/identification.json of ``uavkf identify -o DIR``):
+    the parameter table and the convergence plot. Returns its path."""
+    with open(os.path.join(results_dir, "identification.json"), encoding="utf-8") as f:
+        ident = json.load(f)
+    output = output or os.path.join(results_dir, "report.html")
+    params, history = ident["parameters"], ident["history"]
+    names = history["parameters"]
+    rows = []
+    for name in names:
+        p = params[name]
+        truth = p["truth"]
+        error = "n/a" if truth is None else f"{100 * (p['estimate'] / truth - 1):+.2f}%"
+        z = "n/a" if truth is None or not p["sigma"] else f"{(p['estimate'] - truth) / p['sigma']:+.2f}"
+        rows.append(f"<tr><td>{html.escape(name)}</td><td>{_cell(p['estimate'], 5)}</td><td>{_cell(p['sigma'])}</td>"
+                    f"<td>{_cell(truth, 5)}</td><td>{error}</td><td>{z}</td></tr>")
+    head = "<tr><th>parameter</th><th>estimate</th><th>σ</th><th>truth</th><th>error</th><th>error/σ</th></tr>"
+    estimates = [list(col) for col in zip(*history["estimate"])] if history["estimate"] else [[] for _ in names]
+    sigmas = [list(col) for col in zip(*history["sigma"])] if history["sigma"] else [[] for _ in names]
+    sections = [f"<table>{head}{''.join(rows)}</table>"]
+    if history["t_s"]:
+        figure = convergence_figure(f"{ident['model']} by {ident['method']}: parameter convergence, estimate ± 2σ",
+                                    names, {ident["method"]: (history["t_s"], estimates, sigmas)},
+                                    [params[n]["truth"] for n in names])
+        sections.append(_img(figure, "parameter convergence"))
+    meta = (f"<code>uavkf identify</code> of {html.escape(ident['source'])} (seed {ident['seed']}): "
+            f"{ident['samples']} samples, {ident['skipped']} refused, {ident['cost_s']:.3f} s of estimation.")
+    page = PAGE.format(title=f"uavkf identification: {html.escape(ident['model'])} by {html.escape(ident['method'])}",
+                       meta=meta, toc="", sections="\n".join(sections))
+    with open(output, "w", encoding="utf-8") as f:
+        f.write(page)
+    return output
+
+
 def write_report(results_dir, output=None):
     """Writes the report and returns its path."""
+    if (not os.path.exists(os.path.join(results_dir, "results.json"))
+            and os.path.exists(os.path.join(results_dir, "identification.json"))):
+        return write_identification_report(results_dir, output)
     with open(os.path.join(results_dir, "results.json"), encoding="utf-8") as f:
         results = json.load(f)
     output = output or os.path.join(results_dir, "report.html")
@@ -221,14 +312,16 @@ def write_report(results_dir, output=None):
         toc.append(f'<li><a href="#{anchor}">{html.escape(s["name"])}</a> ({s["application"]}, {s["condition"]})</li>')
         parts = [f'<h2 id="{anchor}">{html.escape(s["name"])}</h2>',
                  f'<p class="meta">{html.escape(s["application_description"])}; condition: {s["condition"]}'
-                 + (f'; case: {html.escape(s["case"])}' if s["case"] else f'; flight: {html.escape(s["flight"])}')
+                 + _data_source(s)
                  + f'. RMSE: {html.escape(s["rmse_label"])}.</p>',
                  table(s)]
         bars = rmse_figure(s)
         if bars:
             parts.append(_img(bars, s["name"] + " accuracy"))
         traces = load_traces(results_dir, s)
-        if traces:
+        if traces and s["application"] == "identification":
+            parts.append(_img(trace_convergence_figure(s, traces), s["name"] + " convergence"))
+        elif traces:
             parts.append(_img(estimate_figure(s, traces), s["name"] + " estimates"))
             parts.append(_img(error_figure(s, traces), s["name"] + " errors"))
             nees = consistency_figure(s, traces)
@@ -239,7 +332,8 @@ def write_report(results_dir, output=None):
             " NEES/n and NIS/m are means over the dimensions (1 if consistent); 'in 95%': steps whose NEES lies"
             " inside the per-step 95% chi-square interval (95% if consistent). ns/step: wall time while the"
             " campaign ran on all its threads (for clean figures: <code>make bench</code>).")
-    page = PAGE.format(title=f"uavkf comparison: {html.escape(results['suite'])}", meta=meta, toc="".join(toc),
+    page = PAGE.format(title=f"uavkf comparison: {html.escape(results['suite'])}", meta=meta,
+                       toc="<h2>Contents</h2><ul>" + "".join(toc) + "</ul>",
                        sections="\n".join(sections))
     with open(output, "w", encoding="utf-8") as f:
         f.write(page)
@@ -253,7 +347,9 @@ def markdown(results_dir):
     lines = []
     for s in results["scenarios"]:
         n, m = s["nees_dof"], s["nis_dof"]
-        where = f"case `{s['case']}`" if s["case"] else f"flight `{os.path.basename(s['flight'])}`"
+        where = (f"case `{s['case']}`" if s["case"]
+                 else f"config `{os.path.basename(s['identification_config'])}`" if s.get("identification_config")
+                 else f"flight `{os.path.basename(s['flight'])}`")
         lines += ["", f"**{s['name']}** ({s['application']}, {s['condition']}, {where}; "
                   f"{s['rmse_label']}, {s['estimators'][0]['seeds']} seeds)", "",
                   f"| estimator | family | RMSE | NEES/{n} | in 95% | NIS/{m} | ns/step | consistency |",
@@ -269,7 +365,7 @@ def markdown(results_dir):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python3 -m uavkf.report", description=__doc__.splitlines()[0])
-    parser.add_argument("results_dir", help="the folder `uavkf compare` wrote")
+    parser.add_argument("results_dir", help="the folder `uavkf compare` (or `uavkf identify -o`) wrote")
     parser.add_argument("-o", "--output", help="the HTML file (default: DIR/report.html)")
     parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown instead")
     args = parser.parse_args(argv)

@@ -26,6 +26,8 @@ std::string_view to_string(EstimatorFamily f) {
       return "multiple model";
     case EstimatorFamily::Smoother:
       return "smoother";
+    case EstimatorFamily::Batch:
+      return "batch";
   }
   return "?";
 }

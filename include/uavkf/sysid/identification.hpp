@@ -2,6 +2,7 @@
 // What every identification method returns (the Kalman filters with parameters in the state,
 // recursive least squares, the batch fits): each parameter's estimate with its σ, the truth
 // when the data were simulated, and the estimates over time (the convergence plot).
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,15 @@ struct IdentifiedParameter {
   double sigma = 0.0;           ///< 1σ of the posterior (NaN when the method gives none)
   std::optional<double> truth;  ///< known for simulated data only
 };
+
+/// Scores against the truth (NaN without one): the relative error estimate/truth − 1 and the
+/// normalised error (estimate − truth)/σ, N(0, 1) for a consistent estimator.
+inline double relative_error(const IdentifiedParameter& p) {
+  return p.truth ? p.estimate / *p.truth - 1.0 : NAN;
+}
+inline double normalised_error(const IdentifiedParameter& p) {
+  return p.truth ? (p.estimate - *p.truth) / p.sigma : NAN;
+}
 
 /// The estimate and σ of every parameter at a time: one row of the convergence plot.
 struct ConvergenceSample {

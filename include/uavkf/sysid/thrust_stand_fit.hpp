@@ -39,6 +39,16 @@ struct ThrustStandFit {
   std::size_t samples = 0, spinning_samples = 0;
 };
 
+/// The coefficients in print order, named as in `uavkf identify --thrust-stand --json`.
+inline std::vector<std::pair<const char*, ParameterEstimate>> named_parameters(const ThrustStandFit& f) {
+  return {{"k_T", f.k_thrust},  // one for the rotors
+          {"thrust_offset_N", f.thrust_offset_n},
+          {"k_Q_over_efficiency", f.k_power},
+          {"power_offset_W", f.power_offset_w},
+          {"rotor_speed_per_pwm", f.speed_per_pwm},
+          {"rotor_speed_offset_radps", f.speed_offset_radps}};
+}
+
 /// The least-squares fit of y = φᵀθ over n rows (row(k) gives φ and y; false skips a row),
 /// with θ scaled by `scale` inside (θ = scale ∘ θ̃, θ̃ of order one) so that the diffuse prior
 /// (σ = 1e4 in θ̃) is negligible and the update well conditioned.

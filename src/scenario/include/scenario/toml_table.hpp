@@ -69,14 +69,17 @@ class TomlTable {
   }
   std::string text(const std::string& key, const std::string& fallback,
                    std::initializer_list<const char*> allowed) {
+    return text(key, fallback, std::vector<std::string>(allowed.begin(), allowed.end()));
+  }
+  std::string text(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed) {
     const toml::node* n = get(key);
     if (!n) return fallback;
     if (!n->is_string()) fail(n, key, "expected a string");
     const std::string v = *n->value<std::string>();
     std::string list;
-    for (const char* a : allowed) {
+    for (const std::string& a : allowed) {
       if (v == a) return v;
-      list += (list.empty() ? "" : ", ") + std::string(a);
+      list += (list.empty() ? "" : ", ") + a;
     }
     fail(n, key, "'" + v + "' is not one of: " + list);
   }

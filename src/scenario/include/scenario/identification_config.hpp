@@ -1,10 +1,13 @@
 #pragma once
-// Identification configs (TOML, `uavkf identify CONFIG.toml`): which model, which method, the
-// priors and the data. Strict like the scenario files: an unknown key, a wrong type or a value
-// out of range is a scenario::ScenarioError "FILE:LINE: key: reason". Schema: docs/sysid.md;
-// identify/ has one config per model.
+// Identification configs (TOML, `uavkf identify CONFIG.toml`, a suite's identification
+// scenarios, Python's uavkf.identify): which model, which method, the priors and the data.
+// Strict like the scenario files: an unknown key, a wrong type or a value out of range is a
+// ScenarioError "FILE:LINE: key: reason". Schema: docs/sysid.md; identify/ has one config per
+// model.
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "uavkf/sim/fixed_wing_short_period.hpp"
 #include "uavkf/sim/simulator.hpp"
@@ -12,7 +15,7 @@
 #include "uavkf/sysid/quadrotor_identification.hpp"
 #include "uavkf/sysid/short_period_identification.hpp"
 
-namespace uavkf::app {
+namespace uavkf::scenario {
 
 /// model = "battery": SOC and the Thevenin parameters from a simulated flight's battery monitor.
 struct BatteryIdentificationConfig {
@@ -35,7 +38,6 @@ struct QuadrotorIdentificationConfig {
 
 /// model = "fixed_wing": the short-period derivatives from simulated elevator manoeuvres.
 struct FixedWingIdentificationConfig {
-  std::string method = "ekf";           ///< "ekf" | "iekf" | "ukf" | "output_error"
   sim::ShortPeriodFlightParams flight;  ///< its aircraft is the truth
   double guess_fraction = 0.7;          ///< the estimators start at this fraction of the truth
   double relative_sigma = 0.5;          ///< the filters' prior 1σ, a fraction of the guess
@@ -44,11 +46,26 @@ struct FixedWingIdentificationConfig {
 struct IdentificationConfig {
   std::string source;  ///< the config file
   std::string model;   ///< "battery" | "quadrotor" | "fixed_wing"
+  std::string method;  ///< one of identification_methods(model), applied by with_method()
   BatteryIdentificationConfig battery;
   QuadrotorIdentificationConfig quadrotor;
   FixedWingIdentificationConfig fixed_wing;
+  /// The seed of the configured flight (a Monte Carlo or a campaign flies others).
+  std::uint64_t seed() const;
 };
+
+/// The methods a model's config may name, as spelled there.
+const std::vector<std::string>& identification_methods(const std::string& model);
+
+/// The same config with another method; throws std::invalid_argument when the model has no
+/// such method.
+IdentificationConfig with_method(IdentificationConfig config, const std::string& method);
 
 IdentificationConfig load_identification_config(const std::filesystem::path& file);
 
-}  // namespace uavkf::app
+/// The same from TOML text: `source` names it in messages, the flight's scenario path is
+/// relative to `base_dir`.
+IdentificationConfig parse_identification_config(const std::string& text, const std::string& source,
+                                                 const std::filesystem::path& base_dir);
+
+}  // namespace uavkf::scenario

@@ -1,7 +1,9 @@
-#include "identify_config.hpp"
+#include "scenario/identification_config.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include <toml++/toml.h>
 
@@ -9,10 +11,10 @@
 #include "scenario/simulated_quadrotor.hpp"
 #include "scenario/toml_table.hpp"
 
-namespace uavkf::app {
+namespace uavkf::scenario {
 namespace {
 
-using Table = scenario::TomlTable<scenario::ScenarioError>;
+using Table = TomlTable<ScenarioError>;
 
 sysid::LogNormalPrior log_normal(Table& t, const std::string& key, const std::string& sigma_key,
                                  sysid::LogNormalPrior fallback) {
@@ -21,23 +23,19 @@ sysid::LogNormalPrior log_normal(Table& t, const std::string& key, const std::st
 
 // The flight: `scenario`, a path relative to the config (so the shipped configs run from any
 // directory).
-sim::SimulationConfig flight_of(Table& top, const std::filesystem::path& file, std::string& name) {
+sim::SimulationConfig flight_of(Table& top, const std::filesystem::path& base_dir, std::string& name) {
   const toml::node* node = top.get("scenario");
   if (!node || !node->is_string())
     top.fail(node, "scenario", "expected the flight's scenario file (a path relative to this file)");
   name = *node->value<std::string>();
-  const std::filesystem::path flight = file.parent_path() / name;
+  const std::filesystem::path flight = base_dir / name;
   if (!std::filesystem::is_regular_file(flight))
     top.fail(node, "scenario", "'" + flight.string() + "' is not a readable file");
-  return scenario::load_scenario(flight).config;
+  return load_scenario(flight).config;
 }
 
-void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentificationConfig& c) {
-  const std::string method = top.text("method", "ekf", {"ekf", "iekf", "ukf"});
-  c.options.method = method == "ukf"    ? sysid::QuadrotorMethod::Ukf
-                     : method == "iekf" ? sysid::QuadrotorMethod::Iekf
-                                        : sysid::QuadrotorMethod::Ekf;
-  c.flight = flight_of(top, file, c.scenario_name);
+void quadrotor(Table& top, const std::filesystem::path& base_dir, QuadrotorIdentificationConfig& c) {
+  c.flight = flight_of(top, base_dir, c.scenario_name);
   // What the estimator's model assumes of the flight (sysid/quadrotor_identification.hpp).
   const sim::SimulationConfig& sc = c.flight;
   const auto require = [&](bool ok, const std::string& why) {
@@ -52,7 +50,7 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
               sc.imu.gyro.scale_factor.isZero() && sc.imu.gyro.misalignment_rad.isZero(),
           "[imu] calibrated = true: the estimator has no scale-factor or misalignment states");
   const sim::SimulationConfig& f = c.flight;
-  c.knowns = scenario::quadrotor_knowns(f);
+  c.knowns = quadrotor_knowns(f);
   c.noise.voltage_sigma_v = f.battery.monitor.voltage_sigma_v;
   c.noise.current_sigma_a = f.battery.monitor.current_sigma_a;
   Table t = top.sub("prior");
@@ -77,7 +75,6 @@ void quadrotor(Table& top, const std::filesystem::path& file, QuadrotorIdentific
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 void fixed_wing(Table& top, FixedWingIdentificationConfig& c) {
-  c.method = top.text("method", "ekf", {"ekf", "iekf", "ukf", "output_error"});
   sim::ShortPeriodFlightParams& f = c.flight;
   {
     Table a = top.sub("aircraft");
@@ -130,15 +127,9 @@ void fixed_wing(Table& top, FixedWingIdentificationConfig& c) {
   }
 }
 
-void battery(Table& top, const std::filesystem::path& file, BatteryIdentificationConfig& c) {
-  const std::string method =
-      top.text("method", "adaptive_ukf", {"coulomb_counting", "ekf", "adaptive_ekf", "ukf", "adaptive_ukf"});
-  c.options.method = method == "coulomb_counting" ? sysid::BatteryMethod::CoulombCounting
-                     : method.ends_with("ukf")    ? sysid::BatteryMethod::Ukf
-                                                  : sysid::BatteryMethod::Ekf;
-  c.options.adaptive_noise = method.starts_with("adaptive");
+void battery(Table& top, const std::filesystem::path& base_dir, BatteryIdentificationConfig& c) {
   c.soc_error_at_s = top.number("soc_error_at_s", c.soc_error_at_s, 0.0);
-  c.flight = flight_of(top, file, c.scenario_name);
+  c.flight = flight_of(top, base_dir, c.scenario_name);
 
   sysid::TheveninPrior& p = c.prior;
   p.cells = c.flight.battery.cells;  // what the pack is: known, not estimated
@@ -161,29 +152,69 @@ void battery(Table& top, const std::filesystem::path& file, BatteryIdentificatio
 
 }  // namespace
 
-IdentificationConfig load_identification_config(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw scenario::ScenarioError(file.string() + ": cannot open identification config");
-  std::stringstream text;
-  text << in.rdbuf();
-  IdentificationConfig c;
-  c.source = file.string();
-  toml::table root;
-  try {
-    root = toml::parse(text.str(), c.source);
-  } catch (const toml::parse_error& e) {
-    throw scenario::ScenarioError(c.source + ":" + std::to_string(e.source().begin.line) + ": " +
-                                  std::string(e.description()));
-  }
-  Table top(root, "", c.source);
-  c.model = top.text("model", "", {"battery", "quadrotor", "fixed_wing"});
-  if (c.model.empty())
-    top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor, fixed_wing)");
-  if (c.model == "battery") battery(top, file, c.battery);
-  if (c.model == "quadrotor") quadrotor(top, file, c.quadrotor);
-  if (c.model == "fixed_wing") fixed_wing(top, c.fixed_wing);
-  top.finish();
+std::uint64_t IdentificationConfig::seed() const {
+  if (model == "battery") return battery.flight.seed;
+  if (model == "fixed_wing") return fixed_wing.flight.seed;
+  return quadrotor.flight.seed;
+}
+
+const std::vector<std::string>& identification_methods(const std::string& model) {
+  static const std::vector<std::string> battery = {"coulomb_counting", "ekf", "adaptive_ekf", "ukf",
+                                                   "adaptive_ukf"};
+  static const std::vector<std::string> quadrotor = {"ekf", "iekf", "ukf"};
+  static const std::vector<std::string> fixed_wing = {"ekf", "iekf", "ukf", "output_error"};
+  if (model == "battery") return battery;
+  if (model == "quadrotor") return quadrotor;
+  if (model == "fixed_wing") return fixed_wing;
+  throw std::invalid_argument("no identification model '" + model + "'");
+}
+
+IdentificationConfig with_method(IdentificationConfig c, const std::string& method) {
+  const std::vector<std::string>& methods = identification_methods(c.model);
+  if (std::find(methods.begin(), methods.end(), method) == methods.end())
+    throw std::invalid_argument("the " + c.model + " model has no method '" + method + "'");
+  c.method = method;
+  c.battery.options.method = method == "coulomb_counting" ? sysid::BatteryMethod::CoulombCounting
+                             : method.ends_with("ukf")    ? sysid::BatteryMethod::Ukf
+                                                          : sysid::BatteryMethod::Ekf;
+  c.battery.options.adaptive_noise = method.starts_with("adaptive");
+  c.quadrotor.options.method = method == "ukf"    ? sysid::QuadrotorMethod::Ukf
+                               : method == "iekf" ? sysid::QuadrotorMethod::Iekf
+                                                  : sysid::QuadrotorMethod::Ekf;
   return c;
 }
 
-}  // namespace uavkf::app
+IdentificationConfig parse_identification_config(const std::string& text, const std::string& source,
+                                                 const std::filesystem::path& base_dir) {
+  IdentificationConfig c;
+  c.source = source;
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(source + ":" + std::to_string(e.source().begin.line) + ": " +
+                        std::string(e.description()));
+  }
+  Table top(root, "", source);
+  static const std::vector<std::string> models = {"battery", "quadrotor", "fixed_wing"};
+  c.model = top.text("model", "", models);
+  if (c.model.empty())
+    top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor, fixed_wing)");
+  const std::vector<std::string>& methods = identification_methods(c.model);
+  const std::string method = top.text("method", c.model == "battery" ? "adaptive_ukf" : "ekf", methods);
+  if (c.model == "battery") battery(top, base_dir, c.battery);
+  if (c.model == "quadrotor") quadrotor(top, base_dir, c.quadrotor);
+  if (c.model == "fixed_wing") fixed_wing(top, c.fixed_wing);
+  top.finish();
+  return with_method(std::move(c), method);
+}
+
+IdentificationConfig load_identification_config(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw ScenarioError(file.string() + ": cannot open identification config");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_identification_config(text.str(), file.string(), file.parent_path());
+}
+
+}  // namespace uavkf::scenario
