@@ -1,9 +1,11 @@
 #include "uavkf/sysid/short_period_identification.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -11,6 +13,7 @@
 
 #include "uavkf/filters/ekf.hpp"
 #include "uavkf/filters/ukf.hpp"
+#include "uavkf/sysid/recursive_least_squares.hpp"
 
 namespace uavkf::sysid {
 
@@ -293,6 +296,206 @@ double weighted_cost(const Outputs& z, const Outputs& y, const Vec<3>& weight) {
   return (z - y).colwise().squaredNorm().dot(weight.transpose());
 }
 
+// --- equation error --------------------------------------------------------------------------
+
+// The zero-phase low-pass of both sides of the equations: a Blackman-windowed sinc of cutoff f_c
+// (at most Nyquist), taps j = −M … M with M = ⌈2/(f_c Δt)⌉ (±2 periods of the cutoff: a
+// transition band of ~±0.7 f_c), normalised to unit DC gain so the filtered equations keep the
+// derivatives' scale.
+Eigen::VectorXd low_pass_kernel(double cutoff_hz, double dt_s) {
+  const double fc_dt = std::min(cutoff_hz * dt_s, 0.5);
+  const auto M = static_cast<Eigen::Index>(std::ceil(2.0 / fc_dt));
+  Eigen::VectorXd h(2 * M + 1);
+  for (Eigen::Index j = -M; j <= M; ++j) {
+    const double x = std::numbers::pi * static_cast<double>(j) / static_cast<double>(M + 1);
+    const double window = 0.42 + 0.5 * std::cos(x) + 0.08 * std::cos(2.0 * x);
+    const double sinc = j == 0 ? 2.0 * fc_dt
+                               : std::sin(2.0 * std::numbers::pi * fc_dt * static_cast<double>(j)) /
+                                     (std::numbers::pi * static_cast<double>(j));
+    h(j + M) = window * sinc;
+  }
+  return h / h.sum();
+}
+
+// The interval means ᾱ_a, q̄ over [t_j, t_{j+1}] of the moment equation: the mean of the
+// polynomial through up to 4 consecutive samples around the interval (a cubic; error
+// (11/720)(ωΔt)⁴ of the mean, 3.5e-5 at ω_n and 50 Hz), by the 2-point Gauss–Legendre rule
+// on its Lagrange basis, exact for a cubic; for equal spacing (−1, 13, 13, −1)/24. The samples
+// are taken within the stretch over which δe is held: where it steps, q̇ and α̇ jump, and a cubic
+// across the kink errs by O(Δt²) (measured on noise-free data: the moment derivatives off by
+// 1.3e-3 at 50 Hz, 4× less per doubling of the rate, against 2.5e-5 respecting them: the cubic's
+// own error). A stretch of 2 or 3 samples takes the line (the trapezoid) or the parabola, and a
+// δe that changes at every sample the trapezoid throughout ((ωΔt)²/12, 0.4% at 50 Hz).
+struct IntervalStencil {
+  std::size_t first = 0;           ///< of the samples used
+  std::size_t count = 0;           ///< 2 … 4
+  std::array<double, 4> weight{};  ///< of samples first … first + count − 1
+};
+
+std::vector<IntervalStencil> interval_stencils(std::span<const ShortPeriodMeasurement> record) {
+  const std::size_t n = record.size();
+  // Held stretch of each interval j: samples a … b with δe_a = … = δe_{b−1} = δe_j.
+  std::vector<std::size_t> stretch_start(n - 1), stretch_end(n - 1);
+  for (std::size_t j = 0; j + 1 < n; ++j)
+    stretch_start[j] = j > 0 && record[j - 1].delta_e_rad == record[j].delta_e_rad ? stretch_start[j - 1] : j;
+  for (std::size_t j = n - 1; j-- > 0;)
+    stretch_end[j] =
+        j + 2 < n && record[j + 1].delta_e_rad == record[j].delta_e_rad ? stretch_end[j + 1] : j + 1;
+  std::vector<IntervalStencil> stencils(n - 1);
+  for (std::size_t j = 0; j + 1 < n; ++j) {
+    IntervalStencil& st = stencils[j];
+    const std::size_t a = stretch_start[j], b = stretch_end[j];
+    st.count = std::min<std::size_t>(4, b - a + 1);
+    // As centred as the stretch allows, containing j and j + 1: first ∈ [j + 2 − count, j].
+    st.first = std::clamp(j > 0 ? j - 1 : 0, std::max(a, j + 2 - st.count), std::min(b + 1 - st.count, j));
+    const double h = record[j + 1].t_s - record[j].t_s;
+    for (const double g : {0.5 * h * (1.0 - 1.0 / std::sqrt(3.0)), 0.5 * h * (1.0 + 1.0 / std::sqrt(3.0))}) {
+      for (std::size_t m = 0; m < st.count; ++m) {
+        double l = 0.5;
+        const double tau_m = record[st.first + m].t_s - record[j].t_s;
+        for (std::size_t i = 0; i < st.count; ++i)
+          if (i != m) {
+            const double tau_i = record[st.first + i].t_s - record[j].t_s;
+            l *= (g - tau_i) / (tau_m - tau_i);
+          }
+        st.weight[m] += l;
+      }
+    }
+  }
+  return stencils;
+}
+
+// The filtered rows: row r is the kernel h applied to samples first + r − M … first + r + M of
+// the unfiltered series.
+template <int P>
+void filter_rows(const Eigen::Matrix<double, Dynamic, P>& phi, const Eigen::VectorXd& y,
+                 const Eigen::VectorXd& h, Eigen::Index first, Eigen::Index rows, EquationErrorRows<P>& out) {
+  const Eigen::Index M = (h.size() - 1) / 2;
+  out.regressors.resize(rows, P);
+  out.response.resize(rows);
+  for (Eigen::Index r = 0; r < rows; ++r) {
+    const Eigen::Index start = first + r - M;
+    out.regressors.row(r) = h.transpose() * phi.middleRows(start, h.size());
+    out.response(r) = h.dot(y.segment(start, h.size()));
+  }
+}
+
+void require_valid_options(const EquationErrorOptions& o, const std::string& context) {
+  const auto positive = [](double x) { return x > 0.0 && std::isfinite(x); };
+  require_positive_noise(o.noise, context);
+  require(positive(o.low_pass_cutoff_hz), context, "low_pass_cutoff_hz", "finite and > 0",
+          o.low_pass_cutoff_hz);
+  require(o.residual_correlation_window_s >= 0.0 && std::isfinite(o.residual_correlation_window_s), context,
+          "residual_correlation_window_s", "finite and >= 0", o.residual_correlation_window_s);
+  require(positive(o.prior_sigma), context, "prior_sigma", "finite and > 0", o.prior_sigma);
+  require(positive(o.history_interval_s), context, "history_interval_s", "finite and > 0",
+          o.history_interval_s);
+}
+
+void require_valid_equation_error_input(std::span<const ShortPeriodMeasurement> record,
+                                        const ShortPeriodGeometry& known_geometry,
+                                        const EquationErrorOptions& options, const std::string& context) {
+  require_positive_geometry(known_geometry, context + ": known_geometry");
+  require_valid_record(record, context);
+  require_valid_options(options, context);
+}
+
+ShortPeriodEquationErrorRegression equation_error_regression(std::span<const ShortPeriodMeasurement> record,
+                                                             const ShortPeriodGeometry& g,
+                                                             const EquationErrorOptions& options,
+                                                             const std::string& context) {
+  const auto n = static_cast<Eigen::Index>(record.size());
+  const double dt_s = (record.back().t_s - record.front().t_s) / static_cast<double>(n - 1);
+  const Eigen::VectorXd h = low_pass_kernel(options.low_pass_cutoff_hz, dt_s);
+  const Eigen::Index M = (h.size() - 1) / 2;
+  // Lift rows centred on samples M … n−1−M, moment rows on intervals M … n−2−M.
+  const Eigen::Index lift_rows = n - 2 * M, moment_rows = n - 1 - 2 * M;
+  if (lift_rows < 3 || moment_rows < 4)
+    throw std::invalid_argument(context + ": the record has " + std::to_string(n) + " samples; the " +
+                                std::to_string(options.low_pass_cutoff_hz) + " Hz low-pass needs at least " +
+                                std::to_string(2 * M + 5));
+  const double lift_per_coefficient_mps2 = dynamic_pressure_pa(g) * g.wing_area_m2 / g.mass_kg;
+  const double moment_per_coefficient_radps2 =
+      dynamic_pressure_pa(g) * g.wing_area_m2 * g.chord_m / g.inertia_yy_kgm2;
+  const double rate_scale_s = g.chord_m / (2.0 * g.airspeed_mps);
+
+  Eigen::Matrix<double, Dynamic, 2> lift_phi(n, 2);
+  Eigen::VectorXd lift_y(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const ShortPeriodMeasurement& s = record[static_cast<std::size_t>(k)];
+    lift_phi.row(k) << s.alpha_rad, s.delta_e_rad;
+    lift_y(k) = -s.a_z_mps2 / lift_per_coefficient_mps2;  // eq. (2)
+  }
+  const std::vector<IntervalStencil> stencils = interval_stencils(record);
+  Eigen::Matrix<double, Dynamic, 3> moment_phi(n - 1, 3);
+  Eigen::VectorXd moment_y(n - 1);
+  for (std::size_t j = 0; j + 1 < record.size(); ++j) {
+    const IntervalStencil& st = stencils[j];
+    double alpha_mean = 0.0, q_mean = 0.0;
+    for (std::size_t m = 0; m < st.count; ++m) {
+      alpha_mean += st.weight[m] * record[st.first + m].alpha_rad;
+      q_mean += st.weight[m] * record[st.first + m].q_radps;
+    }
+    const auto row = static_cast<Eigen::Index>(j);
+    moment_phi.row(row) << alpha_mean, rate_scale_s * q_mean, record[j].delta_e_rad;
+    moment_y(row) = (record[j + 1].q_radps - record[j].q_radps) /
+                    ((record[j + 1].t_s - record[j].t_s) * moment_per_coefficient_radps2);  // eq. (1)
+  }
+
+  ShortPeriodEquationErrorRegression out;
+  filter_rows<2>(lift_phi, lift_y, h, M, lift_rows, out.lift);
+  filter_rows<3>(moment_phi, moment_y, h, M, moment_rows, out.moment);
+  // A row is complete at the last sample its window reads: the lift row r's is r + 2M; the
+  // moment row r's the last of its intervals' stencils (j + 1 … j + 3 for interval j).
+  for (Eigen::Index r = 0; r < lift_rows; ++r)
+    out.lift.complete_at.push_back(static_cast<std::size_t>(r + 2 * M));
+  std::size_t last_read = 0;
+  for (Eigen::Index r = 0; r < moment_rows; ++r) {
+    for (Eigen::Index j = r == 0 ? 0 : r + 2 * M; j <= r + 2 * M; ++j) {
+      const IntervalStencil& st = stencils[static_cast<std::size_t>(j)];
+      last_read = std::max(last_read, st.first + st.count - 1);
+    }
+    out.moment.complete_at.push_back(last_read);
+  }
+  // The dependent variables' white sensor noise through the filter (and q's difference).
+  Eigen::VectorXd difference_of_h = Eigen::VectorXd::Zero(h.size() + 1);
+  difference_of_h.head(h.size()) += h;
+  difference_of_h.tail(h.size()) -= h;
+  out.lift.sigma = options.noise.a_z_sigma_mps2 / lift_per_coefficient_mps2 * h.norm();
+  out.moment.sigma =
+      options.noise.q_sigma_radps * difference_of_h.norm() / (dt_s * moment_per_coefficient_radps2);
+  return out;
+}
+
+// The σ of one equation's estimate: Cov = P (P₀⁻¹ + Σ_{|l|≤L} w_l R̂(l) Σ_k φ_k φ_{k+l}ᵀ / σ⁴) P
+// with P the RLS posterior of nominal row σ, R̂(l) = (1/N) Σ_k v_k v_{k+l} the residuals'
+// autocorrelation and Bartlett weights w_l = 1 − |l|/(L + 1), which keep the sum positive
+// semi-definite (the equation-error form of Morelli & Klein, J. Guid. Control Dyn. 20(1), 1997;
+// Klein & Morelli 2006, ch. 5). With the residuals white of variance σ² it is P; a derivative the
+// rows do not excite keeps its prior σ (P₀ there).
+template <int P>
+Vec<P> coloured_residual_sigma(const EquationErrorRows<P>& rows, const RecursiveLeastSquares<P>& rls,
+                               double prior_sigma, Eigen::Index lags) {
+  const Eigen::Index n = rows.response.size();
+  const Eigen::VectorXd v = rows.response - rows.regressors * rls.estimate();
+  lags = std::min(lags, n - 1);
+  Mat<P, P> information = Mat<P, P>::Identity() / (prior_sigma * prior_sigma);
+  const double sigma4 = std::pow(rows.sigma, 4);
+  for (Eigen::Index l = 0; l <= lags; ++l) {
+    const Eigen::Index m = n - l;
+    const double R_l = v.head(m).dot(v.tail(m)) / static_cast<double>(n);
+    const Mat<P, P> T_l = rows.regressors.topRows(m).transpose() * rows.regressors.bottomRows(m);
+    if (l == 0) {
+      information += (R_l / sigma4) * T_l;
+    } else {
+      const double w_l = 1.0 - static_cast<double>(l) / static_cast<double>(lags + 1);
+      information += (w_l * R_l / sigma4) * (T_l + T_l.transpose());
+    }
+  }
+  const Mat<P, P>& Pcov = rls.belief().cov;
+  return (Pcov * information * Pcov).diagonal().cwiseSqrt();
+}
+
 }  // namespace
 
 ShortPeriodPrior relative_prior(const ShortPeriodDerivatives& guess, double relative_sigma) {
@@ -450,6 +653,83 @@ Identification identify_short_period_output_error(std::span<const ShortPeriodMea
                                         : ParameterVec::Constant(std::numeric_limits<double>::infinity());
 
   Identification id = make_identification("output_error", theta, sigma, truth);
+  id.cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return id;
+}
+
+ShortPeriodEquationErrorRegression short_period_equation_error_regression(
+    std::span<const ShortPeriodMeasurement> record, const ShortPeriodGeometry& known_geometry,
+    const EquationErrorOptions& options) {
+  const std::string context = "short-period equation error";
+  require_valid_equation_error_input(record, known_geometry, options, context);
+  return equation_error_regression(record, known_geometry, options, context);
+}
+
+Identification identify_short_period_equation_error(std::span<const ShortPeriodMeasurement> record,
+                                                    const ShortPeriodGeometry& known_geometry,
+                                                    const EquationErrorOptions& options,
+                                                    const std::optional<ShortPeriodDerivatives>& truth) {
+  const std::string context = "short-period equation error";
+  require_valid_equation_error_input(record, known_geometry, options, context);
+  const auto start = std::chrono::steady_clock::now();
+  const ShortPeriodEquationErrorRegression rows =
+      equation_error_regression(record, known_geometry, options, context);
+
+  const double prior_variance = options.prior_sigma * options.prior_sigma;
+  RecursiveLeastSquares<2> lift({Vec<2>::Zero(), Mat<2, 2>::Identity() * prior_variance});
+  RecursiveLeastSquares<3> moment({Vec<3>::Zero(), Mat<3, 3>::Identity() * prior_variance});
+  // Σ ν²/S over the rows: the weighted residual sum of squares of the current estimate (the RLS
+  // identity), for the history's residual-variance scaling.
+  double lift_cost = 0.0, moment_cost = 0.0;
+  std::size_t lift_next = 0, moment_next = 0;
+
+  Identification id = make_identification("rls", ParameterVec::Zero(), ParameterVec::Zero(), truth);
+  auto sample_history = [&](double t_s) {
+    ParameterVec theta, sigma;
+    theta << lift.estimate(), moment.estimate();
+    const double lift_scale = lift_cost / static_cast<double>(lift_next - 2);
+    const double moment_scale = moment_cost / static_cast<double>(moment_next - 3);
+    sigma << (lift.belief().cov.diagonal() * lift_scale).cwiseSqrt(),
+        (moment.belief().cov.diagonal() * moment_scale).cwiseSqrt();
+    id.history.push_back({t_s, std::vector<double>(theta.begin(), theta.end()),
+                          std::vector<double>(sigma.begin(), sigma.end())});
+  };
+  auto add = [&](auto& rls, const auto& equation, std::size_t r, double& cost, std::size_t k) {
+    const UpdateReport<1> report = rls.add(equation.regressors.row(static_cast<Eigen::Index>(r)).transpose(),
+                                           equation.response(static_cast<Eigen::Index>(r)), equation.sigma);
+    if (report.status != Status::Accepted)
+      throw std::runtime_error(context + ": row at sample " + std::to_string(k) +
+                               " (t = " + std::to_string(record[k].t_s) +
+                               " s): " + std::string(to_string(report.status)));
+    cost += report.nis;
+  };
+
+  double next_history_s = record.front().t_s;
+  for (std::size_t k = 0; k < record.size(); ++k) {
+    for (; lift_next < rows.lift.complete_at.size() && rows.lift.complete_at[lift_next] <= k; ++lift_next)
+      add(lift, rows.lift, lift_next, lift_cost, k);
+    for (; moment_next < rows.moment.complete_at.size() && rows.moment.complete_at[moment_next] <= k;
+         ++moment_next)
+      add(moment, rows.moment, moment_next, moment_cost, k);
+    const double t_s = record[k].t_s;
+    if (lift_next > 2 && moment_next > 3 && t_s >= next_history_s - 1e-9) {  // both determined
+      sample_history(t_s);
+      while (next_history_s <= t_s + 1e-9) next_history_s += options.history_interval_s;
+    }
+  }
+  // The last sample completes both equations' last rows, so the history is not empty.
+  if (id.history.back().t_s != record.back().t_s) sample_history(record.back().t_s);
+
+  const double mean_dt_s = (record.back().t_s - record.front().t_s) / static_cast<double>(record.size() - 1);
+  const Eigen::Index lags = std::llround(options.residual_correlation_window_s / mean_dt_s);
+  ParameterVec theta, sigma;
+  theta << lift.estimate(), moment.estimate();
+  sigma << coloured_residual_sigma(rows.lift, lift, options.prior_sigma, lags),
+      coloured_residual_sigma(rows.moment, moment, options.prior_sigma, lags);
+  for (int j = 0; j < kParameters; ++j) {
+    id.parameters[j].estimate = theta(j);
+    id.parameters[j].sigma = sigma(j);
+  }
   id.cost_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return id;
 }

@@ -1,7 +1,9 @@
 // Fixed-wing short-period identification (the survey's [18], Chowdhary & Jategaonkar 2010): the
 // simulator (sim/fixed_wing_short_period.hpp) against the closed-form linear system, and the EKF,
 // iterated EKF, UKF and output error (sysid/short_period_identification.hpp) on one flight, over
-// a Monte Carlo, in MIL-F-8785C light turbulence, without excitation and on bad input.
+// a Monte Carlo, in MIL-F-8785C light turbulence, without excitation and on bad input; equation
+// error by recursive least squares (the survey's [13]) without noise, on the shipped config's
+// flight and against the batch least-squares solution.
 //
 // The flights: the Aerosonde (Beard & McLain 2012) from trim, a 3-2-1-1 (Δ = 0.15 s) at 1 s and
 // a doublet (Δ = 0.2 s) at 3.5 s, repeated every 5 s, 0.15 rad (8.6°) each. Δ = 0.15 s puts
@@ -72,6 +74,12 @@ OutputErrorOptions output_error_options(const sim::ShortPeriodFlightParams& p) {
   return o;
 }
 
+EquationErrorOptions equation_error_options(const sim::ShortPeriodFlightParams& p) {
+  EquationErrorOptions o;
+  o.noise = p.noise;
+  return o;
+}
+
 // EKF, IEKF (2 linearisations: a third moves no estimate by 0.01%), UKF and output error on one record.
 std::vector<Identification> identify_with_every_estimator(const sim::ShortPeriodFlightParams& p,
                                                           const sim::ShortPeriodFlight& flight) {
@@ -84,9 +92,6 @@ std::vector<Identification> identify_with_every_estimator(const sim::ShortPeriod
           identify_short_period_ukf(flight.measured, g, prior, filter_options(p), truth),
           identify_short_period_output_error(flight.measured, g, guess, output_error_options(p), truth)};
 }
-
-double relative_error(const IdentifiedParameter& q) { return (q.estimate - *q.truth) / *q.truth; }
-double normalised_error(const IdentifiedParameter& q) { return (q.estimate - *q.truth) / q.sigma; }
 
 void print(const Identification& id) {
   std::printf("%-12s %6.3f s:", id.method.c_str(), id.cost_s);
@@ -275,7 +280,9 @@ TEST(ShortPeriodIdentification,
     print(id);
     for (const IdentifiedParameter& q : id.parameters) {
       EXPECT_LT(std::abs(normalised_error(q)), 3.0) << id.method << " " << q.name;
-      if (q.name != "C_L_delta_e") EXPECT_LT(std::abs(relative_error(q)), 0.05) << id.method << " " << q.name;
+      if (q.name != "C_L_delta_e") {
+        EXPECT_LT(std::abs(relative_error(q)), 0.05) << id.method << " " << q.name;
+      }
     }
   }
   OutputErrorOptions white = output_error_options(p);
@@ -315,6 +322,14 @@ TEST(ShortPeriodIdentification, WithoutElevatorInputTheControlDerivativesStayUni
       flight.measured, p.aircraft.geometry, initial_guess(truth), output_error_options(p), truth);
   for (const IdentifiedParameter& q : oe.parameters)
     EXPECT_EQ(q.sigma, std::numeric_limits<double>::infinity());
+  // Equation error: δe ≡ 0 is a zero regressor, so the control derivatives keep the RLS prior.
+  const EquationErrorOptions eo = equation_error_options(p);
+  const Identification rls =
+      identify_short_period_equation_error(flight.measured, p.aircraft.geometry, eo, truth);
+  for (const std::size_t j : {1u, 4u}) {
+    EXPECT_EQ(rls.parameters[j].estimate, 0.0) << rls.parameters[j].name;
+    EXPECT_NEAR(rls.parameters[j].sigma, eo.prior_sigma, 1e-9 * eo.prior_sigma) << rls.parameters[j].name;
+  }
 }
 
 // Success when `f` throws std::invalid_argument whose message contains `text`.
@@ -360,6 +375,12 @@ TEST(ShortPeriodIdentification, BadRecordsAndOptionsThrowNamingTheSampleAndField
          o.noise = n;
          identify_short_period_output_error(r, g, guess, o);
        }},
+      {"equation error",
+       [&](const Record& r, const ShortPeriodGeometry& g, const ShortPeriodSensorNoise& n) {
+         EquationErrorOptions o = equation_error_options(p);
+         o.noise = n;
+         identify_short_period_equation_error(r, g, o);
+       }},
   };
   Record with_nan = flight.measured;
   with_nan[3].alpha_rad = std::numeric_limits<double>::quiet_NaN();
@@ -384,6 +405,137 @@ TEST(ShortPeriodIdentification, BadRecordsAndOptionsThrowNamingTheSampleAndField
   no_history.history_interval_s = 0.0;
   EXPECT_TRUE(throws_naming([&] { identify_short_period_ekf(flight.measured, g, prior, no_history); },
                             "history_interval_s"));
+  // Equation error also needs the low-pass's kernel, ±2/f_c s = ±13 samples at 4 Hz and 25 Hz,
+  // and 5 samples more; and a positive cutoff.
+  const EquationErrorOptions eo = equation_error_options(p);
+  const Record short_record(flight.measured.begin(), flight.measured.begin() + 30);
+  EXPECT_TRUE(throws_naming([&] { identify_short_period_equation_error(short_record, g, eo); },
+                            "the record has 30 samples; the 4.000000 Hz low-pass needs at least 31"));
+  EXPECT_NO_THROW(identify_short_period_equation_error(
+      Record(flight.measured.begin(), flight.measured.begin() + 31), g, eo));
+  EquationErrorOptions no_cutoff = eo;
+  no_cutoff.low_pass_cutoff_hz = 0.0;
+  EXPECT_TRUE(throws_naming([&] { identify_short_period_equation_error(flight.measured, g, no_cutoff); },
+                            "low_pass_cutoff_hz"));
+  EXPECT_TRUE(throws_naming([&] { short_period_equation_error_regression(with_nan, g, eo); },
+                            "sample 3: alpha_rad is not finite"));
+}
+
+// GIVEN a noise-free 20 s flight at 50 Hz in still air WHEN identified by equation error THEN the
+// lift derivatives are exact to 1e-8 (a_z is eq. (2) of the vane's α_a and δe at the sample:
+// measured 1e-9, rounding and the diffuse prior) and the moment derivatives to 1e-4 (the only
+// approximation is the cubic interval means of α_a and q, (11/720)(ω_nΔt)⁴ = 3.5e-5 at the short
+// period; measured ≤ 2.5e-5). The nominal sensor σ weight the rows only.
+TEST(ShortPeriodEquationError, OnNoiseFreeDataTheDerivativesAreExactToTheIntervalQuadrature) {
+  sim::ShortPeriodFlightParams p = identification_flight(20.0, 50.0, 0.0, 1);
+  p.noise = {0.0, 0.0, 0.0};
+  const sim::ShortPeriodFlight flight = sim::simulate_short_period(p);
+  const Identification id = identify_short_period_equation_error(
+      flight.measured, p.aircraft.geometry, EquationErrorOptions{}, p.aircraft.derivatives);
+  print(id);
+  EXPECT_EQ(id.method, "rls");
+  EXPECT_EQ(id.model, "fixed_wing");
+  ASSERT_EQ(id.parameters.size(), 5u);
+  for (std::size_t j = 0; j < 5; ++j)
+    EXPECT_LT(std::abs(relative_error(id.parameters[j])), j < 2 ? 1e-8 : 1e-4) << id.parameters[j].name;
+}
+
+// GIVEN the shipped config's flight (identify/fixed_wing.toml: 30 s at 50 Hz, W20 = 0.5 m/s, the
+// vane 0.2°, gyro 0.5°/s, a_z 0.05 m/s²), seeds 1–5, WHEN identified by equation error THEN
+// - every derivative is within the largest error measured over 400 flights (seeds 1–400), with a
+//   margin: C_Lα 1.5% (< 2%), C_Lδe 17% (< 20%), C_mα 1.5% (< 2%), C_mq 3.6% (< 5%), C_mδe
+//   1.7% (< 2.5%). Over those 400, RMS 0.52, 5.6, 0.55, 1.3, 0.57% — 3–4 times the EKF's and
+//   output error's (100 flights): the equation's regressors carry the vane's noise (σ_α C_Lα is
+//   6 times a_z's noise in C_L), which the state-space methods filter through the dynamics;
+// - the 95% intervals hold the truth in at least 19 of the 25 (measured 22), and every |z| < 4.5
+//   (seeds 1–5: ≤ 2.9; the 400 flights' largest 4.4). Over the 400 the spread of z is 1.02–1.08
+//   (σ is right for the random error) but C_Lα and C_mα are attenuated by 0.3% (mean z ∓0.8),
+//   the vane's noise in α_a (errors in variables), so they are covered in 85% of flights, the
+//   other three in 93–94%;
+// - the coloured-residual σ is at least twice the white-residual one (window 0; measured
+//   2.3–2.4× at least over the 400): the low-pass correlates the residuals over ~1/f_c;
+// - without the low-pass (cutoff at Nyquist) the bias is plain: C_Lα below −1% on every seed
+//   (over the 400: −3.3 … −1.2%, ~5σ), against ≤ 0.7% with it;
+// - the history runs every 0.1 s from the first complete rows to the last sample, whose estimate
+//   is the result, the σ falling to a fifth of the first sample's.
+TEST(ShortPeriodEquationError, OnTheShippedConfigFlightTheErrorsAndCoverageAreAsMeasured) {
+  const std::array<double, 5> max_relative_error = {0.02, 0.20, 0.02, 0.05, 0.025};
+  int covered = 0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const sim::ShortPeriodFlightParams p = identification_flight(30.0, 50.0, 0.5, seed);
+    const sim::ShortPeriodFlight flight = sim::simulate_short_period(p);
+    const ShortPeriodGeometry& g = p.aircraft.geometry;
+    const ShortPeriodDerivatives& truth = p.aircraft.derivatives;
+    const EquationErrorOptions o = equation_error_options(p);
+    EquationErrorOptions white = o, unfiltered = o;
+    white.residual_correlation_window_s = 0.0;
+    unfiltered.low_pass_cutoff_hz = 25.0;
+    const Identification id = identify_short_period_equation_error(flight.measured, g, o, truth);
+    const Identification id_white = identify_short_period_equation_error(flight.measured, g, white, truth);
+    const Identification id_raw = identify_short_period_equation_error(flight.measured, g, unfiltered, truth);
+    print(id);
+    for (std::size_t j = 0; j < 5; ++j) {
+      const IdentifiedParameter& q = id.parameters[j];
+      EXPECT_LT(std::abs(relative_error(q)), max_relative_error[j]) << "seed " << seed << " " << q.name;
+      EXPECT_LT(std::abs(normalised_error(q)), 4.5) << "seed " << seed << " " << q.name;
+      covered += std::abs(normalised_error(q)) <= 1.96;
+      EXPECT_EQ(id_white.parameters[j].estimate, q.estimate);
+      EXPECT_GT(q.sigma, 2.0 * id_white.parameters[j].sigma) << "seed " << seed << " " << q.name;
+    }
+    EXPECT_LT(relative_error(id_raw.parameters[0]), -0.01) << "seed " << seed;
+    if (seed == 1) {
+      ASSERT_GE(id.history.size(), 280u);
+      EXPECT_NEAR(id.history[1].t_s - id.history[0].t_s, 0.1, 1e-9);
+      EXPECT_EQ(id.history.back().t_s, flight.measured.back().t_s);
+      for (std::size_t j = 0; j < 5; ++j) {
+        EXPECT_EQ(id.history.back().estimate[j], id.parameters[j].estimate);
+        EXPECT_LT(id.history.back().sigma[j], 0.2 * id.history.front().sigma[j]) << j;
+      }
+    }
+  }
+  EXPECT_GE(covered, 19);
+  std::printf("covered %d of 25\n", covered);
+}
+
+// GIVEN a 20 s flight at 50 Hz in light turbulence WHEN its equation-error rows are fused by the
+// RLS THEN the estimates equal the batch normal-equation solution of the same rows with the same
+// prior, (XᵀX/σ² + I/σ₀²)⁻¹ Xᵀy/σ², to 1e-9 relative, and plain least squares (XᵀX)⁻¹Xᵀy to 1e-6
+// (the diffuse prior's pull); with white residuals assumed (window 0), σ² is the least-squares
+// s² (XᵀX)⁻¹, s² = RSS/N, to 1e-6.
+TEST(ShortPeriodEquationError, RecursiveLeastSquaresEqualsTheBatchNormalEquations) {
+  const sim::ShortPeriodFlightParams p = identification_flight(20.0, 50.0, 0.5, 1);
+  const sim::ShortPeriodFlight flight = sim::simulate_short_period(p);
+  EquationErrorOptions o = equation_error_options(p);
+  o.residual_correlation_window_s = 0.0;
+  const ShortPeriodGeometry& g = p.aircraft.geometry;
+  const Identification id = identify_short_period_equation_error(flight.measured, g, o);
+  const ShortPeriodEquationErrorRegression rows =
+      short_period_equation_error_regression(flight.measured, g, o);
+  const auto check = [&](const auto& equation, std::size_t first) {
+    const Eigen::MatrixXd X = equation.regressors;
+    const Eigen::VectorXd& y = equation.response;
+    const auto n_params = X.cols();
+    const double w = 1.0 / (equation.sigma * equation.sigma);
+    const Eigen::MatrixXd XtX = X.transpose() * X;
+    const Eigen::MatrixXd prior_information =
+        Eigen::MatrixXd::Identity(n_params, n_params) / (o.prior_sigma * o.prior_sigma);
+    const Eigen::VectorXd with_prior = (w * XtX + prior_information).ldlt().solve(w * X.transpose() * y);
+    const Eigen::VectorXd plain = XtX.ldlt().solve(X.transpose() * y);
+    const double s2 = (y - X * plain).squaredNorm() / static_cast<double>(y.size());
+    const Eigen::VectorXd ls_sigma =
+        (s2 * XtX.ldlt().solve(Eigen::MatrixXd::Identity(n_params, n_params))).diagonal().cwiseSqrt();
+    for (Eigen::Index j = 0; j < n_params; ++j) {
+      const IdentifiedParameter& q = id.parameters[first + static_cast<std::size_t>(j)];
+      EXPECT_NEAR(q.estimate, with_prior(j), 1e-9 * std::abs(with_prior(j))) << q.name;
+      EXPECT_NEAR(q.estimate, plain(j), 1e-6 * std::abs(plain(j))) << q.name;
+      EXPECT_NEAR(q.sigma, ls_sigma(j), 1e-6 * ls_sigma(j)) << q.name;
+      std::printf("%-12s rls − batch %+.1e, − plain LS %+.1e (relative)\n", q.name.c_str(),
+                  q.estimate / with_prior(j) - 1.0, q.estimate / plain(j) - 1.0);
+    }
+  };
+  ASSERT_EQ(rows.lift.regressors.rows(), static_cast<Eigen::Index>(rows.lift.complete_at.size()));
+  check(rows.lift, 0);
+  check(rows.moment, 2);
 }
 
 // GIVEN simulator parameters with a negative σ, a non-positive mass, wing area, J_y, airspeed or
