@@ -53,7 +53,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 #   uavkf::io    io/: readers and writers — the only one that needs HDF5 (BROAD)
 #   uavkf::sysid sysid/: system identification (on core and data; knows no simulator)
 #   uavkf::uavkf all of them
-set(UAVKF_COMPONENTS core data eval nav sim io sysid)
+set(UAVKF_COMPONENTS core data eval nav sim io sysid fdi)
 add_library(uavkf_core INTERFACE)
 target_compile_features(uavkf_core INTERFACE cxx_std_20)
 target_include_directories(uavkf_core INTERFACE
@@ -122,8 +122,11 @@ uavkf_layer(sysid DEPENDS uavkf_data SOURCES
   src/sysid/battery_soc.cpp
   src/sysid/quadrotor_identification.cpp
   src/sysid/short_period_identification.cpp)
+uavkf_layer(fdi DEPENDS uavkf_data SOURCES
+  src/fdi/residual_monitor.cpp)
 add_library(uavkf INTERFACE)
-target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid)
+target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid
+                                      uavkf_fdi)
 foreach(c ${UAVKF_COMPONENTS})
   set_target_properties(uavkf_${c} PROPERTIES EXPORT_NAME ${c})
   add_library(uavkf::${c} ALIAS uavkf_${c})

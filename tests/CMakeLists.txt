@@ -4,7 +4,7 @@ include(GoogleTest)
 # Everything ctest runs, so `make test` builds only that (not the benchmarks): the test
 # executables, the tool and the example (their ctest cases), and the installed targets.
 add_custom_target(uavkf_test_programs)
-add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid)
+add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid uavkf_fdi)
 if(TARGET uavkf_cli)
   add_dependencies(uavkf_test_programs uavkf_cli)
 endif()
@@ -101,6 +101,9 @@ uavkf_test_group(sysid OPTIMISED SOURCES
   sysid/test_quadrotor_identification.cpp
   sysid/test_short_period.cpp)
 target_link_libraries(test_sysid PRIVATE uavkf_scenario)  # scenario/simulated_quadrotor.hpp
+uavkf_test_group(fdi OPTIMISED SOURCES
+  fdi/test_detectors.cpp
+  fdi/test_residual_monitor.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)
@@ -185,12 +188,12 @@ if(TARGET uavkf_cli)
   # The identification application: a config by file and one inline, the filters against the
   # batch fit, parameter errors in percent; a method the model does not have is refused.
   uavkf_cli_test(cli_compare_identification 0
-                 "8 runs made.*== fixed wing \\(identification, nominal, config [^)]*fixed_wing\\.toml\\).*EKF +EKF +0\\.[0-9]+ .*output error +batch .*parameter RMS relative error.*over the whole run at once: output error.*== fixed wing, inline.*IEKF"
+                 "10 runs made.*== fixed wing \\(identification, nominal, config [^)]*fixed_wing\\.toml\\).*EKF +EKF +0\\.[0-9]+ .*output error +batch .*RLS +KF .*parameter RMS relative error.*over the whole run at once: output error.*== fixed wing, inline.*IEKF"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/identification_suite.toml -o ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_identification --threads 2 --no-progress)
   add_test(NAME cli_compare_identification_wrong_method
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
                    "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identification_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_bad_identification"
-                   -DEXPECTED=1 "-DERROR_MATCH=bad_identification_suite.toml:7: scenario\\[0\\]\\.estimators: 'coulomb counting' is not one of: EKF, IEKF, UKF, output error"
+                   -DEXPECTED=1 "-DERROR_MATCH=bad_identification_suite.toml:7: scenario\\[0\\]\\.estimators: 'coulomb counting' is not one of: EKF, IEKF, UKF, output error, RLS"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   uavkf_cli_test(cli_report_no_results 1 "" report ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   uavkf_cli_test(cli_simulate 0 "simulating hover.*samples: truth 6000, imu 15000, gnss 300.*written to"

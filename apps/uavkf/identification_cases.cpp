@@ -27,6 +27,7 @@ const std::vector<MethodName>& method_names() {
       {"adaptive EKF", "adaptive_ekf", EstimatorFamily::Adaptive},
       {"adaptive UKF", "adaptive_ukf", EstimatorFamily::AdaptiveUkf},
       {"output error", "output_error", EstimatorFamily::Batch},
+      {"RLS", "rls", EstimatorFamily::Kf},  // equation error: the KF of a linear-in-parameters model
   };
   return names;
 }

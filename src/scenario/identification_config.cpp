@@ -162,7 +162,7 @@ const std::vector<std::string>& identification_methods(const std::string& model)
   static const std::vector<std::string> battery = {"coulomb_counting", "ekf", "adaptive_ekf", "ukf",
                                                    "adaptive_ukf"};
   static const std::vector<std::string> quadrotor = {"ekf", "iekf", "ukf"};
-  static const std::vector<std::string> fixed_wing = {"ekf", "iekf", "ukf", "output_error"};
+  static const std::vector<std::string> fixed_wing = {"ekf", "iekf", "ukf", "output_error", "rls"};
   if (model == "battery") return battery;
   if (model == "quadrotor") return quadrotor;
   if (model == "fixed_wing") return fixed_wing;

@@ -79,6 +79,12 @@ IdentificationRun run_fixed_wing(const FixedWingIdentificationConfig& c, const s
     r.id = sysid::identify_short_period_output_error(record.measured, g, guess, o, truth);
     return r;
   }
+  if (method == "rls") {  // equation error: needs no guess
+    sysid::EquationErrorOptions o;
+    o.noise = flight.noise;
+    r.id = sysid::identify_short_period_equation_error(record.measured, g, o, truth);
+    return r;
+  }
   const sim::DrydenScales scales = sim::dryden_scales(flight.turbulence, flight.altitude_m);
   sysid::ShortPeriodFilterOptions o;
   o.noise = flight.noise;
