@@ -13,6 +13,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include "scenario/identification_run.hpp"
+#include "uavkf/fdi/residual_monitor.hpp"
 #include "scenario/scenario.hpp"
 #include "uavkf/io/broad.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
@@ -555,6 +556,50 @@ PYBIND11_MODULE(_uavkf, m) {
       },
       py::arg("csv"),
       "The rotor coefficients of a thrust-stand sweep (`uavkf identify --thrust-stand`), each with its sigma");
+  m.def(
+      "detect_faults",
+      [](const Eigen::VectorXd& t, const MatX& normalised, std::optional<double> rate_hz, double false_alarms_per_hour,
+         double shift_sigma, std::size_t window, std::size_t glr_window, std::optional<std::vector<std::string>> tests,
+         double merge_gap_s, const std::string& source) {
+        if (normalised.rows() != t.size() || normalised.cols() < 1 || normalised.cols() > 3)
+          throw std::invalid_argument("detect_faults: normalised must be (len(t), 1..3)");
+        if (t.size() < 2 || !t.allFinite() || !((t.tail(t.size() - 1) - t.head(t.size() - 1)).minCoeff() > 0.0))
+          throw std::invalid_argument("detect_faults: t must hold at least 2 finite, increasing times");
+        fdi::ResidualTestOptions o;
+        o.false_alarms_per_hour = false_alarms_per_hour;
+        o.shift_sigma = shift_sigma;
+        o.window = window;
+        o.glr_window = glr_window;
+        if (tests) {
+          o.tests.clear();
+          for (const std::string& name : *tests) o.tests.push_back(fdi::residual_test(name));
+        }
+        fdi::ResidualMonitor monitor(o);
+        const double rate = rate_hz ? *rate_hz : (t.size() - 1) / (t(t.size() - 1) - t(0));
+        const std::size_t s = monitor.add_source(source, static_cast<int>(normalised.cols()), rate);
+        std::vector<double> row(static_cast<std::size_t>(normalised.cols()));
+        for (Eigen::Index k = 0; k < t.size(); ++k) {
+          for (Eigen::Index i = 0; i < normalised.cols(); ++i) row[static_cast<std::size_t>(i)] = normalised(k, i);
+          std::ignore = monitor.add(s, t(k), row);
+        }
+        py::list detections, runs;
+        for (const fdi::Detection& d : monitor.detections())
+          detections.append(py::dict(py::arg("t_s") = d.t_s, py::arg("test") = std::string(fdi::to_string(d.test)),
+                                     py::arg("axis") = d.axis, py::arg("statistic") = d.statistic,
+                                     py::arg("threshold") = d.threshold, py::arg("direction") = d.direction));
+        for (const fdi::DetectionEpisode& e : fdi::episodes(monitor.detections(), merge_gap_s))
+          runs.append(py::dict(py::arg("start_s") = e.start_s, py::arg("end_s") = e.end_s,
+                               py::arg("test") = std::string(fdi::to_string(e.test)), py::arg("axis") = e.axis,
+                               py::arg("alarms") = e.alarms, py::arg("peak_ratio") = e.peak_ratio));
+        return py::dict(py::arg("source") = source, py::arg("rate_hz") = rate, py::arg("detections") = detections,
+                        py::arg("episodes") = runs);
+      },
+      py::arg("t"), py::arg("normalised"), py::arg("rate_hz") = py::none(), py::arg("false_alarms_per_hour") = 1.0,
+      py::arg("shift_sigma") = 1.0, py::arg("window") = 10, py::arg("glr_window") = 20, py::arg("tests") = py::none(),
+      py::arg("merge_gap_s") = 1.0, py::arg("source") = "residual",
+      "The residual tests of fdi/ (chi2, window-chi2, glr, cusum, sprt) on one innovation stream: t (n,) and "
+      "normalised innovations (n, 1..3), N(0, I) without fault, NaN for rows not fused. Returns detections and "
+      "episodes (alarms less than merge_gap_s apart) as lists of dicts");
   m.def(
       "read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); },
       py::arg("dir"));

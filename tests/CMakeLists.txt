@@ -247,10 +247,13 @@ if(TARGET uavkf_cli)
   uavkf_cli_test(cli_replay_not_a_ulog 1 "" replay ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenario.toml)
   set(UAVKF_PX4_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
   if(IS_DIRECTORY ${UAVKF_PX4_DATA}/px4_ulog AND IS_DIRECTORY ${UAVKF_PX4_DATA}/px4_replay_optical_flow)
-    uavkf_cli_test(cli_replay_ulog_without_gnss 0 "missing: [^\n]*no GNSS.*against PX4's onboard estimate: attitude"
-                   replay ${UAVKF_PX4_DATA}/px4_ulog/sample.ulg)
-    uavkf_cli_test(cli_replay_csv_json 0 "\"first_gnss_fix_s\": 20[0-9].*\"gnss position\": \\{[^}]*\"accepted\": [1-9]"
-                   replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --json)
+    # With the residual tests (--fdi): their detections listed, for a ULog and a replay CSV set.
+    uavkf_cli_test(cli_replay_ulog_without_gnss 0
+                   "missing: [^\n]*no GNSS.*against PX4's onboard estimate: attitude.*residual tests \\(1 false alarm per hour[^\n]*detections in [0-9]+ episodes"
+                   replay ${UAVKF_PX4_DATA}/px4_ulog/sample.ulg --fdi)
+    uavkf_cli_test(cli_replay_csv_json 0
+                   "\"detections\": \\[.*\"source\": \"range\".*\"statistic\": [0-9].*\"test\": \"chi2\".*\"fdi\": \\{.*\"first_gnss_fix_s\": 20[0-9].*\"gnss position\": \\{[^}]*\"accepted\": [1-9]"
+                   replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --json --fdi)
     uavkf_cli_test(cli_replay_csv_smoothed_json 0
                    "\"filtered_at_smoothed_epochs\": \\{.*\"gnss_residuals\": \\{[^}]*\"fixes\": [1-9].*\"smoothed\": \\{[^}]*\"epochs\": [1-9][0-9]*,.*\"horizontal_position_rms_m\": [0-9]"
                    replay ${UAVKF_PX4_DATA}/px4_replay_optical_flow --smooth --json)
@@ -295,7 +298,7 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
                    "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*== fixed-wing short-period identification.*output error.*report written to .*report.html"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600 DEPENDS cli_compare_clean)
-  foreach(t filters sim_nav readers report identify)
+  foreach(t filters sim_nav readers report identify fdi)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
     set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)

@@ -19,6 +19,7 @@ add_executable(uavkf_cli
   flight_cases.cpp
   identification_cases.cpp
   identify_command.cpp
+  ins_residual_tests.cpp
   replay_command.cpp
   report_command.cpp
   simulate_command.cpp

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "ins_residual_tests.hpp"
 #include "uavkf/io/px4_log.hpp"
 #include "uavkf/io/px4_replay_csv.hpp"
 #include "uavkf/nav/ins_replay.hpp"
@@ -203,6 +206,65 @@ nlohmann::json wind_summary(const nav::InsReplayResult& r) {
   return {{"end", {last(0), last(1)}}, {"mean_after_first_fix", {mean(0), mean(1)}}};
 }
 
+nlohmann::json detections_json(const fdi::ResidualMonitor& m) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const fdi::Detection& d : m.detections())
+    list.push_back({{"t_s", d.t_s},
+                    {"source", m.source_name(d.source)},
+                    {"test", fdi::to_string(d.test)},
+                    {"axis", d.axis},
+                    {"statistic", d.statistic},
+                    {"threshold", d.threshold},
+                    {"direction", d.direction}});
+  const fdi::ResidualTestOptions& o = m.options();
+  std::vector<std::string> tests;
+  for (const fdi::ResidualTest t : o.tests) tests.emplace_back(fdi::to_string(t));
+  return {{"detections", list},
+          {"fdi",
+           {{"false_alarms_per_hour", o.false_alarms_per_hour},
+            {"shift_sigma", o.shift_sigma},
+            {"window", o.window},
+            {"glr_window", o.glr_window},
+            {"tests", tests}}}};
+}
+
+// Per channel and test: how many detections, in how many episodes (alarms less than 1 s
+// apart are one), the first and the last; then the episodes.
+constexpr double kEpisodeGapS = 1.0;
+
+void print_detections(const fdi::ResidualMonitor& m) {
+  const fdi::ResidualTestOptions& o = m.options();
+  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections(), kEpisodeGapS);
+  fmt::print("\n  residual tests ({:g} false alarm per hour per test and sensor): {} detections in {} episodes\n",
+             o.false_alarms_per_hour, m.detections().size(), episodes.size());
+  struct Row {
+    int alarms = 0, episodes = 0;
+    double first = NAN, last = NAN;
+  };
+  std::map<std::pair<std::size_t, fdi::ResidualTest>, Row> by;
+  for (const fdi::DetectionEpisode& e : episodes) {
+    Row& r = by[{e.source, e.test}];
+    r.alarms += e.alarms;
+    ++r.episodes;
+    r.first = std::isnan(r.first) ? e.start_s : std::min(r.first, e.start_s);
+    r.last = std::isnan(r.last) ? e.end_s : std::max(r.last, e.end_s);
+  }
+  fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10} {:>10}\n", "sensor", "test", "alarms", "episodes", "first (s)",
+             "last (s)");
+  for (const auto& [key, r] : by)
+    fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10.1f} {:>10.1f}\n", m.source_name(key.first),
+               fdi::to_string(key.second), r.alarms, r.episodes, r.first, r.last);
+  constexpr std::size_t kListed = 40;
+  fmt::print("  episodes (alarms < {:g} s apart), first {}:\n", kEpisodeGapS, std::min(kListed, episodes.size()));
+  for (std::size_t i = 0; i < std::min(kListed, episodes.size()); ++i) {
+    const fdi::DetectionEpisode& e = episodes[i];
+    fmt::print("  {:>9.2f} .. {:>9.2f} s  {:<14} {:<12} {:<6} {:>5} alarms, peak {:.3g}x threshold\n", e.start_s,
+               e.end_s, m.source_name(e.source), fdi::to_string(e.test), e.axis < 0 ? "" : fmt::format("row {}", e.axis),
+               e.alarms, e.peak_ratio);
+  }
+  if (episodes.size() > kListed) fmt::print("  ... {} more (--json lists every detection)\n", episodes.size() - kListed);
+}
+
 }  // namespace
 
 void replay_command(const ReplayOptions& options) {
@@ -212,6 +274,7 @@ void replay_command(const ReplayOptions& options) {
   ro.use_range = options.use_range;
   ro.mag_wind_states = options.mag_wind;
   ro.smooth = options.smooth;
+  ro.record_innovations = options.fdi;
   if (std::isinf(options.declination_deg) || std::abs(options.declination_deg) > 180.0)
     throw std::invalid_argument(
         fmt::format("--declination {}: expected degrees in [-180, 180]", options.declination_deg));
@@ -245,6 +308,12 @@ void replay_command(const ReplayOptions& options) {
   const GnssResiduals g_filtered = gnss_residuals(filtered_at_epochs, l.log, r, ro),
                       g_smoothed = gnss_residuals(r.smoothed_track, l.log, r, ro);
   const double duration = l.log.imu.back().t_s - l.log.imu.front().t_s;
+  std::optional<fdi::ResidualMonitor> monitor;
+  if (options.fdi) {
+    fdi::ResidualTestOptions to;
+    to.false_alarms_per_hour = options.fdi_false_alarms_per_hour;
+    monitor = test_ins_residuals(r, to);
+  }
   if (options.json) {  // NaN (nothing to report) is written as null
     nlohmann::json j;
     j["log"] = options.log.string();
@@ -285,6 +354,7 @@ void replay_command(const ReplayOptions& options) {
                        {"px4_agreement", agreement_json(a_smoothed)},
                        {"gnss_residuals", residuals_json(g_smoothed)}};
     }
+    if (monitor) j.update(detections_json(*monitor));
     fmt::print("{}\n", j.dump(2));
     return;
   }
@@ -347,6 +417,7 @@ void replay_command(const ReplayOptions& options) {
         g_smoothed.horizontal_position_normalised, "{:.3f}");
     row("GNSS: velocity RMS (m/s)", g_filtered.velocity_mps, g_smoothed.velocity_mps, "{:.3f}");
   }
+  if (monitor) print_detections(*monitor);
   fmt::print(
       "  (innovation RMS in the sensor's unit: m, m/s, rad for mag heading and rad/s for flow; normalised\n"
       "   RMS is 1 for a consistent filter; test ratio = innovation² / (gate² S) per scalar)\n");

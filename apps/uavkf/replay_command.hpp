@@ -3,7 +3,8 @@
 // CSV directory — with per-sensor innovation statistics and, where the log has PX4's own
 // estimate, the agreement with it; with --smooth the RTS-smoothed track beside the filtered
 // one. GNSS outages can be cut into the log: the drift when the
-// fixes return is measured against the same replay with every fix.
+// fixes return is measured against the same replay with every fix. With --fdi the residual
+// tests of fdi/ run on every channel's innovations and their detections are listed.
 #include <filesystem>
 #include <limits>
 #include <utility>
@@ -20,6 +21,8 @@ struct ReplayOptions {
   /// Magnetic declination, degrees east of true north; NaN: the log's (EKF2_MAG_DECL), else 0.
   double declination_deg = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::pair<double, double>> gnss_outages;  ///< (start s, duration s)
+  bool fdi = false;                                     ///< the residual tests' detections
+  double fdi_false_alarms_per_hour = 1.0;               ///< per test and channel
 };
 
 /// Throws io::FormatError for unreadable logs, std::invalid_argument for logs without an IMU.

@@ -9,6 +9,7 @@ The C++ core through pybind11, numpy arrays in and out:
 - the quadrotor simulator: ``simulate(scenario_toml, seed=None, duration_s=None)``;
 - system identification: ``identify(config_toml, method=None, seed=None)`` (``uavkf identify``:
   estimates, sigmas, truths and the convergence history) and ``identify_thrust_stand(csv)``;
+- fault detection: ``detect_faults(t, normalised)``, the residual tests on an innovation stream;
 - navigation: ``replay_ins(log, smooth=False)``, ``AttitudeMekf``, ``Madgwick``, ``Mahony``;
 - readers: ``read_flight_log``, ``read_ulog``, ``read_px4_replay_csv``, ``read_broad_trial``;
 - ``uavkf.report``: the HTML report of a ``uavkf compare`` run (matplotlib).
@@ -32,6 +33,7 @@ from ._uavkf import (  # noqa: F401
     read_broad_trial,
     read_flight_log,
     read_px4_replay_csv,
+    detect_faults,
     identify,
     identify_thrust_stand,
     read_ulog,
@@ -41,6 +43,6 @@ from ._uavkf import (  # noqa: F401
 
 __all__ = [
     "AttitudeMekf", "Ekf", "FlightLog", "Gaussian", "Kf", "Madgwick", "Mahony", "Status", "Ukf",
-    "UpdateReport", "identify", "identify_thrust_stand", "read_broad_trial", "read_flight_log",
+    "UpdateReport", "detect_faults", "identify", "identify_thrust_stand", "read_broad_trial", "read_flight_log",
     "read_px4_replay_csv", "read_ulog", "replay_ins", "simulate",
 ]

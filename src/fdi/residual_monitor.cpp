@@ -19,6 +19,32 @@ bool uses(const ResidualTestOptions& o, ResidualTest t) {
 
 }  // namespace
 
+std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, double merge_gap_s) {
+  std::vector<DetectionEpisode> out;
+  std::vector<std::size_t> open;  // indices into out of each (source, test, axis)'s last episode
+  for (const Detection& d : detections) {
+    const auto same = [&](std::size_t i) {
+      return out[i].source == d.source && out[i].test == d.test && out[i].axis == d.axis;
+    };
+    const auto last = std::find_if(open.begin(), open.end(), same);
+    const double ratio = d.statistic / d.threshold;
+    if (last != open.end() && d.t_s - out[*last].end_s <= merge_gap_s) {
+      DetectionEpisode& e = out[*last];
+      e.end_s = d.t_s;
+      ++e.alarms;
+      e.peak_ratio = std::max(e.peak_ratio, ratio);
+      continue;
+    }
+    out.push_back({d.source, d.test, d.axis, d.t_s, d.t_s, 1, ratio});
+    if (last != open.end()) {
+      *last = out.size() - 1;
+    } else {
+      open.push_back(out.size() - 1);
+    }
+  }
+  return out;
+}
+
 std::string_view to_string(ResidualTest test) {
   for (const auto& [t, name] : kNames)
     if (t == test) return name;

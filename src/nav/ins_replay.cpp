@@ -30,10 +30,13 @@ double rms(const std::vector<double>& squares) {
 using ZeroHorizontalVelocity = LeadingRows<ZeroVelocity, 2>;
 
 template <int M>
-void record(InnovationStats& s, const AidingReport<M>& r) {
+void record(InnovationStats& s, const AidingReport<M>& r, double t_s, bool keep_series) {
+  static_assert(M <= 3, "NormalisedInnovation holds three rows");
   ++s.samples;
+  s.rows = M;
   if (r.status == Status::Accepted) ++s.accepted;
   if (r.status == Status::GatedOut) ++s.rejected;
+  NormalisedInnovation n{t_s};
   for (int i = 0; i < M; ++i) {
     if (r.row_status[i] != Status::Accepted && r.row_status[i] != Status::GatedOut) continue;
     if (!(r.innovation_sigma(i) > 0.0)) continue;  // the range finder's ground reference: no innovation
@@ -41,7 +44,9 @@ void record(InnovationStats& s, const AidingReport<M>& r) {
     s.innovation_sq.push_back(r.innovation(i) * r.innovation(i));
     s.normalised_sq.push_back(r.innovation(i) * r.innovation(i) /
                               (r.innovation_sigma(i) * r.innovation_sigma(i)));
+    n.rows(i) = r.innovation(i) / r.innovation_sigma(i);
   }
+  if (keep_series && n.rows.head<M>().array().isFinite().any()) s.series.push_back(n);
 }
 
 bool in_outage(const std::vector<TimeWindow>& outages, double t) {
@@ -111,11 +116,11 @@ bool stream_used(const InsReplayOptions& o) {
 // A sample's reports into the statistics of its source's channels (consecutive from `first`);
 // a channel not used (OutsideValidity: beyond a sensor's limits) is not counted.
 template <class Report>
-void record_channels(InnovationStats* first, const Report& r) {
+void record_channels(InnovationStats* first, const Report& r, double t_s, bool keep_series) {
   std::apply(
       [&](const auto&... channel) {
         InnovationStats* s = first;
-        ((channel.status != Status::OutsideValidity ? record(*s, channel) : void(), ++s), ...);
+        ((channel.status != Status::OutsideValidity ? record(*s, channel, t_s, keep_series) : void(), ++s), ...);
       },
       r.channels());
 }
@@ -205,7 +210,7 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
           }();
           if (!input) return;
           const auto r = ins.fuse(*input);
-          record_channels(stats, r);
+          record_channels(stats, r, x.t_s, o.record_innovations);
           if constexpr (requires { A::aids_horizontal_velocity(r); })
             if (A::aids_horizontal_velocity(r)) last_horizontal_aiding_s = x.t_s;
         });
@@ -225,13 +230,15 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
         const double climbed_m = start_down_m - ins.belief().mean.template get<kPos>().z();
         const bool airborne = ranged ? !on_ground : climbed_m > o.airborne_height_m;
         if (!still && airborne)
-          record_channels(stats_of.template operator()<DragAid>(), ins.fuse(DragSample{drag_sum}));
+          record_channels(stats_of.template operator()<DragAid>(), ins.fuse(DragSample{drag_sum}), s.t_s,
+                          o.record_innovations);
         drag_sum.dt_s = 0.0;
         drag_sum.delta_velocity_mps.setZero();
       }
     }
     if (o.zero_velocity_at_rest && still && on_ground) {
-      record_channels(stats_of.template operator()<ZeroVelocityAid>(), ins.fuse(ZeroVelocityTag{}));
+      record_channels(stats_of.template operator()<ZeroVelocityAid>(), ins.fuse(ZeroVelocityTag{}), s.t_s,
+                      o.record_innovations);
       last_horizontal_aiding_s = s.t_s;
     }
     if (s.t_s - last_horizontal_aiding_s > o.unaided_after_s &&

@@ -52,6 +52,22 @@ struct Detection {
   int direction = 0;  ///< CUSUM, SPRT: the sign of the shift found
 };
 
+/// A run of alarms of one test on one source (and axis): a fault lasting several samples
+/// alarms at each restart of the test, and these count as one detection.
+struct DetectionEpisode {
+  std::size_t source = 0;
+  ResidualTest test = ResidualTest::ChiSquare;
+  int axis = -1;
+  double start_s = 0.0, end_s = 0.0;  ///< the first and the last alarm
+  int alarms = 0;
+  double peak_ratio = 0.0;  ///< the largest statistic / threshold
+};
+
+/// The detections (in time order) grouped per source, test and axis into episodes: an alarm
+/// within `merge_gap_s` of the previous one of the same test continues its episode. Episodes
+/// in order of their start.
+std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, double merge_gap_s);
+
 class ResidualMonitor {
  public:
   /// Throws std::invalid_argument for options no test can be set from.

@@ -68,6 +68,17 @@ struct InsReplayOptions {
   bool track_covariance = false;
   /// Also smooth the track (nav/ins_smoother.hpp): InsReplayResult::smoothed_track.
   bool smooth = false;
+  /// Keep every update's normalised innovation (InnovationStats::series: 40 bytes per aiding
+  /// update), for the residual tests of fdi/ (`uavkf replay --fdi`).
+  bool record_innovations = false;
+};
+
+/// One update's innovation of a channel, each row as νᵢ/σᵢ (σᵢ² = the row's S when it was
+/// fused, sequentially: N(0, 1) and uncorrelated for a consistent filter); NaN for a row the
+/// update did not process.
+struct NormalisedInnovation {
+  double t_s;  ///< the aiding sample's time of validity
+  Vec<3> rows = Vec<3>::Constant(NAN);
 };
 
 /// Innovation statistics of one sensor.
@@ -79,6 +90,8 @@ struct InnovationStats {
   std::vector<double> test_ratios;    ///< one per update (NIS / gate threshold)
   std::vector<double> normalised_sq;  ///< νᵢ²/Sᵢᵢ per axis, pooled
   std::vector<double> innovation_sq;  ///< νᵢ² per axis, pooled (for the RMS in units)
+  int rows = 0;                       ///< the channel's rows per update (once it has one)
+  std::vector<NormalisedInnovation> series;  ///< with InsReplayOptions::record_innovations
   double test_ratio_median() const;
   double test_ratio_max() const;
   double fraction_test_ratio_below_1() const;

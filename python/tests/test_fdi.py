@@ -1,0 +1,42 @@
+"""uavkf.detect_faults: the residual tests on a numpy innovation stream."""
+import numpy as np
+import pytest
+
+import uavkf
+
+
+def test_a_bias_step_is_detected_on_its_axis_and_nothing_before():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 120.0, 0.2)  # 5 Hz
+    x = rng.standard_normal((t.size, 2))
+    x[t >= 60.0, 1] += 3.0  # a 3σ step on the second row at 60 s
+    r = uavkf.detect_faults(t, x)
+    assert r["rate_hz"] == pytest.approx(5.0)
+    after = [d for d in r["detections"] if d["t_s"] >= 60.0]
+    assert after and after[0]["t_s"] - 60.0 <= 2.0
+    assert all(d["axis"] in (-1, 1) for d in after)
+    assert all(d["direction"] == 1 for d in after if d["test"] in ("cusum", "sprt"))
+    # One false alarm per hour per test: over a minute of fault-free data, expected 5/60.
+    assert len([d for d in r["detections"] if d["t_s"] < 60.0]) <= 1
+    episodes = [e for e in r["episodes"] if e["start_s"] >= 60.0]
+    assert {e["test"] for e in episodes} >= {"cusum", "chi2"}
+
+
+def test_chosen_tests_and_rows_not_fused():
+    t = np.arange(100) * 0.1
+    x = np.zeros((100, 1))
+    x[50:, 0] = 8.0
+    x[10, 0] = np.nan  # not fused: skipped
+    r = uavkf.detect_faults(t, x, tests=["chi2"])
+    assert {d["test"] for d in r["detections"]} == {"chi2"}
+    assert r["detections"][0]["t_s"] == pytest.approx(5.0)
+
+
+def test_bad_input_is_refused():
+    t = np.arange(10) * 0.1
+    with pytest.raises(ValueError, match="normalised must be"):
+        uavkf.detect_faults(t, np.zeros((9, 2)))
+    with pytest.raises(ValueError, match="increasing"):
+        uavkf.detect_faults(t[::-1].copy(), np.zeros((10, 1)))
+    with pytest.raises(ValueError, match="no residual test 'kalman'"):
+        uavkf.detect_faults(t, np.zeros((10, 1)), tests=["kalman"])
