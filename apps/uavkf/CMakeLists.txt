@@ -16,6 +16,7 @@ add_executable(uavkf_cli
   attitude_estimators.cpp
   campaign.cpp
   compare_command.cpp
+  fdi_cases.cpp
   flight_cases.cpp
   identification_cases.cpp
   identify_command.cpp

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include "fdi_cases.hpp"
 #include "flight_cases.hpp"
 #include "identification_cases.hpp"
 #include "tracking_cases.hpp"
@@ -148,13 +149,13 @@ class ProgressBar {
   std::mutex mutex_;
 };
 
-EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
+EstimatorSummary summarise(const ApplicationInfo& app, const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
   EstimatorSummary s;
   s.estimator = e.name;
   s.family = e.family;
   s.seeds = static_cast<int>(runs.size());
   eval::FiniteMean sq, nees, inside, nis;
-  std::map<std::string, eval::FiniteMean> extra_sq;
+  std::map<std::string, eval::FiniteMean> extra_sq, extra_mean;
   std::vector<double> ns;
   for (const RunMetrics& r : runs) {
     sq.add(r.rmse * r.rmse);
@@ -164,7 +165,13 @@ EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>
     ns.push_back(r.ns_per_step);
     s.rejected += r.rejected;
     s.covariance_failures += r.covariance_failures;
-    for (const auto& [k, v] : r.extra) extra_sq[k].add(v * v);
+    for (const auto& [k, v] : r.extra) {
+      if (app.mean_extras.contains(k)) {
+        extra_mean[k].add(v);
+      } else {
+        extra_sq[k].add(v * v);
+      }
+    }
   }
   s.rmse = std::sqrt(sq.value());
   s.nees = nees.value();
@@ -172,6 +179,7 @@ EstimatorSummary summarise(const EstimatorInfo& e, const std::vector<RunMetrics>
   s.nis = nis.value();
   s.ns_per_step = eval::finite_median(ns);
   for (const auto& [k, m] : extra_sq) s.extra[k] = std::sqrt(m.value());
+  for (const auto& [k, m] : extra_mean) s.extra[k] = m.value();
   return s;
 }
 
@@ -204,6 +212,10 @@ const std::vector<ApplicationInfo>& applications() {
        "a model's parameters from a simulated record (system identification): NEES and 'in 95%' are per "
        "parameter, over the parameters",
        "parameter RMS relative error (%)", 1, 1, identification_estimators()},
+      {"fdi",
+       "fault detection: the residual tests on the INS's innovations, against the scenario's sensor faults "
+       "(extra: detection delay, false alarms per hour, missed detections, isolation, ROC)",
+       "detection delay (s), RMS over the runs that detected", 1, 1, fdi_estimators(), fdi_mean_extras()},
   };
   return all;
 }
@@ -287,7 +299,7 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
     for (std::size_t e = 0; e < spec.estimators.size(); ++e) {
       std::vector<RunMetrics> runs;
       for (int k = 0; k < suite.seeds; ++k, ++i) runs.push_back(*metrics[i]);
-      s.estimators.push_back(summarise(*jobs[i - 1].estimator, runs));
+      s.estimators.push_back(summarise(*s.app, *jobs[i - 1].estimator, runs));
     }
     result.scenarios.push_back(std::move(s));
   }

@@ -11,6 +11,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,9 @@ struct ApplicationInfo {
   std::string rmse_label;  ///< what RunMetrics::rmse is, with its unit
   int nees_dof, nis_dof;   ///< the dimensions NEES and NIS are of (their expected means)
   std::vector<EstimatorInfo> estimators;
+  /// The extra figures that are means over the runs (rates, probabilities); the others are
+  /// RMS over the runs, like the RMSE.
+  std::set<std::string> mean_extras = {};
 };
 
 /// The applications the campaign knows; throws std::invalid_argument for an unknown one.
@@ -93,7 +97,8 @@ struct EstimatorSummary {
   double ns_per_step = NAN;  ///< median over runs
   int rejected = 0;
   int covariance_failures = 0;          ///< summed over runs: > 0 is a diverged filter
-  std::map<std::string, double> extra;  ///< √(mean of the runs' squares), like rmse
+  std::map<std::string, double> extra;  ///< √(mean of the runs' squares), like rmse, or the
+                                        ///< mean for ApplicationInfo::mean_extras
 };
 
 struct ScenarioSummary {

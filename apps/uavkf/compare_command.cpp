@@ -44,6 +44,23 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
                eval::to_string(verdict(e, app.nees_dof)));
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label,
              s.estimators.empty() ? 0 : s.estimators.front().seeds);
+  // The application's own figures (means over the runs), the ROC points left to the report.
+  std::vector<std::string> figures;
+  for (const std::string& k : app.mean_extras)
+    if (!k.starts_with("roc_")) figures.push_back(k);
+  if (!figures.empty()) {
+    fmt::print(out, "{:<{}}", "", w);
+    for (const std::string& k : figures) fmt::print(out, " {:>22}", k);
+    fmt::print(out, "\n");
+    for (const EstimatorSummary& e : s.estimators) {
+      fmt::print(out, "{:<{}}", e.estimator, w);
+      for (const std::string& k : figures) {
+        const auto v = e.extra.find(k);
+        fmt::print(out, " {:>22}", v == e.extra.end() ? "n/a" : cell(v->second));
+      }
+      fmt::print(out, "\n");
+    }
+  }
 
   // In words. The smoothers and batch fits use every measurement of the run, so the filters
   // are ranked without them; the best of those is named after.

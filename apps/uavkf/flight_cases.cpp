@@ -21,7 +21,9 @@ namespace {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 constexpr int kTraceEvery = 10;  // truth samples per trace point (10 Hz at the default 100 Hz)
 
-FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfig* used = nullptr) {
+}  // namespace
+
+FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfig* used) {
   sim::SimulationConfig c = scenario::parse_scenario(spec.flight_text, spec.flight_source).config;
   c.seed = seed;
   if (spec.duration_s) c.duration_s = *spec.duration_s;
@@ -31,6 +33,8 @@ FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfi
     throw std::invalid_argument(spec.flight_source + ": the flight is too short to estimate anything");
   return log;
 }
+
+namespace {
 
 // Walks time-stamped samples (IMU samples, INS track points) along the truth: the index of the
 // last one at or before each truth sample.
@@ -144,8 +148,8 @@ const std::vector<InsVariant>& ins_variants() {
   return v;
 }
 
-// An INS track (with cov_pva) against the flight's truth: RMSE of position, velocity and
-// attitude, NEES of the nine, the time per IMU sample.
+}  // namespace
+
 RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track,
                           double first_gnss_fix_s, const nav::InnovationStats* gnss,
                           std::chrono::nanoseconds elapsed, bool with_trace) {
@@ -206,6 +210,9 @@ nav::InsReplayOptions ins_options(const sim::SimulationConfig& config) {
   options.track_covariance = true;
   return options;
 }
+
+namespace {
+
 
 RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
   sim::SimulationConfig config;

@@ -11,11 +11,29 @@
 //   altitude: the altitude KF on the range finder (and barometer) and the accelerometer,
 //             the attitude from the MEKF; RMSE of the height above ground, NEES of height
 //             and climb rate, NIS of the range rows.
+#include <chrono>
 #include <vector>
 
 #include "campaign.hpp"
+#include "uavkf/nav/ins_replay.hpp"
+#include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::app {
+
+/// The scenario's flight simulated with `seed` (and its duration), the config flown in `used`.
+/// Throws std::invalid_argument for a flight too short to estimate anything.
+FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfig* used = nullptr);
+
+/// The INS replay's options for a simulated flight: what the vehicle's designer knows (the
+/// declination, the drag coefficient), with the track's covariance kept for the NEES.
+nav::InsReplayOptions ins_options(const sim::SimulationConfig& config);
+
+/// An INS track (with cov_pva) against the flight's truth, from 1 s after the first GNSS fix:
+/// RMSE of position (rmse), velocity and attitude, NEES of the nine, NIS of the GNSS position
+/// rows, the time per IMU sample; the trace of north, east, down.
+RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track,
+                          double first_gnss_fix_s, const nav::InnovationStats* gnss,
+                          std::chrono::nanoseconds elapsed, bool with_trace);
 
 std::vector<EstimatorInfo> attitude_flight_estimators();
 std::vector<EstimatorInfo> ins_flight_estimators();

@@ -40,3 +40,28 @@ def test_bad_input_is_refused():
         uavkf.detect_faults(t[::-1].copy(), np.zeros((10, 1)))
     with pytest.raises(ValueError, match="no residual test 'kalman'"):
         uavkf.detect_faults(t, np.zeros((10, 1)), tests=["kalman"])
+
+
+def test_fdi_campaign_rows_carry_the_fault_figures(cli, tmp_path):
+    import json
+    import subprocess
+
+    from conftest import SOURCE_DIR
+
+    out = tmp_path / "fdi"
+    subprocess.run([cli, "compare", str(SOURCE_DIR / "tests" / "cli" / "fdi_suite.toml"), "-o", str(out),
+                    "--no-progress", "--threads", "2"], check=True, capture_output=True)
+    results = json.loads((out / "results.json").read_text())
+    (scenario,) = results["scenarios"]
+    assert scenario["application"] == "fdi" and "gnss" in scenario["name"]
+    rows = {e["name"]: e for e in scenario["estimators"]}
+    for e in rows.values():
+        for key in ["detection_delay_s", "false_alarms_per_hour", "missed_detection_rate", "isolation_accuracy"]:
+            assert key in e["extra"], (e["name"], key)
+    cusum = rows["CUSUM"]["extra"]
+    # The 3σ step is found on the GNSS within 2 s by the CUSUM in both flights.
+    assert cusum["missed_detection_rate"] == 0.0
+    assert cusum["detection_delay_s"] <= 2.0
+    assert cusum["isolation_accuracy"] == 1.0
+    subprocess.run([cli, "report", str(out)], check=True, capture_output=True)
+    assert 'alt="gnss bias step ROC"' in (out / "report.html").read_text()

@@ -175,6 +175,48 @@ def trace_convergence_figure(scenario, traces):
                               first["components"], runs, truths)
 
 
+ROC_RATES = ["0.1", "1", "10", "100", "1000"]  # the fdi application's design rates (apps/uavkf/fdi_cases.hpp)
+FDI_FIGURES = [("detection_delay_s", "delay (s)"), ("false_alarms_per_hour", "false alarms / h"),
+               ("missed_detection_rate", "missed"), ("isolation_accuracy", "isolated")]
+
+
+def roc_figure(scenario):
+    """Detection probability against the measured false-alarm rate, one curve per test, its
+    points the thresholds' design rates; None without ROC points."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    drawn = False
+    for e in scenario["estimators"]:
+        x = e.get("extra", {})
+        fa = _array([x.get("roc_false_alarms_" + r) for r in ROC_RATES])
+        pd = _array([x.get("roc_detection_" + r) for r in ROC_RATES])
+        ok = np.isfinite(fa) & np.isfinite(pd)
+        if not ok.any():
+            continue
+        drawn = True
+        ax.plot(np.maximum(fa[ok], 0.05), pd[ok], marker="o", lw=1.2, label=e["name"])
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xscale("log")
+    ax.set_xlabel("false alarms per flight hour (measured; 0 drawn at 0.05)")
+    ax.set_ylabel("detection probability")
+    ax.set_ylim(-0.05, 1.05)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.suptitle(f"{scenario['name']}: ROC, thresholds at {', '.join(ROC_RATES)} false alarms / h")
+    return _png(fig)
+
+
+def fdi_table(scenario):
+    head = "<tr><th>test</th>" + "".join(f"<th>{label}</th>" for _, label in FDI_FIGURES) + "</tr>"
+    rows = []
+    for e in scenario["estimators"]:
+        x = e.get("extra", {})
+        rows.append(f"<tr><td>{html.escape(e['name'])}</td>"
+                    + "".join(f"<td>{_cell(x.get(key))}</td>" for key, _ in FDI_FIGURES) + "</tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
 def rmse_figure(scenario):
     est = [e for e in scenario["estimators"] if e["rmse"] is not None]
     if not est:
@@ -315,6 +357,11 @@ def write_report(results_dir, output=None):
                  + _data_source(s)
                  + f'. RMSE: {html.escape(s["rmse_label"])}.</p>',
                  table(s)]
+        if s["application"] == "fdi":
+            parts.append(fdi_table(s))
+            roc = roc_figure(s)
+            if roc:
+                parts.append(_img(roc, s["name"] + " ROC"))
         bars = rmse_figure(s)
         if bars:
             parts.append(_img(bars, s["name"] + " accuracy"))

@@ -1,0 +1,201 @@
+#include "fdi_cases.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "flight_cases.hpp"
+#include "ins_residual_tests.hpp"
+
+namespace uavkf::app {
+namespace {
+
+constexpr double kEpisodeGapS = 1.0;
+constexpr double kAlignmentS = 10.0;   // after the first GNSS fix, before false alarms count
+constexpr double kDesignRate = 1.0;    // false alarms per hour the rows' thresholds are set from
+constexpr double kRocRates[] = {0.1, 1.0, 10.0, 100.0, 1000.0};
+
+// The INS channels a sensor's faults show in.
+std::vector<std::string> channels_of(sim::SensorChannel c) {
+  switch (c) {
+    case sim::SensorChannel::Gnss:
+      return {"gnss position", "gnss velocity"};
+    case sim::SensorChannel::Baro:
+      return {"baro"};
+    case sim::SensorChannel::Mag:
+      return {"mag", "mag field"};
+    case sim::SensorChannel::Range:
+      return {"range"};
+    case sim::SensorChannel::Flow:
+      return {"flow"};
+    case sim::SensorChannel::Uwb:
+      return {"uwb"};
+    case sim::SensorChannel::Gyro:
+    case sim::SensorChannel::Accel:
+      break;
+  }
+  return {};
+}
+
+struct ScoredFault {
+  double start_s, end_s;
+  std::vector<std::string> channels;
+};
+
+struct Score {
+  double delay_s = NAN;  // mean over the faults detected
+  double missed = NAN, isolated = NAN, false_alarms_per_hour = NAN, detected = NAN;
+};
+
+Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& faults, double from_s, double end_s) {
+  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections(), kEpisodeGapS);
+  const auto on = [&](const fdi::DetectionEpisode& e, const ScoredFault& f) {
+    const std::string& name = m.source_name(e.source);
+    return std::find(f.channels.begin(), f.channels.end(), name) != f.channels.end();
+  };
+  Score s;
+  double delays = 0.0, detected = 0.0, isolated = 0.0, isolations = 0.0;
+  for (const ScoredFault& f : faults) {
+    const auto inside = [&](const fdi::DetectionEpisode& e) { return e.start_s >= f.start_s && e.start_s < f.end_s; };
+    const auto hit = std::find_if(episodes.begin(), episodes.end(), [&](const auto& e) { return inside(e) && on(e, f); });
+    if (hit != episodes.end()) {
+      delays += hit->start_s - f.start_s;
+      ++detected;
+    }
+    const auto first = std::find_if(episodes.begin(), episodes.end(), inside);
+    if (first != episodes.end()) {
+      isolated += on(*first, f);
+      ++isolations;
+    }
+  }
+  const double n = static_cast<double>(faults.size());
+  if (detected > 0) s.delay_s = delays / detected;
+  s.detected = detected / n;
+  s.missed = 1.0 - s.detected;
+  if (isolations > 0) s.isolated = isolated / isolations;
+  // False alarms: in the fault-free flight before the first fault, after the alignment (after
+  // a fault the filter takes tens of seconds to forget it: its alarms then are the fault's).
+  double first_fault_s = end_s;
+  for (const ScoredFault& f : faults) first_fault_s = std::min(first_fault_s, f.start_s);
+  const double scored_s = first_fault_s - from_s;
+  const auto false_alarms = std::count_if(episodes.begin(), episodes.end(), [&](const fdi::DetectionEpisode& e) {
+    return e.start_s >= from_s && e.start_s < first_fault_s;
+  });
+  if (scored_s > 0.0) s.false_alarms_per_hour = 3600.0 * static_cast<double>(false_alarms) / scored_s;
+  return s;
+}
+
+RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+  sim::SimulationConfig config;
+  const FlightLog log = fly(spec, seed, &config);
+  const double end_s = log.imu.back().t_s;
+  std::vector<ScoredFault> faults;
+  for (const sim::SensorFault& f : config.sensor_faults) {
+    if (f.kind == sim::SensorFaultKind::Dropout || channels_of(f.channel).empty()) continue;
+    if (f.start_s >= end_s) continue;
+    faults.push_back({f.start_s, std::min(f.end_s, end_s), channels_of(f.channel)});
+  }
+  if (faults.empty())
+    throw std::invalid_argument(spec.flight_source +
+                                ": no sensor fault a residual shows (an fdi scenario needs a bias step, drift, "
+                                "stuck, noise increase or spikes on an aiding sensor)");
+  nav::InsReplayOptions options = ins_options(config);  // the Gated-Adaptive-EKF
+  options.record_innovations = true;
+  const auto start = std::chrono::steady_clock::now();
+  const nav::InsReplayResult r = nav::replay_ins(log, options);
+  const auto elapsed =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
+  RunOutput out = score_ins_track(log, r.track, r.first_gnss_fix_s, r.find("gnss position"), elapsed, false);
+  RunMetrics& m = out.metrics;
+  m.extra = {{"position_rmse_m", m.rmse}};
+  m.rmse = NAN;
+  m.nees = m.nees_inside = m.nis = NAN;  // the filter's consistency is the ins application's figure
+  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kAlignmentS;
+  std::size_t updates = 0;
+  for (const nav::InnovationStats& s : r.sensors) updates += s.series.size();
+  for (const double rate : kRocRates) {
+    fdi::ResidualTestOptions o;
+    o.tests = {test};
+    o.false_alarms_per_hour = rate;
+    InsResidualTests tests(r, o);  // the thresholds, set up once per flight: not timed
+    const auto t0 = std::chrono::steady_clock::now();
+    tests.run();
+    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+    const fdi::ResidualMonitor& monitor = tests.monitor();
+    const Score s = score(monitor, faults, from_s, end_s);
+    const std::string key = fmt::format("{:g}", rate);
+    m.extra["roc_design_" + key] = rate;
+    m.extra["roc_detection_" + key] = s.detected;
+    m.extra["roc_false_alarms_" + key] = s.false_alarms_per_hour;
+    if (rate != kDesignRate) continue;
+    m.rmse = s.delay_s;
+    m.extra["detection_delay_s"] = s.delay_s;
+    m.extra["false_alarms_per_hour"] = s.false_alarms_per_hour;
+    m.extra["missed_detection_rate"] = s.missed;
+    m.extra["isolation_accuracy"] = s.isolated;
+    m.steps = static_cast<int>(updates);
+    m.ns_per_step = updates ? ns / static_cast<double>(updates) : NAN;
+    if (!with_trace) continue;
+    // The faulty sensor's first channel: its normalised innovations (0 ± 1 without fault) and
+    // the alarms (NIS column: 1 at an alarm of this channel).
+    const nav::InnovationStats* channel = r.find(faults.front().channels.front());
+    if (!channel || channel->series.empty()) continue;
+    Trace& t = out.trace.emplace();
+    for (int i = 0; i < channel->rows; ++i) t.components.push_back(fmt::format("{} row {} (σ)", channel->sensor, i));
+    t.truth.resize(channel->rows);
+    t.estimate.resize(channel->rows);
+    t.sigma.resize(channel->rows);
+    std::vector<double> alarm_times;
+    for (const fdi::Detection& d : monitor.detections())
+      if (monitor.source_name(d.source) == channel->sensor) alarm_times.push_back(d.t_s);
+    std::size_t next_alarm = 0;
+    for (const nav::NormalisedInnovation& n : channel->series) {
+      t.t_s.push_back(n.t_s);
+      for (int i = 0; i < channel->rows; ++i) {
+        t.truth[i].push_back(0.0);
+        t.estimate[i].push_back(n.rows(i));
+        t.sigma[i].push_back(1.0);
+      }
+      bool alarm = false;
+      while (next_alarm < alarm_times.size() && alarm_times[next_alarm] <= n.t_s + 1e-9) {
+        alarm = alarm || alarm_times[next_alarm] >= n.t_s - 1e-9;
+        ++next_alarm;
+      }
+      t.nees.push_back(NAN);
+      t.nis.push_back(alarm ? 1.0 : NAN);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<EstimatorInfo> fdi_estimators() {
+  std::vector<EstimatorInfo> out;
+  for (const auto& [test, name] : {std::pair{fdi::ResidualTest::ChiSquare, "chi2"},
+                                   {fdi::ResidualTest::WindowedChiSquare, "window-chi2"},
+                                   {fdi::ResidualTest::Glr, "GLR"},
+                                   {fdi::ResidualTest::Cusum, "CUSUM"},
+                                   {fdi::ResidualTest::Sprt, "SPRT"}})
+    out.push_back({name, eval::EstimatorFamily::RobustAdaptive,
+                   [test = test](const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+                     return fdi_run(test, spec, seed, with_trace);
+                   }});
+  return out;
+}
+
+const std::set<std::string>& fdi_mean_extras() {
+  static const std::set<std::string> keys = [] {
+    std::set<std::string> k = {"detection_delay_s", "false_alarms_per_hour", "missed_detection_rate",
+                               "isolation_accuracy"};
+    for (const double rate : kRocRates)
+      for (const char* what : {"roc_design_", "roc_detection_", "roc_false_alarms_"})
+        k.insert(fmt::format("{}{:g}", what, rate));
+    return k;
+  }();
+  return keys;
+}
+
+}  // namespace uavkf::app
