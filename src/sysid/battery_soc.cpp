@@ -16,6 +16,14 @@ namespace {
 using State = Vec<6>;  // SOC, V1 (V), ln R0, ln R1, ln τ1, ln Q (Ah)
 enum : int { kSoc, kV1, kLnR0, kLnR1, kLnTau, kLnQ };
 
+// The UKF's sigma points at ±α√n σ: α = 1 put them at ±2.45σ, which for the prior's SOC
+// (0.6 ± 0.3) is −0.13 and 1.33, past both ends of the OCV table, and for a log-parameter of
+// σ 0.7 a factor 5.5 off. α = 0.5 (±1.22σ) samples where the model is locally what it is at
+// the mean. Measured while this was built, on the 60 flights of `uavkf identify
+// identify/battery.toml --monte-carlo 60`: the flights with every parameter within 5% and 3σ
+// went from 23 to 43.
+constexpr double kUkfAlpha = 0.5;
+
 // The discrete Thevenin model over one step with the measured current held (eq. in the header).
 struct TheveninProcess {
   using State = sysid::State;
@@ -48,6 +56,28 @@ struct TheveninProcess {
   }
 };
 
+// One cell's OCV for the estimator: the table inside [0, 1], its end segments continued outside.
+// The table itself clamps (cell_ocv_v: flat past either end), so an SOC estimate or a UKF sigma
+// point outside [0, 1] saw a voltage that did not depend on the SOC; continuing the slopes
+// keeps the measurement's sensitivity there. Inside [0, 1] it is the table, so the estimator's
+// model stays the simulator's.
+template <class T>
+T cell_ocv_extended_v(const OcvTable& table, const T& soc) {
+  double s;
+  if constexpr (requires { soc.value(); }) {
+    s = soc.value();
+  } else {
+    s = soc;
+  }
+  const std::size_t n = table.soc.size();
+  if (s < 0.0)
+    return table.cell_v[0] + soc * ((table.cell_v[1] - table.cell_v[0]) / (table.soc[1] - table.soc[0]));
+  if (s > 1.0)
+    return table.cell_v[n - 1] + (soc - 1.0) * ((table.cell_v[n - 1] - table.cell_v[n - 2]) /
+                                                (table.soc[n - 1] - table.soc[n - 2]));
+  return cell_ocv_v(table, soc);
+}
+
 struct TerminalVoltage {
   static constexpr int kDim = 1;
   const OcvTable* ocv = nullptr;
@@ -58,7 +88,8 @@ struct TerminalVoltage {
   VecT<T, 1> operator()(const VecT<T, 6>& x) const {
     using std::exp;
     VecT<T, 1> v;
-    v(0) = static_cast<double>(cells) * cell_ocv_v(*ocv, x(kSoc)) - current_a * exp(x(kLnR0)) - x(kV1);
+    v(0) =
+        static_cast<double>(cells) * cell_ocv_extended_v(*ocv, x(kSoc)) - current_a * exp(x(kLnR0)) - x(kV1);
     return v;
   }
 };
@@ -217,7 +248,8 @@ Identification identify_battery(std::span<const BatterySample> samples, const Th
   process.current_sigma_a = prior.current_sigma_a;
   process.random_walk = prior.parameter_random_walk;
   if (options.method == BatteryMethod::Ukf)
-    return run(Ukf<TheveninProcess>(process), samples, prior, options, skipped);
+    return run(Ukf<TheveninProcess>(process, MerweScaledSigmaPoints{kUkfAlpha}), samples, prior, options,
+               skipped);
   return run(Ekf<TheveninProcess>(process, EkfOptions{options.iterations}), samples, prior, options, skipped);
 }
 

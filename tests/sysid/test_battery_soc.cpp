@@ -54,15 +54,23 @@ TEST(BatterySoc, WithTheTrueParametersTheModelIsTheSimulatorsPack) {
   EXPECT_NEAR(id.parameters[1].estimate, p.r0_ohm, 1e-12);
 }
 
-// A five-minute flight with a 0.3 A current-sensor bias: climbs and descents between
-// waypoints swing the current between ≈ 12 and 40 A, which is what separates R0 (instant), R1
-// and τ1 (the sag that follows) from the SOC. Physics at 500 Hz (the battery monitor samples
-// at 10 Hz; the vehicle's fastest mode, the 33 ms motor, is well resolved).
+// identify/battery_flight.toml: five minutes with a 0.3 A current-sensor bias, in two rounds of
+// 80 s of rapid climbs and descents (2 m -> 12 m -> 2 m, 18 times: the current between about
+// 1 and 70 A), each followed by a 70 s, 315 m transit at 2 m (about 24 A). The climbs give R0,
+// the 70-80 s rounds (two to three τ1) R1 and τ1. Physics at 500 Hz (the battery monitor
+// samples at 10 Hz; the vehicle's fastest mode, the 33 ms motor, is well resolved).
 sim::SimulationConfig battery_flight(std::uint64_t seed) {
+  std::vector<Vec<3>> points;
+  for (const double x : {0.0, 315.0}) {  // the start, then the end of the transit out
+    points.push_back(Vec<3>(x, 0, -2));
+    for (int i = 0; i < 18; ++i) {
+      points.push_back(Vec<3>(x, 0, -12));
+      points.push_back(Vec<3>(x, 0, -2));
+    }
+  }
+  points.push_back(Vec<3>(0, 0, -2));  // the transit back
   sim::SimulationConfig c;
-  c.trajectory = sim::Waypoints{{Vec<3>(0, 0, -2), Vec<3>(0, 0, -12), Vec<3>(6, 0, -4), Vec<3>(6, 6, -14),
-                                 Vec<3>(0, 6, -3), Vec<3>(0, 0, -12), Vec<3>(0, 0, -2)},
-                                4.0};
+  c.trajectory = sim::Waypoints{points, 4.5};
   c.initial.p_n = sim::reference_at(c.trajectory, 0.0).p_n;  // on the reference, as a scenario starts
   c.battery.initial_soc = 0.9;
   c.battery.monitor.current_bias_a = 0.3;
@@ -72,6 +80,16 @@ sim::SimulationConfig battery_flight(std::uint64_t seed) {
   return c;
 }
 
+// The flights of seeds 1-3, simulated once for every test that flies them.
+const std::vector<FlightLog>& battery_flights() {
+  static const std::vector<FlightLog> logs = [] {
+    std::vector<FlightLog> out;
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) out.push_back(sim::simulate(battery_flight(seed)));
+    return out;
+  }();
+  return logs;
+}
+
 TheveninPrior wrong_prior(const sim::BatteryParams& truth) {
   TheveninPrior p;
   p.cells = truth.cells;
@@ -79,6 +97,7 @@ TheveninPrior wrong_prior(const sim::BatteryParams& truth) {
   p.ocv = truth.ocv;
   p.soc = truth.initial_soc - 0.3;
   p.soc_sigma = 0.3;
+  p.v1_sigma_v = 0.01;      // the log starts at takeoff, the pack rested: V1 ≈ 0 (R1 I_idle, mV)
   p.voltage_sigma_v = 0.1;  // the datasheet says 0.1 V; the monitor does 0.02 V
   return p;
 }
@@ -97,16 +116,17 @@ double soc_error_at(const Identification& id, const FlightLog& log, double t) {
 
 // Three flights; per method the SOC error 60 s after a 30% error at the start (the survey's
 // [20] target: ≤ 2%) and each parameter's error and its ratio to σ. Measured (seeds 1–3):
-// coulomb counting keeps the 30% error (−29% at 60 s); the adaptive UKF is within 2% at 60 s,
-// the final SOC +1.2…+2.1% (≤ 1.7σ), R0 −3.4…−6.6% (≤ 2.7σ), capacity +1.6…+2.5% (the 10% loss
-// found, ≤ 2σ) — but R1 +8…+11% (2.7–3.7σ) and C1 −17…−22% (3.2–4.8σ): biased and
-// overconfident, outside the 5% target. The 0.3 A current bias, which no state carries
-// (battery_soc.hpp), scales the current the RC pair sees. The R1/C1 bounds below pin that
-// measured bias (a fix must move them, and the docs with them), not a target.
+// coulomb counting keeps the 30% error (−29% at 60 s); the adaptive UKF is +0.0…+1.0% at 60 s,
+// the final SOC −1.3…+0.3 points, R0 −0.0…+0.2%, capacity −0.5…+1.1% (the 10% loss found), R1
+// −2.6…−5.8% and C1 −1.8…−6.9%, each within 2.9σ. The 5% target on R1 and C1 is met on seed 1
+// only: over 60 flights (seeds 1–60) 43 had every parameter within 5% and 3σ, R1 −3.2% ± 2.3%
+// (−1.0% ± 2.4% on the same flights with a zero current bias: the unmodelled 0.3 A is −2.2% of
+// it), C1 −1.6% ± 2.9%, the worst R1 −9.4% and C1 −7.2%. The bounds below are the three seeds'
+// spread with a margin: SOC 2 points, R0 1%, capacity 2.5%, R1 8%, C1 9%; each within 3σ.
 TEST(BatterySoc, AdaptiveUkfFindsSocAndParametersOnAFlight) {
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     const sim::SimulationConfig c = battery_flight(seed);
-    const FlightLog log = sim::simulate(c);
+    const FlightLog& log = battery_flights()[seed - 1];
     ASSERT_FALSE(log.battery.empty());
     const TheveninPrior prior = wrong_prior(c.battery);
     const double truth[] = {log.truth.back().battery_soc, c.battery.r0_ohm, c.battery.r1_ohm, c.battery.c1_f,
@@ -122,19 +142,13 @@ TEST(BatterySoc, AdaptiveUkfFindsSocAndParametersOnAFlight) {
       const double e = p.estimate / truth[i] - 1.0, z = (p.estimate - truth[i]) / p.sigma;
       std::printf("seed %d %s %s %.5g ± %.2g (%+.1f%%, %.1fσ)\n", static_cast<int>(seed), id.method.c_str(),
                   p.name.c_str(), p.estimate, p.sigma, 100.0 * e, z);
-      if (p.name == "R1") {
-        EXPECT_GT(e, 0.03) << "seed " << seed;
-        EXPECT_LT(e, 0.15) << "seed " << seed;
-      } else if (p.name == "C1") {
-        EXPECT_GT(e, -0.30) << "seed " << seed;
-        EXPECT_LT(e, -0.10) << "seed " << seed;
-      } else {
-        // SOC within 2.5 points; R0 within 8% and the capacity within 4% (the measured spread
-        // with a margin of about a fifth); each within 3σ.
-        const double tolerance = p.name == "SOC" ? 0.025 / truth[i] : p.name == "R0" ? 0.08 : 0.04;
-        EXPECT_LT(std::abs(e), tolerance) << p.name << ", seed " << seed;
-        EXPECT_LT(std::abs(z), 3.0) << p.name << ", seed " << seed;
-      }
+      const double tolerance = p.name == "SOC"        ? 0.02 / truth[i]
+                               : p.name == "R0"       ? 0.01
+                               : p.name == "capacity" ? 0.025
+                               : p.name == "R1"       ? 0.08
+                                                      : 0.09;
+      EXPECT_LT(std::abs(e), tolerance) << p.name << ", seed " << seed;
+      EXPECT_LT(std::abs(z), 3.0) << p.name << ", seed " << seed;
     }
   }
 }
