@@ -234,7 +234,8 @@ void identify_thrust_stand(const IdentifyOptions& options) {
 
 void identify_command(const IdentifyOptions& options) {
   if (!options.thrust_stand.empty()) return identify_thrust_stand(options);
-  const IdentificationConfig config = scenario::load_identification_config(options.config);
+  IdentificationConfig config = scenario::load_identification_config(options.config);
+  if (!options.method.empty()) config = scenario::with_method(std::move(config), options.method);
   if (options.monte_carlo > 0)
     identify_monte_carlo(config, options);
   else

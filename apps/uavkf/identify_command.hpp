@@ -11,8 +11,9 @@
 // {"parameters": {NAME: {"estimate", "sigma", "truth"}}, ...}; -o DIR also writes
 // DIR/identification.json with the estimates over time (the convergence plot's data);
 // --monte-carlo N flies N seeds and prints each parameter's error statistics and the coverage
-// of its 95% interval.
+// of its 95% interval; --method M runs another of the model's methods on the same config.
 #include <filesystem>
+#include <string>
 
 namespace uavkf::app {
 
@@ -20,6 +21,7 @@ struct IdentifyOptions {
   std::filesystem::path config;
   std::filesystem::path thrust_stand;
   std::filesystem::path output_dir;
+  std::string method;  ///< non-empty: instead of the config's (scenario::identification_methods)
   bool json = false;
   int monte_carlo = 0;  ///< > 0: that many flights (seeds from the scenario's), the errors' statistics
   int threads = 1;

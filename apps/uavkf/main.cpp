@@ -140,6 +140,8 @@ int main(int argc, char** argv) {
   identify_cmd->add_option("--threads", identify_options.threads, "Flights at once (--monte-carlo)")
       ->check(CLI::Range(1, 256));
   identify_cmd->add_flag("--json", identify_options.json, "Print the results as one JSON object");
+  identify_cmd->add_option("--method", identify_options.method,
+                           "Another of the model's methods than the config's (e.g. rls, output_error)");
 
   try {
     app.parse(argc, argv);
