@@ -5,9 +5,11 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "uavkf/filters/adaptive/sage_husa_noise.hpp"
 #include "uavkf/filters/ekf.hpp"
+#include "uavkf/filters/rts_smoother.hpp"
 #include "uavkf/filters/ukf.hpp"
 
 namespace uavkf::sysid {
@@ -186,7 +188,17 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
               .asDiagonal();
   SageHusaNoise<1> adaptive(options.sage_husa_forgetting);
 
-  std::size_t bad = 0;
+  // The history's rows: the belief at each, filtered, or smoothed once the pass is over (then
+  // `step` indexes the smoother's record).
+  struct Row {
+    double t_s;
+    std::size_t step;
+    Gaussian<State> belief;
+  };
+  std::vector<Row> rows;
+  RtsSmoother<State> smoother;
+
+  std::size_t bad = 0, k = 0;  // k: the usable samples so far (the smoother's steps)
   double previous_t = -std::numeric_limits<double>::infinity(), previous_i = 0.0, next_history = 0.0,
          t0 = 0.0;
   bool first = true;
@@ -196,6 +208,10 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
       continue;
     }
     if (first) next_history = t0 = s.t_s;
+    // What the smoother needs of this step: the prediction and cov(x_k, x_k+1). A failed
+    // predict leaves the belief as it was: x_k+1 = x_k, their covariance P_k.
+    Gaussian<State> predicted = b;
+    CovOf<State> C_prev_next = b.cov;
     if (!first) {
       Filter step = filter;
       // The current between two samples: their mean (trapezoid), with an error of the
@@ -206,7 +222,9 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
       step.model.r1_ohm = std::exp(b.mean(kLnR1));
       step.model.tau1_s = std::exp(b.mean(kLnTau));
       step.model.capacity_ah = std::exp(b.mean(kLnQ));
-      if (step.predict(b, s.t_s - previous_t) != Status::Accepted) ++bad;
+      if (step.predict(b, s.t_s - previous_t, options.smooth ? &C_prev_next : nullptr) != Status::Accepted)
+        ++bad;
+      predicted = b;
     }
     if (!coulomb) {
       const TerminalVoltage h{&prior.ocv, prior.cells, s.current_a};
@@ -219,16 +237,31 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
       const Status st = adapt ? filter.update(b, h, z, R, adaptive).status : filter.update(b, h, z, R).status;
       if (st != Status::Accepted) ++bad;
     }
+    if (options.smooth) {
+      // With the adaptive R the filtered belief already holds the R̂ this step used.
+      if (first)
+        smoother.start(b);
+      else
+        smoother.add(predicted, C_prev_next, b);
+    }
     if (s.t_s >= next_history) {
-      record(b, s.t_s, !coulomb, out);
+      rows.push_back({s.t_s, k, b});
       next_history += options.history_period_s;
     }
     first = false;
+    ++k;
     previous_t = s.t_s;
     previous_i = s.current_a;
   }
   if (first) throw std::invalid_argument("battery samples: none is usable (finite, increasing in time)");
-  if (out.history.empty() || out.history.back().t_s != previous_t) record(b, previous_t, !coulomb, out);
+  if (rows.back().t_s != previous_t) rows.push_back({previous_t, k - 1, b});
+  if (options.smooth) {
+    std::vector<Gaussian<State>> smoothed;
+    if (smoother.smooth(smoothed) != Status::Accepted)
+      throw std::runtime_error("battery smoother: a predicted covariance is not positive definite");
+    for (Row& row : rows) row.belief = smoothed[row.step];
+  }
+  for (const Row& row : rows) record(row.belief, row.t_s, !coulomb, out);
   const ConvergenceSample& last = out.history.back();
   for (std::size_t i = 0; i < out.parameters.size(); ++i) {
     out.parameters[i].estimate = last.estimate[i];
@@ -244,6 +277,9 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
 Identification identify_battery(std::span<const BatterySample> samples, const TheveninPrior& prior,
                                 const BatteryEstimationOptions& options, std::size_t* skipped) {
   check(prior);
+  if (options.smooth && options.method == BatteryMethod::CoulombCounting)
+    throw std::invalid_argument(
+        "battery options: smooth: needs the EKF or UKF (coulomb counting has no update)");
   TheveninProcess process;
   process.current_sigma_a = prior.current_sigma_a;
   process.random_walk = prior.parameter_random_walk;

@@ -1,7 +1,9 @@
 // Battery SOC and Thevenin parameters (sysid/battery_soc.hpp) against the simulator's pack
 // (sim/battery.hpp, the truth): the estimator's model is the simulator's to rounding, and on
 // a simulated flight with a 30% SOC error at the start, a 10% capacity error and a biased
-// current sensor the adaptive UKF finds the SOC and the parameters.
+// current sensor the adaptive UKF finds the SOC and the parameters; its RTS pass brings the SOC
+// closer to the truth over the flight.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -114,6 +116,13 @@ double soc_error_at(const Identification& id, const FlightLog& log, double t) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+// The RMS of the history's SOC against the truth, over the whole flight.
+double soc_rmse(const Identification& id, const FlightLog& log) {
+  double sum = 0.0;
+  for (const ConvergenceSample& h : id.history) sum += std::pow(h.estimate[0] - soc_at(log, h.t_s), 2);
+  return std::sqrt(sum / static_cast<double>(id.history.size()));
+}
+
 // Three flights; per method the SOC error 60 s after a 30% error at the start (the survey's
 // [20] target: ≤ 2%) and each parameter's error and its ratio to σ. Measured (seeds 1–3):
 // coulomb counting keeps the 30% error (−29% at 60 s); the adaptive UKF is +0.0…+1.0% at 60 s,
@@ -153,6 +162,51 @@ TEST(BatterySoc, AdaptiveUkfFindsSocAndParametersOnAFlight) {
   }
 }
 
+// The RTS pass on the same flights: given the whole flight, the SOC is closer to the truth than
+// the forward filter's. Measured (seeds 1–3): SOC RMSE over the flight forward 1.11, 1.22, 1.18%,
+// smoothed 0.15, 0.33, 0.26%; at 60 s forward +0.97, +0.28, +0.002%, smoothed +0.15, −0.11,
+// +0.12%. At 60 s the forward error of seed 3 happens to cross zero, so that figure is compared
+// by its largest over the three flights; the RMSE on each.
+TEST(BatterySoc, SmoothedSocIsCloserToTheTruthThanTheFilters) {
+  double worst_forward_60 = 0.0, worst_smoothed_60 = 0.0;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    const sim::SimulationConfig c = battery_flight(seed);
+    const FlightLog& log = battery_flights()[seed - 1];
+    const TheveninPrior prior = wrong_prior(c.battery);
+    const Identification forward = identify_battery(log.battery, prior, {.method = BatteryMethod::Ukf});
+    const Identification smoothed =
+        identify_battery(log.battery, prior, {.method = BatteryMethod::Ukf, .smooth = true});
+    const double e_f = soc_error_at(forward, log, 60.0), e_s = soc_error_at(smoothed, log, 60.0);
+    const double rmse_f = soc_rmse(forward, log), rmse_s = soc_rmse(smoothed, log);
+    std::printf("seed %d SOC error at 60 s %+.3f%% -> %+.3f%% smoothed; RMSE %.2f%% -> %.2f%%\n",
+                static_cast<int>(seed), 100.0 * e_f, 100.0 * e_s, 100.0 * rmse_f, 100.0 * rmse_s);
+    worst_forward_60 = std::max(worst_forward_60, std::abs(e_f));
+    worst_smoothed_60 = std::max(worst_smoothed_60, std::abs(e_s));
+    EXPECT_LT(rmse_s, 0.5 * rmse_f) << "seed " << seed;
+    // The backward pass starts from the last filtered belief: the last row and the parameters
+    // are the forward filter's to the bit. Before it, smoothing never widens the SOC's σ or a
+    // log-parameter's (σ/estimate, the delta method's; 1e-9: rounding).
+    ASSERT_EQ(smoothed.history.size(), forward.history.size());
+    EXPECT_EQ(smoothed.history.back().estimate, forward.history.back().estimate);
+    EXPECT_EQ(smoothed.history.back().sigma, forward.history.back().sigma);
+    for (std::size_t i = 0; i < forward.parameters.size(); ++i)
+      EXPECT_EQ(smoothed.parameters[i].estimate, forward.parameters[i].estimate);
+    for (std::size_t k = 0; k < forward.history.size(); ++k) {
+      const ConvergenceSample &f = forward.history[k], &h = smoothed.history[k];
+      EXPECT_EQ(h.t_s, f.t_s);
+      EXPECT_LE(h.sigma[0], f.sigma[0] * (1.0 + 1e-9)) << "SOC, row " << k << ", seed " << seed;
+      for (std::size_t i = 1; i < f.sigma.size(); ++i)
+        EXPECT_LE(h.sigma[i] / h.estimate[i], f.sigma[i] / f.estimate[i] * (1.0 + 1e-9))
+            << "parameter " << i << ", row " << k << ", seed " << seed;
+    }
+  }
+  EXPECT_LT(worst_smoothed_60, 0.5 * worst_forward_60);
+  const TheveninPrior prior = wrong_prior(sim::battery_450mm());
+  EXPECT_THROW(identify_battery(battery_flights()[0].battery, prior,
+                                {.method = BatteryMethod::CoulombCounting, .smooth = true}),
+               std::invalid_argument);
+}
+
 TEST(BatterySoc, BadSamplesAreSkippedAndAnEmptyRecordIsRefused) {
   const TheveninPrior prior = wrong_prior(sim::battery_450mm());
   EXPECT_THROW(identify_battery({}, prior, {}), std::invalid_argument);
@@ -166,6 +220,11 @@ TEST(BatterySoc, BadSamplesAreSkippedAndAnEmptyRecordIsRefused) {
   const Identification id = identify_battery(s, prior, {}, &skipped);
   EXPECT_EQ(skipped, 3u);  // NaN voltage, time going back, infinite current
   EXPECT_TRUE(std::isfinite(id.parameters[0].estimate));
+  // The smoothed pass skips the same samples and ends on the same belief.
+  std::size_t skipped_smoothed = 0;
+  const Identification smoothed = identify_battery(s, prior, {.smooth = true}, &skipped_smoothed);
+  EXPECT_EQ(skipped_smoothed, 3u);
+  EXPECT_EQ(smoothed.parameters[0].estimate, id.parameters[0].estimate);
   TheveninPrior bad = prior;
   bad.r0_ohm.median = -1.0;
   EXPECT_THROW(

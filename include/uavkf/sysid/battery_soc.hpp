@@ -34,6 +34,7 @@
 //   EKF, UKF          the model above, R from the monitor's nominal voltage noise;
 //   adaptive EKF/UKF  the same with R learned by Sage–Husa (filters/adaptive/sage_husa_noise.hpp),
 //                     for a monitor whose noise is not what the datasheet says;
+//   smoothed          any of the filters followed by the RTS backward pass (options.smooth).
 // The current sensor's noise σ_I enters as process noise (SOC by σ_I Δt/3600Q, V1 by
 // (1 − a) R1 σ_I) and as measurement noise (R0 σ_I).
 #include <span>
@@ -82,6 +83,11 @@ struct BatteryEstimationOptions {
   double adaptation_delay_s = 20.0;
   int iterations = 1;             ///< measurement linearisations per update (> 1: iterated EKF)
   double history_period_s = 1.0;  ///< one convergence row per period
+  /// Offline: after the forward pass, the Rauch–Tung–Striebel backward pass over every sample
+  /// (filters/rts_smoother.hpp; the unscented form for the UKF), so `history` holds the SOC and
+  /// parameters given the whole flight. At the last sample the smoothed belief is the filtered
+  /// one, so `parameters` are unchanged. EKF and UKF only (std::invalid_argument otherwise).
+  bool smooth = false;
 };
 
 /// The parameters, in this order: "SOC" (at the last sample), "R0", "R1", "C1", "capacity"
