@@ -52,6 +52,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 #   uavkf::sim   sim/: quadrotor, sensors, wind, faults (on data; knows no filter)
 #   uavkf::io    io/: readers and writers — the only one that needs HDF5 (BROAD)
 #   uavkf::sysid sysid/: system identification (on core and data; knows no simulator)
+#   uavkf::fdi   fdi/: residual tests and their monitor (on core)
 #   uavkf::uavkf all of them
 set(UAVKF_COMPONENTS core data eval nav sim io sysid fdi)
 add_library(uavkf_core INTERFACE)
@@ -122,7 +123,7 @@ uavkf_layer(sysid DEPENDS uavkf_data SOURCES
   src/sysid/battery_soc.cpp
   src/sysid/quadrotor_identification.cpp
   src/sysid/short_period_identification.cpp)
-uavkf_layer(fdi DEPENDS uavkf_data SOURCES
+uavkf_layer(fdi DEPENDS uavkf_core SOURCES
   src/fdi/residual_monitor.cpp)
 add_library(uavkf INTERFACE)
 target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid

@@ -596,7 +596,7 @@ PYBIND11_MODULE(_uavkf, m) {
       },
       py::arg("t"), py::arg("normalised"), py::arg("rate_hz") = py::none(), py::arg("false_alarms_per_hour") = 1.0,
       py::arg("shift_sigma") = 1.0, py::arg("window") = 10, py::arg("glr_window") = 20, py::arg("tests") = py::none(),
-      py::arg("merge_gap_s") = 1.0, py::arg("source") = "residual",
+      py::arg("merge_gap_s") = fdi::kEpisodeGapS, py::arg("source") = "residual",
       "The residual tests of fdi/ (chi2, window-chi2, glr, cusum, sprt) on one innovation stream: t (n,) and "
       "normalised innovations (n, 1..3), N(0, I) without fault, NaN for rows not fused. Returns detections and "
       "episodes (alarms less than merge_gap_s apart) as lists of dicts");

@@ -170,7 +170,8 @@ if(TARGET uavkf_cli)
   # A small campaign: the table, the verdicts in words, the files; run twice, the second
   # run reuses every finished run (resumable).
   set(UAVKF_COMPARE_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_compare)
-  add_test(NAME cli_compare_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_demo)
+  add_test(NAME cli_compare_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_demo
+                                          ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_identification)
   uavkf_cli_test(cli_compare 0
                  "8 runs made, 0 reused.*== outliers \\(tracking, outliers, case outliers\\).*Huber-KF.*Most accurate: Huber-KF .*Consistent: Huber-KF; overconfident: KF\\..*== attitude.*mekf.*mahony.*Cheapest: .*Results in"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml -o ${UAVKF_COMPARE_DIR} --threads 2 --no-progress)
@@ -190,6 +191,7 @@ if(TARGET uavkf_cli)
   uavkf_cli_test(cli_compare_identification 0
                  "10 runs made.*== fixed wing \\(identification, nominal, config [^)]*fixed_wing\\.toml\\).*EKF +EKF +0\\.[0-9]+ .*output error +batch .*RLS +KF .*parameter RMS relative error.*over the whole run at once: output error.*== fixed wing, inline.*IEKF"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/identification_suite.toml -o ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_identification --threads 2 --no-progress)
+  set_tests_properties(cli_compare_identification PROPERTIES DEPENDS cli_compare_clean)
   add_test(NAME cli_compare_identification_wrong_method
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
                    "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identification_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_bad_identification"

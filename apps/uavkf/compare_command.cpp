@@ -71,7 +71,14 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
                                                                                                : by_rmse)
           .push_back(&e);
   if (by_rmse.empty()) return;
-  std::sort(by_rmse.begin(), by_rmse.end(), [](auto* a, auto* b) { return a->rmse < b->rmse; });
+  // Detectors rank by their misses first: a test that finds one fault in thirty fast is not
+  // the best.
+  const auto missed = [](const EstimatorSummary* e) {
+    const auto m = e->extra.find("missed_detection_rate");
+    return m == e->extra.end() || !std::isfinite(m->second) ? 0.0 : m->second;
+  };
+  std::sort(by_rmse.begin(), by_rmse.end(),
+            [&](auto* a, auto* b) { return std::pair(missed(a), a->rmse) < std::pair(missed(b), b->rmse); });
   const EstimatorSummary& best = *by_rmse.front();
   const EstimatorSummary& worst = *by_rmse.back();
   std::string words = fmt::format("Most accurate: {} ({})", best.estimator, cell(best.rmse));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -12,7 +13,6 @@
 namespace uavkf::app {
 namespace {
 
-constexpr double kEpisodeGapS = 1.0;
 constexpr double kAlignmentS = 10.0;   // after the first GNSS fix, before false alarms count
 constexpr double kDesignRate = 1.0;    // false alarms per hour the rows' thresholds are set from
 constexpr double kRocRates[] = {0.1, 1.0, 10.0, 100.0, 1000.0};
@@ -49,8 +49,9 @@ struct Score {
   double missed = NAN, isolated = NAN, false_alarms_per_hour = NAN, detected = NAN;
 };
 
-Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& faults, double from_s, double end_s) {
-  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections(), kEpisodeGapS);
+Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& faults, double from_s,
+            double first_fault_s) {
+  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections());
   const auto on = [&](const fdi::DetectionEpisode& e, const ScoredFault& f) {
     const std::string& name = m.source_name(e.source);
     return std::find(f.channels.begin(), f.channels.end(), name) != f.channels.end();
@@ -75,10 +76,9 @@ Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& fault
   s.detected = detected / n;
   s.missed = 1.0 - s.detected;
   if (isolations > 0) s.isolated = isolated / isolations;
-  // False alarms: in the fault-free flight before the first fault, after the alignment (after
-  // a fault the filter takes tens of seconds to forget it: its alarms then are the fault's).
-  double first_fault_s = end_s;
-  for (const ScoredFault& f : faults) first_fault_s = std::min(first_fault_s, f.start_s);
+  // False alarms: in the fault-free flight before the first fault of any kind, after the
+  // alignment (after a fault the filter takes tens of seconds to forget it: its alarms then
+  // are the fault's).
   const double scored_s = first_fault_s - from_s;
   const auto false_alarms = std::count_if(episodes.begin(), episodes.end(), [&](const fdi::DetectionEpisode& e) {
     return e.start_s >= from_s && e.start_s < first_fault_s;
@@ -101,6 +101,9 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     throw std::invalid_argument(spec.flight_source +
                                 ": no sensor fault a residual shows (an fdi scenario needs a bias step, drift, "
                                 "stuck, noise increase or spikes on an aiding sensor)");
+  double first_fault_s = end_s;  // of any kind, scored or not (a dropout, an IMU or rotor fault)
+  for (const sim::SensorFault& f : config.sensor_faults) first_fault_s = std::min(first_fault_s, f.start_s);
+  for (const sim::ActuatorFault& f : config.actuator_faults) first_fault_s = std::min(first_fault_s, f.start_s);
   nav::InsReplayOptions options = ins_options(config);  // the Gated-Adaptive-EKF
   options.record_innovations = true;
   const auto start = std::chrono::steady_clock::now();
@@ -113,20 +116,34 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
   m.rmse = NAN;
   m.nees = m.nees_inside = m.nis = NAN;  // the filter's consistency is the ins application's figure
   const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kAlignmentS;
-  std::size_t updates = 0;
-  for (const nav::InnovationStats& s : r.sensors) updates += s.series.size();
+  std::size_t updates = 0, channels = 0;
+  for (const nav::InnovationStats& s : r.sensors) {
+    updates += s.series.size();
+    channels += s.series.size() >= 2;
+  }
   for (const double rate : kRocRates) {
-    fdi::ResidualTestOptions o;
-    o.tests = {test};
-    o.false_alarms_per_hour = rate;
-    InsResidualTests tests(r, o);  // the thresholds, set up once per flight: not timed
-    const auto t0 = std::chrono::steady_clock::now();
-    tests.run();
-    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
-    const fdi::ResidualMonitor& monitor = tests.monitor();
-    const Score s = score(monitor, faults, from_s, end_s);
     const std::string key = fmt::format("{:g}", rate);
     m.extra["roc_design_" + key] = rate;
+    // The flight's rate shared by its channels: each test at rate/K per channel alarms at the
+    // rate per flight hour over all K.
+    fdi::ResidualTestOptions o;
+    o.tests = {test};
+    o.false_alarms_per_hour = rate / static_cast<double>(std::max<std::size_t>(1, channels));
+    std::optional<InsResidualTests> tests;
+    try {
+      tests.emplace(r, o);  // the thresholds, set up per design rate: not timed
+    } catch (const std::invalid_argument&) {
+      // A rate no test can be set for on a slow channel (above one per sample, or a windowed
+      // block beyond one per block): no ROC point there.
+      m.extra["roc_detection_" + key] = m.extra["roc_false_alarms_" + key] = NAN;
+      if (rate == kDesignRate) throw;
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    tests->run();
+    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count();
+    const fdi::ResidualMonitor& monitor = tests->monitor();
+    const Score s = score(monitor, faults, from_s, first_fault_s);
     m.extra["roc_detection_" + key] = s.detected;
     m.extra["roc_false_alarms_" + key] = s.false_alarms_per_hour;
     if (rate != kDesignRate) continue;
@@ -138,8 +155,7 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     m.steps = static_cast<int>(updates);
     m.ns_per_step = updates ? ns / static_cast<double>(updates) : NAN;
     if (!with_trace) continue;
-    // The faulty sensor's first channel: its normalised innovations (0 ± 1 without fault) and
-    // the alarms (NIS column: 1 at an alarm of this channel).
+    // The faulty sensor's first channel: its normalised innovations (0 ± 1 without fault).
     const nav::InnovationStats* channel = r.find(faults.front().channels.front());
     if (!channel || channel->series.empty()) continue;
     Trace& t = out.trace.emplace();
@@ -147,10 +163,6 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     t.truth.resize(channel->rows);
     t.estimate.resize(channel->rows);
     t.sigma.resize(channel->rows);
-    std::vector<double> alarm_times;
-    for (const fdi::Detection& d : monitor.detections())
-      if (monitor.source_name(d.source) == channel->sensor) alarm_times.push_back(d.t_s);
-    std::size_t next_alarm = 0;
     for (const nav::NormalisedInnovation& n : channel->series) {
       t.t_s.push_back(n.t_s);
       for (int i = 0; i < channel->rows; ++i) {
@@ -158,13 +170,8 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
         t.estimate[i].push_back(n.rows(i));
         t.sigma[i].push_back(1.0);
       }
-      bool alarm = false;
-      while (next_alarm < alarm_times.size() && alarm_times[next_alarm] <= n.t_s + 1e-9) {
-        alarm = alarm || alarm_times[next_alarm] >= n.t_s - 1e-9;
-        ++next_alarm;
-      }
       t.nees.push_back(NAN);
-      t.nis.push_back(alarm ? 1.0 : NAN);
+      t.nis.push_back(NAN);
     }
   }
   return out;
@@ -174,13 +181,9 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
 
 std::vector<EstimatorInfo> fdi_estimators() {
   std::vector<EstimatorInfo> out;
-  for (const auto& [test, name] : {std::pair{fdi::ResidualTest::ChiSquare, "chi2"},
-                                   {fdi::ResidualTest::WindowedChiSquare, "window-chi2"},
-                                   {fdi::ResidualTest::Glr, "GLR"},
-                                   {fdi::ResidualTest::Cusum, "CUSUM"},
-                                   {fdi::ResidualTest::Sprt, "SPRT"}})
-    out.push_back({name, eval::EstimatorFamily::RobustAdaptive,
-                   [test = test](const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
+  for (const fdi::ResidualTest test : fdi::residual_tests())
+    out.push_back({std::string(fdi::to_string(test)), eval::EstimatorFamily::RobustAdaptive,
+                   [test](const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
                      return fdi_run(test, spec, seed, with_trace);
                    }});
   return out;

@@ -1,18 +1,21 @@
 #pragma once
 // The "fdi" application: the residual tests of fdi/ on the INS's innovations (the
 // Gated-Adaptive-EKF replay of a simulated flight whose scenario injects sensor faults), one
-// estimator row per test, each test alone with its thresholds set from 1 false alarm per
-// flight hour per sensor channel. Scored against the scenario's faults (dropouts are data loss,
+// estimator row per test (named as fdi::to_string: chi2, window-chi2, glr, cusum, sprt), each
+// test alone with its thresholds set from 1 false alarm per flight hour, shared by the INS's
+// channels (each channel 1/K per hour for K channels). Scored against the scenario's faults (dropouts are data loss,
 // not faults a residual shows; IMU faults have no residual of their own and are not scored):
 //   detection     the first alarm episode (alarms less than 1 s apart) on one of the faulty
 //                 sensor's channels that starts inside the fault's window; its delay from the
 //                 fault's start. RMSE: the delay's RMS over the runs that detected;
 //   isolation     the first episode on any channel inside the window is the faulty sensor's;
-//   false alarms  episodes that start in the fault-free flight before the first fault, from
+//   false alarms  episodes on any channel that start in the fault-free flight before the first
+//                 fault (of any kind, scored or not), from
 //                 10 s after the first GNSS fix (the INS's alignment), per hour of that time
 //                 (after a fault the filter takes tens of seconds to forget it);
-//   ROC           the same at 0.1, 1, 10, 100 and 1000 false alarms per hour (the thresholds'
-//                 design rate): the detection probability against the measured false-alarm rate.
+//   ROC           the same at 0.1, 1, 10, 100 and 1000 false alarms per flight hour (the
+//                 thresholds' design rate): the detection probability against the measured
+//                 false-alarm rate; NaN at a rate no test can be set for on a slow channel.
 // extra (means over the runs): detection_delay_s, false_alarms_per_hour, missed_detection_rate,
 // isolation_accuracy, roc_design_<rate>, roc_detection_<rate>, roc_false_alarms_<rate>; and the
 // INS's position RMSE (position_rmse_m, RMS), the filter the tests watch being fault-unaware.

@@ -12,11 +12,14 @@
 namespace uavkf::app {
 
 /// The monitor set up for a replay's channels (the tests' thresholds), then run over its
-/// innovations in time order: two steps, so that a benchmark times the second alone.
+/// innovations in time order: two steps, so that a campaign times the second alone. It reads
+/// the replay's innovations in place: the replay must outlive it.
 class InsResidualTests {
  public:
-  /// Throws std::invalid_argument when the replay kept no innovations.
+  /// Throws std::invalid_argument when the replay kept no innovations, or a channel's rate is
+  /// one no test can be set for at the options' false-alarm rate (the message names it).
   InsResidualTests(const nav::InsReplayResult& replay, const fdi::ResidualTestOptions& options);
+  InsResidualTests(nav::InsReplayResult&&, const fdi::ResidualTestOptions&) = delete;
   void run();
   const fdi::ResidualMonitor& monitor() const { return monitor_; }
 

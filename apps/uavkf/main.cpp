@@ -105,13 +105,14 @@ int main(int argc, char** argv) {
       "The 24-state INS: three-axis magnetometer with field states, wind from the multirotor's drag");
   replay_cmd->add_flag("--smooth", replay_options.smooth,
                        "Also smooth the track (fixed-interval RTS) and compare it with the filtered one");
-  replay_cmd->add_flag("--fdi", replay_options.fdi,
+  CLI::Option* fdi_flag = replay_cmd->add_flag("--fdi", replay_options.fdi,
                        "Run the residual tests (chi2, window-chi2, GLR, CUSUM, SPRT) on every sensor's "
                        "innovations and list their detections");
   replay_cmd
       ->add_option("--fdi-false-alarms-per-hour", replay_options.fdi_false_alarms_per_hour,
                    "The tests' false-alarm rate, per test and sensor, that their thresholds are set from")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::PositiveNumber)
+      ->needs(fdi_flag);
   replay_cmd->add_option("--declination", replay_options.declination_deg,
                          "Magnetic declination at the flight, degrees east of true north (default: the log's "
                          "EKF2_MAG_DECL, else unknown)");

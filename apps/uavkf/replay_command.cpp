@@ -228,13 +228,11 @@ nlohmann::json detections_json(const fdi::ResidualMonitor& m) {
             {"tests", tests}}}};
 }
 
-// Per channel and test: how many detections, in how many episodes (alarms less than 1 s
-// apart are one), the first and the last; then the episodes.
-constexpr double kEpisodeGapS = 1.0;
-
+// Per channel and test: how many detections, in how many episodes (alarms less than
+// fdi::kEpisodeGapS apart are one), the first and the last; then the episodes.
 void print_detections(const fdi::ResidualMonitor& m) {
   const fdi::ResidualTestOptions& o = m.options();
-  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections(), kEpisodeGapS);
+  const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections());
   fmt::print("\n  residual tests ({:g} false alarm per hour per test and sensor): {} detections in {} episodes\n",
              o.false_alarms_per_hour, m.detections().size(), episodes.size());
   struct Row {
@@ -255,7 +253,7 @@ void print_detections(const fdi::ResidualMonitor& m) {
     fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10.1f} {:>10.1f}\n", m.source_name(key.first),
                fdi::to_string(key.second), r.alarms, r.episodes, r.first, r.last);
   constexpr std::size_t kListed = 40;
-  fmt::print("  episodes (alarms < {:g} s apart), first {}:\n", kEpisodeGapS, std::min(kListed, episodes.size()));
+  fmt::print("  episodes (alarms < {:g} s apart), first {}:\n", fdi::kEpisodeGapS, std::min(kListed, episodes.size()));
   for (std::size_t i = 0; i < std::min(kListed, episodes.size()); ++i) {
     const fdi::DetectionEpisode& e = episodes[i];
     fmt::print("  {:>9.2f} .. {:>9.2f} s  {:<14} {:<12} {:<6} {:>5} alarms, peak {:.3g}x threshold\n", e.start_s,

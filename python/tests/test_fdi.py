@@ -58,7 +58,7 @@ def test_fdi_campaign_rows_carry_the_fault_figures(cli, tmp_path):
     for e in rows.values():
         for key in ["detection_delay_s", "false_alarms_per_hour", "missed_detection_rate", "isolation_accuracy"]:
             assert key in e["extra"], (e["name"], key)
-    cusum = rows["CUSUM"]["extra"]
+    cusum = rows["cusum"]["extra"]
     # The 3σ step is found on the GNSS within 2 s by the CUSUM in both flights.
     assert cusum["missed_detection_rate"] == 0.0
     assert cusum["detection_delay_s"] <= 2.0

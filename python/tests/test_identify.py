@@ -15,7 +15,7 @@ FIXED_WING = str(SOURCE_DIR / "identify" / "fixed_wing.toml")
 def test_fixed_wing_by_each_method_is_within_five_percent_and_three_sigma():
     for method in ["ekf", "output_error"]:
         r = uavkf.identify(FIXED_WING, method=method)
-        assert r["model"] == "fixed_wing" and r["method"] in (method, "output_error")
+        assert r["model"] == "fixed_wing" and r["method"] == method
         assert list(r["parameters"]) == ["C_L_alpha", "C_L_delta_e", "C_m_alpha", "C_m_q", "C_m_delta_e"]
         for name, p in r["parameters"].items():
             error = p["estimate"] - p["truth"]
@@ -70,7 +70,7 @@ def test_bad_config_names_file_line_and_key(tmp_path):
     bad.write_text('model = "fixed_wing"\n[flight]\nduration = 3\n')
     with pytest.raises(RuntimeError, match=r"bad\.toml:3: flight\.duration: unknown key"):
         uavkf.identify(str(bad))
-    with pytest.raises(ValueError, match="no method 'rls'|has no method"):
+    with pytest.raises(ValueError, match="has no method 'coulomb_counting'"):
         uavkf.identify(FIXED_WING, method="coulomb_counting")
 
 

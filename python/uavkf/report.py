@@ -168,14 +168,14 @@ def convergence_figure(title, components, runs, truths):
 
 
 def trace_convergence_figure(scenario, traces):
-    first = next(iter(traces.values()))
+    # A batch fit's trace has no history: the truths come from one that has.
+    first = next((t for t in traces.values() if len(t["t_s"])), next(iter(traces.values())))
     truths = [_array(v)[0] if len(v) else None for v in first["truth"]]
     runs = {name: (t["t_s"], t["estimate"], t["sigma"]) for name, t in traces.items()}
     return convergence_figure(f"{scenario['name']}: parameter convergence, estimate ± 2σ (seed 1)",
                               first["components"], runs, truths)
 
 
-ROC_RATES = ["0.1", "1", "10", "100", "1000"]  # the fdi application's design rates (apps/uavkf/fdi_cases.hpp)
 FDI_FIGURES = [("detection_delay_s", "delay (s)"), ("false_alarms_per_hour", "false alarms / h"),
                ("missed_detection_rate", "missed"), ("isolation_accuracy", "isolated")]
 
@@ -183,12 +183,15 @@ FDI_FIGURES = [("detection_delay_s", "delay (s)"), ("false_alarms_per_hour", "fa
 def roc_figure(scenario):
     """Detection probability against the measured false-alarm rate, one curve per test, its
     points the thresholds' design rates; None without ROC points."""
+    # The design rates are the keys' suffixes (apps/uavkf/fdi_cases.hpp), in increasing order.
+    rates = sorted({k[len("roc_design_"):] for e in scenario["estimators"] for k in e.get("extra", {})
+                    if k.startswith("roc_design_")}, key=float)
     fig, ax = plt.subplots(figsize=(7, 4))
     drawn = False
     for e in scenario["estimators"]:
         x = e.get("extra", {})
-        fa = _array([x.get("roc_false_alarms_" + r) for r in ROC_RATES])
-        pd = _array([x.get("roc_detection_" + r) for r in ROC_RATES])
+        fa = _array([x.get("roc_false_alarms_" + r) for r in rates])
+        pd = _array([x.get("roc_detection_" + r) for r in rates])
         ok = np.isfinite(fa) & np.isfinite(pd)
         if not ok.any():
             continue
@@ -198,12 +201,12 @@ def roc_figure(scenario):
         plt.close(fig)
         return None
     ax.set_xscale("log")
-    ax.set_xlabel("false alarms per flight hour (measured; 0 drawn at 0.05)")
+    ax.set_xlabel("false alarms per flight hour, every channel (measured; 0 drawn at 0.05)")
     ax.set_ylabel("detection probability")
     ax.set_ylim(-0.05, 1.05)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    fig.suptitle(f"{scenario['name']}: ROC, thresholds at {', '.join(ROC_RATES)} false alarms / h")
+    fig.suptitle(f"{scenario['name']}: ROC, thresholds at {', '.join(rates)} false alarms / h")
     return _png(fig)
 
 

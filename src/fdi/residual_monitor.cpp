@@ -28,7 +28,7 @@ std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, do
     };
     const auto last = std::find_if(open.begin(), open.end(), same);
     const double ratio = d.statistic / d.threshold;
-    if (last != open.end() && d.t_s - out[*last].end_s <= merge_gap_s) {
+    if (last != open.end() && d.t_s - out[*last].end_s < merge_gap_s) {
       DetectionEpisode& e = out[*last];
       e.end_s = d.t_s;
       ++e.alarms;
@@ -43,6 +43,12 @@ std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, do
     }
   }
   return out;
+}
+
+std::span<const ResidualTest> residual_tests() {
+  static constexpr ResidualTest all[] = {ResidualTest::ChiSquare, ResidualTest::WindowedChiSquare, ResidualTest::Glr,
+                                         ResidualTest::Cusum, ResidualTest::Sprt};
+  return all;
 }
 
 std::string_view to_string(ResidualTest test) {
@@ -67,7 +73,8 @@ ResidualMonitor::ResidualMonitor(ResidualTestOptions options) : options_(std::mo
   if (!(o.shift_sigma > 0.0) || !std::isfinite(o.shift_sigma))
     throw std::invalid_argument("residual tests: shift_sigma must be > 0");
   if (o.window < 1) throw std::invalid_argument("residual tests: window must be >= 1");
-  if (o.glr_window < 1 || o.glr_window > 64) throw std::invalid_argument("residual tests: glr_window must be in [1, 64]");
+  if (o.glr_window < 1 || o.glr_window > kGlrMaxWindow)
+    throw std::invalid_argument("residual tests: glr_window must be in [1, " + std::to_string(kGlrMaxWindow) + "]");
   if (o.tests.empty()) throw std::invalid_argument("residual tests: no test chosen");
 }
 
@@ -76,8 +83,21 @@ std::size_t ResidualMonitor::add_source(std::string name, int rows, double rate_
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
     throw std::invalid_argument("residual monitor: source '" + name + "' needs a rate > 0 Hz");
   const ResidualTestOptions& o = options_;
-  const double p = per_sample_false_alarm(o.false_alarms_per_hour, rate_hz);
-  Source s{std::move(name), rows, {}, {}, {}, {}, {}};
+  Source s{name, rows, {}, {}, {}, {}, {}};
+  try {
+    add_tests(s, per_sample_false_alarm(o.false_alarms_per_hour, rate_hz));
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("residual monitor: source '" + name + "' at " + std::to_string(rate_hz) +
+                                " Hz and " + std::to_string(o.false_alarms_per_hour) + " false alarms per hour: " +
+                                e.what());
+  }
+  sources_.push_back(std::move(s));
+  return sources_.size() - 1;
+}
+
+void ResidualMonitor::add_tests(Source& s, double p) const {
+  const ResidualTestOptions& o = options_;
+  const int rows = s.rows;
   if (uses(o, ResidualTest::ChiSquare)) s.chi_square.emplace_back(rows, p);
   if (uses(o, ResidualTest::WindowedChiSquare)) s.windowed.emplace_back(rows, o.window, p);
   if (uses(o, ResidualTest::Glr)) {
@@ -89,8 +109,6 @@ std::size_t ResidualMonitor::add_source(std::string name, int rows, double rate_
     if (uses(o, ResidualTest::Cusum)) s.cusum.emplace_back(o.shift_sigma, p / rows);
     if (uses(o, ResidualTest::Sprt)) s.sprt.emplace_back(o.shift_sigma, p / rows, o.sprt_missed_detection);
   }
-  sources_.push_back(std::move(s));
-  return sources_.size() - 1;
 }
 
 Status ResidualMonitor::add(std::size_t source, double t_s, std::span<const double> x, int* added) {

@@ -127,8 +127,13 @@ void fixed_wing(Table& top, FixedWingIdentificationConfig& c) {
   }
 }
 
-void battery(Table& top, const std::filesystem::path& base_dir, BatteryIdentificationConfig& c) {
+void battery(Table& top, const std::filesystem::path& base_dir, BatteryIdentificationConfig& c,
+             const std::string& method) {
   c.soc_error_at_s = top.number("soc_error_at_s", c.soc_error_at_s, 0.0);
+  // The RTS pass over the whole flight (offline: the SOC at every time given every sample).
+  c.options.smooth = top.boolean("smooth", false);
+  if (c.options.smooth && method == "coulomb_counting")
+    top.fail(top.get("smooth"), "smooth", "coulomb counting has no filter to smooth");
   c.flight = flight_of(top, base_dir, c.scenario_name);
 
   sysid::TheveninPrior& p = c.prior;
@@ -178,6 +183,7 @@ IdentificationConfig with_method(IdentificationConfig c, const std::string& meth
                              : method.ends_with("ukf")    ? sysid::BatteryMethod::Ukf
                                                           : sysid::BatteryMethod::Ekf;
   c.battery.options.adaptive_noise = method.starts_with("adaptive");
+  if (method == "coulomb_counting") c.battery.options.smooth = false;  // it has no filter to smooth
   c.quadrotor.options.method = method == "ukf"    ? sysid::QuadrotorMethod::Ukf
                                : method == "iekf" ? sysid::QuadrotorMethod::Iekf
                                                   : sysid::QuadrotorMethod::Ekf;
@@ -202,7 +208,7 @@ IdentificationConfig parse_identification_config(const std::string& text, const 
     top.fail(nullptr, "model", "missing: which model to identify (battery, quadrotor, fixed_wing)");
   const std::vector<std::string>& methods = identification_methods(c.model);
   const std::string method = top.text("method", c.model == "battery" ? "adaptive_ukf" : "ekf", methods);
-  if (c.model == "battery") battery(top, base_dir, c.battery);
+  if (c.model == "battery") battery(top, base_dir, c.battery, method);
   if (c.model == "quadrotor") quadrotor(top, base_dir, c.quadrotor);
   if (c.model == "fixed_wing") fixed_wing(top, c.fixed_wing);
   top.finish();

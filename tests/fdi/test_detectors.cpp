@@ -1,6 +1,8 @@
 // The residual tests of fdi/: their false-alarm rates measured by simulation against the rate
 // their thresholds were set from, and their detection delays against the closed forms.
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -135,32 +137,40 @@ TEST(Detectors, GivenASmallBiasThenTheSequentialTestsFindItFasterThanThePerSampl
     if (first_window < 0 && window.add(x * x).alarm) first_window = k;
   }
   ASSERT_GE(first_cusum, 0);
+  ASSERT_GE(first_window, 0);
   EXPECT_LT(first_cusum, 60);
   EXPECT_LT(first_window, 60);
   EXPECT_GT(first_chi, first_cusum);
 }
 
 TEST(GlrDetector, GivenAJumpThenItEstimatesTheOnsetAndTheJump) {
+  // Over 400 onsets after 20 fault-free samples each: at the alarm, the most likely onset and
+  // the jump's estimate there (the mean of the samples since).
   GlrDetector<2> d(40, kRate);
   Normal z(9);
-  for (int k = 0; k < 200; ++k) ASSERT_FALSE(d.add(Vec<2>(z(), z())).alarm && k < 0);
-  d.reset();
-  for (int k = 0; k < 10; ++k) d.add(Vec<2>(z(), z()));
   const Vec<2> jump(1.5, -1.0);
-  Decision last;
-  int after = 0;
-  do {
-    last = d.add(Vec<2>(z(), z()) + jump);
-    ++after;
-    if (!last.alarm) {
-      EXPECT_LE(d.onset_samples_back(), static_cast<std::size_t>(after) + 10);
+  std::vector<double> onset_error;
+  Vec<2> mean_jump = Vec<2>::Zero();
+  const int runs = 400;
+  for (int r = 0; r < runs; ++r) {
+    d.reset();
+    for (int k = 0; k < 20; ++k) d.add(Vec<2>(z(), z()));
+    int after = 0;
+    bool alarm = false;
+    while (!alarm && after < 40) {
+      alarm = d.add(Vec<2>(z(), z()) + jump).alarm;
+      ++after;
     }
-  } while (!last.alarm && after < 40);
-  ASSERT_TRUE(last.alarm);
-  // At the alarm the window held the jump's samples; the estimate is their mean: within 3σ/√n.
-  EXPECT_NEAR(d.jump().x(), jump.x(), 3.0 / std::sqrt(after));
-  EXPECT_NEAR(d.jump().y(), jump.y(), 3.0 / std::sqrt(after));
-  EXPECT_NEAR(static_cast<double>(d.onset_samples_back()), after, 3.0);
+    ASSERT_TRUE(alarm);
+    onset_error.push_back(static_cast<double>(d.onset_samples_back()) - after);
+    mean_jump += d.jump() / runs;
+  }
+  std::sort(onset_error.begin(), onset_error.end());
+  EXPECT_LE(std::abs(onset_error[runs / 2]), 1.0);  // the median onset within a sample
+  // An alarm comes when the noise adds to the jump: the estimate at the alarm is biased up
+  // (measured +14% and +15% over these 400); its direction is the jump's.
+  EXPECT_NEAR(mean_jump.x() / jump.x(), 1.0, 0.3);
+  EXPECT_NEAR(mean_jump.y() / jump.y(), 1.0, 0.3);
 }
 
 TEST(Detectors, GivenANonFiniteSampleThenItIsRefusedAndTheStateIsKept) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "uavkf/fdi/residual_monitor.hpp"
+#include "uavkf/fdi/whiten.hpp"
 
 namespace uavkf::fdi {
 namespace {
@@ -89,10 +90,49 @@ TEST(ResidualMonitor, GivenAVectorUpdateThenWhiteningKeepsTheNis) {
   EXPECT_EQ(w, before);
 }
 
+TEST(DetectionEpisodes, GivenInterleavedAlarmsThenEachTestAndAxisHasItsOwnRuns) {
+  using T = ResidualTest;
+  const std::vector<Detection> d = {
+      {0.0, 0, T::Cusum, 0, 5.0, 4.0, 1}, {0.2, 0, T::Cusum, 1, 8.0, 4.0, 1},  // another axis
+      {0.5, 0, T::Cusum, 0, 6.0, 4.0, 1},                                      // continues axis 0
+      {0.6, 1, T::Cusum, 0, 4.4, 4.0, 1},                                      // another source
+      {1.5, 0, T::Cusum, 0, 4.2, 4.0, 1},                                      // exactly the gap: new
+      {3.0, 0, T::ChiSquare, -1, 20.0, 10.0, 0}, {3.9, 0, T::ChiSquare, -1, 30.0, 10.0, 0}};
+  const std::vector<DetectionEpisode> e = episodes(d, 1.0);
+  ASSERT_EQ(e.size(), 5u);
+  EXPECT_EQ(e[0].axis, 0);
+  EXPECT_EQ(e[0].alarms, 2);
+  EXPECT_DOUBLE_EQ(e[0].end_s, 0.5);
+  EXPECT_DOUBLE_EQ(e[0].peak_ratio, 1.5);
+  EXPECT_EQ(e[1].axis, 1);
+  EXPECT_EQ(e[2].source, 1u);
+  EXPECT_DOUBLE_EQ(e[3].start_s, 1.5);  // 1.0 s after the last: not "less than" the gap
+  EXPECT_EQ(e[3].alarms, 1);
+  EXPECT_EQ(e[4].test, T::ChiSquare);
+  EXPECT_EQ(e[4].alarms, 2);
+  EXPECT_DOUBLE_EQ(e[4].peak_ratio, 3.0);
+  EXPECT_TRUE(episodes({}, 1.0).empty());
+}
+
+TEST(ResidualMonitor, GivenARateNoTestCanHaveThenTheSourceIsNamed) {
+  ResidualTestOptions o;
+  o.false_alarms_per_hour = 1000.0;  // 0.28 per sample at 1 Hz: a block of 10 would need 2.8
+  ResidualMonitor m(o);
+  EXPECT_THROW(
+      {
+        try {
+          m.add_source("gnss position", 2, 1.0);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("'gnss position' at 1"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+}
+
 TEST(ResidualMonitor, TestNamesRoundTrip) {
-  for (const ResidualTest t : {ResidualTest::ChiSquare, ResidualTest::WindowedChiSquare, ResidualTest::Glr,
-                               ResidualTest::Cusum, ResidualTest::Sprt})
-    EXPECT_EQ(residual_test(to_string(t)), t);
+  for (const ResidualTest t : residual_tests()) EXPECT_EQ(residual_test(to_string(t)), t);
+  EXPECT_EQ(residual_tests().size(), 5u);
   EXPECT_THROW(residual_test("kalman"), std::invalid_argument);
 }
 

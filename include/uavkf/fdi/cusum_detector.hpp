@@ -25,6 +25,8 @@ namespace uavkf::fdi {
 /// g ← max(0, g + x − k), alarm when g > h, for x ~ N(mean, 1): Brook & Evans' chain with
 /// `cells` states.
 inline double cusum_run_length(double h, double k, double mean, int cells = 100) {
+  if (!(h > 0.0) || !std::isfinite(h) || cells < 2 || !std::isfinite(k) || !std::isfinite(mean))
+    throw std::invalid_argument("CUSUM run length: need h > 0, at least 2 cells and finite k and mean");
   const double w = h / (cells - 0.5);  // state i is g = i·w; the atom's cell is [0, w/2)
   const auto Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
   Eigen::MatrixXd A = Eigen::MatrixXd::Identity(cells, cells);

@@ -18,7 +18,10 @@
 
 namespace uavkf::fdi {
 
-template <int M, std::size_t MaxWindow = 64>
+/// The onsets a GlrDetector holds by default (its storage: MaxWindow whitened innovations).
+inline constexpr std::size_t kGlrMaxWindow = 64;
+
+template <int M, std::size_t MaxWindow = kGlrMaxWindow>
 class GlrDetector {
  public:
   GlrDetector(std::size_t window, double false_alarm_per_sample) : window_(window) {

@@ -5,9 +5,10 @@
 // Consecutive blocks of n samples, not a sliding window: overlapping windows exceed together,
 // so a sliding window set to χ²ₘₙ(1 − p) alarms far less often than p (measured 0.34 p at
 // n = 10) and no closed form corrects it. A block's threshold is χ²ₘₙ(1 − n·p), one false alarm
-// in 1/(n·p) blocks: p per sample, exactly. The sum only grows within a block, so the test
-// alarms as soon as the partial sum crosses it (the block's decision, made early), and a new
-// block starts after an alarm.
+// in 1/(n·p) blocks: p per sample for n·p ≪ 1 (a block cut short by its alarm makes the rate
+// n·p over the mean block length, a little above p as n·p grows). The sum only grows within a
+// block, so the test alarms as soon as the partial sum crosses it (the block's decision, made
+// early), and a new block starts after an alarm.
 #include <cmath>
 #include <cstddef>
 #include <stdexcept>

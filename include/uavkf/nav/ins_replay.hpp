@@ -68,7 +68,7 @@ struct InsReplayOptions {
   bool track_covariance = false;
   /// Also smooth the track (nav/ins_smoother.hpp): InsReplayResult::smoothed_track.
   bool smooth = false;
-  /// Keep every update's normalised innovation (InnovationStats::series: 40 bytes per aiding
+  /// Keep every update's normalised innovation (InnovationStats::series: 32 bytes per aiding
   /// update), for the residual tests of fdi/ (`uavkf replay --fdi`).
   bool record_innovations = false;
 };
