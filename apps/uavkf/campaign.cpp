@@ -10,9 +10,9 @@
 #include <thread>
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include "fdi_cases.hpp"
+#include "progress_bar.hpp"
 #include "flight_cases.hpp"
 #include "identification_cases.hpp"
 #include "tracking_cases.hpp"
@@ -129,25 +129,6 @@ std::optional<RunMetrics> finished(const Job& job) {
     return std::nullopt;
   }
 }
-
-class ProgressBar {
- public:
-  ProgressBar(int total, bool enabled) : total_(total), enabled_(enabled && ::isatty(STDERR_FILENO)) {}
-  void tick(const std::string& what) {
-    const std::lock_guard lock(mutex_);
-    ++done_;
-    if (!enabled_) return;
-    constexpr int kWidth = 30;
-    const int filled = total_ ? kWidth * done_ / total_ : kWidth;
-    fmt::print(stderr, "\r[{:<{}}] {}/{} {:<40.40}", std::string(filled, '#'), kWidth, done_, total_, what);
-    if (done_ == total_) fmt::print(stderr, "\n");
-  }
-
- private:
-  int total_, done_ = 0;
-  bool enabled_;
-  std::mutex mutex_;
-};
 
 EstimatorSummary summarise(const ApplicationInfo& app, const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
   EstimatorSummary s;

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "progress_bar.hpp"
 #include "scenario/identification_run.hpp"
 #include "uavkf/io/thrust_stand_csv.hpp"
 #include "uavkf/sysid/thrust_stand_fit.hpp"
@@ -133,11 +134,13 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
   std::mutex failure_mutex;
   std::string failure;
   std::size_t failed_run = runs.size();
+  ProgressBar bar(static_cast<int>(runs.size()), true);
   for (int w = 0; w < std::max(1, options.threads); ++w)
     workers.emplace_back([&] {
       for (std::size_t k; (k = next++) < runs.size();) {
         try {
           runs[k] = scenario::run_identification(config, first + k);
+          bar.tick(fmt::format("seed {}", first + k));
         } catch (const std::exception& e) {
           // The lowest seed's failure, whatever the threads' order.
           const std::lock_guard lock(failure_mutex);
