@@ -13,8 +13,8 @@
 #include <pybind11/stl/filesystem.h>
 
 #include "scenario/identification_run.hpp"
-#include "uavkf/fdi/residual_monitor.hpp"
 #include "scenario/scenario.hpp"
+#include "uavkf/fdi/residual_monitor.hpp"
 #include "uavkf/io/broad.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
 #include "uavkf/io/px4_log.hpp"
@@ -298,13 +298,14 @@ bool is_toml_file(const std::string& config) {
 }
 
 // One identification as the CLI's --json prints it, with the history as numpy arrays.
-py::dict identification_dict(const scenario::IdentificationRun& r, const std::string& source, std::uint64_t seed) {
+py::dict identification_dict(const scenario::IdentificationRun& r, const std::string& source,
+                             std::uint64_t seed) {
   py::dict params;
   py::list names;
   for (const sysid::IdentifiedParameter& p : r.id.parameters) {
-    params[py::str(p.name)] = py::dict(py::arg("estimate") = p.estimate, py::arg("sigma") = p.sigma,
-                                       py::arg("truth") = p.truth ? py::object(py::float_(*p.truth)) : py::none(),
-                                       py::arg("unit") = p.unit);
+    params[py::str(p.name)] = py::dict(
+        py::arg("estimate") = p.estimate, py::arg("sigma") = p.sigma,
+        py::arg("truth") = p.truth ? py::object(py::float_(*p.truth)) : py::none(), py::arg("unit") = p.unit);
     names.append(p.name);
   }
   const auto rows = static_cast<py::ssize_t>(r.id.history.size());
@@ -325,7 +326,8 @@ py::dict identification_dict(const scenario::IdentificationRun& r, const std::st
   for (const auto& [name, value] : r.figures) figures[py::str(name)] = value;
   return py::dict(py::arg("model") = r.id.model, py::arg("method") = r.id.method, py::arg("source") = source,
                   py::arg("seed") = seed, py::arg("samples") = r.samples, py::arg("skipped") = r.skipped,
-                  py::arg("cost_s") = r.id.cost_s, py::arg("parameters") = params, py::arg("figures") = figures,
+                  py::arg("cost_s") = r.id.cost_s, py::arg("parameters") = params,
+                  py::arg("figures") = figures,
                   py::arg("history") = py::dict(py::arg("parameters") = names, py::arg("t_s") = t,
                                                 py::arg("estimate") = estimate, py::arg("sigma") = sigma));
 }
@@ -511,8 +513,9 @@ PYBIND11_MODULE(_uavkf, m) {
   m.def(
       "simulate",
       [](const std::string& scenario, std::optional<std::uint64_t> seed, std::optional<double> duration_s) {
-        const scenario::Scenario s = is_toml_file(scenario) ? scenario::load_scenario(scenario)
-                                             : scenario::parse_scenario(scenario, "<scenario text>");
+        const scenario::Scenario s = is_toml_file(scenario)
+                                         ? scenario::load_scenario(scenario)
+                                         : scenario::parse_scenario(scenario, "<scenario text>");
         sim::SimulationConfig c = s.config;
         if (seed) c.seed = *seed;
         if (duration_s) c.duration_s = *duration_s;
@@ -524,10 +527,10 @@ PYBIND11_MODULE(_uavkf, m) {
   m.def(
       "identify",
       [](const std::string& config, std::optional<std::string> method, std::optional<std::uint64_t> seed) {
-        scenario::IdentificationConfig c = is_toml_file(config)
-                                               ? scenario::load_identification_config(config)
-                                               : scenario::parse_identification_config(
-                                                     config, "<identification config>", std::filesystem::current_path());
+        scenario::IdentificationConfig c =
+            is_toml_file(config) ? scenario::load_identification_config(config)
+                                 : scenario::parse_identification_config(config, "<identification config>",
+                                                                         std::filesystem::current_path());
         if (method) c = scenario::with_method(std::move(c), *method);
         const std::uint64_t s = seed ? *seed : c.seed();
         scenario::IdentificationRun r;
@@ -546,24 +549,28 @@ PYBIND11_MODULE(_uavkf, m) {
       "identify_thrust_stand",
       [](const std::filesystem::path& csv) {
         const ThrustStandSweep sweep = io::read_thrust_stand_csv(csv);
-        const sysid::ThrustStandFit f = sysid::fit_thrust_stand(std::span<const ThrustStandSample>(sweep.samples));
+        const sysid::ThrustStandFit f =
+            sysid::fit_thrust_stand(std::span<const ThrustStandSample>(sweep.samples));
         py::dict params;
         for (const auto& [name, e] : sysid::named_parameters(f))
           params[name] = py::dict(py::arg("estimate") = e.estimate, py::arg("sigma") = e.sigma,
                                   py::arg("truth") = py::none());
         return py::dict(py::arg("source") = sweep.source, py::arg("samples") = f.samples,
-                        py::arg("parameters") = params, py::arg("thrust_residual_rms_N") = f.thrust_residual_rms_n);
+                        py::arg("parameters") = params,
+                        py::arg("thrust_residual_rms_N") = f.thrust_residual_rms_n);
       },
       py::arg("csv"),
-      "The rotor coefficients of a thrust-stand sweep (`uavkf identify --thrust-stand`), each with its sigma");
+      "The rotor coefficients of a thrust-stand sweep (`uavkf identify --thrust-stand`), each with its "
+      "sigma");
   m.def(
       "detect_faults",
-      [](const Eigen::VectorXd& t, const MatX& normalised, std::optional<double> rate_hz, double false_alarms_per_hour,
-         double shift_sigma, std::size_t window, std::size_t glr_window, std::optional<std::vector<std::string>> tests,
-         double merge_gap_s, const std::string& source) {
+      [](const Eigen::VectorXd& t, const MatX& normalised, std::optional<double> rate_hz,
+         double false_alarms_per_hour, double shift_sigma, std::size_t window, std::size_t glr_window,
+         std::optional<std::vector<std::string>> tests, double merge_gap_s, const std::string& source) {
         if (normalised.rows() != t.size() || normalised.cols() < 1 || normalised.cols() > 3)
           throw std::invalid_argument("detect_faults: normalised must be (len(t), 1..3)");
-        if (t.size() < 2 || !t.allFinite() || !((t.tail(t.size() - 1) - t.head(t.size() - 1)).minCoeff() > 0.0))
+        if (t.size() < 2 || !t.allFinite() ||
+            !((t.tail(t.size() - 1) - t.head(t.size() - 1)).minCoeff() > 0.0))
           throw std::invalid_argument("detect_faults: t must hold at least 2 finite, increasing times");
         fdi::ResidualTestOptions o;
         o.false_alarms_per_hour = false_alarms_per_hour;
@@ -579,26 +586,31 @@ PYBIND11_MODULE(_uavkf, m) {
         const std::size_t s = monitor.add_source(source, static_cast<int>(normalised.cols()), rate);
         std::vector<double> row(static_cast<std::size_t>(normalised.cols()));
         for (Eigen::Index k = 0; k < t.size(); ++k) {
-          for (Eigen::Index i = 0; i < normalised.cols(); ++i) row[static_cast<std::size_t>(i)] = normalised(k, i);
+          for (Eigen::Index i = 0; i < normalised.cols(); ++i)
+            row[static_cast<std::size_t>(i)] = normalised(k, i);
           std::ignore = monitor.add(s, t(k), row);
         }
         py::list detections, runs;
         for (const fdi::Detection& d : monitor.detections())
-          detections.append(py::dict(py::arg("t_s") = d.t_s, py::arg("test") = std::string(fdi::to_string(d.test)),
+          detections.append(py::dict(py::arg("t_s") = d.t_s,
+                                     py::arg("test") = std::string(fdi::to_string(d.test)),
                                      py::arg("axis") = d.axis, py::arg("statistic") = d.statistic,
                                      py::arg("threshold") = d.threshold, py::arg("direction") = d.direction));
         for (const fdi::DetectionEpisode& e : fdi::episodes(monitor.detections(), merge_gap_s))
           runs.append(py::dict(py::arg("start_s") = e.start_s, py::arg("end_s") = e.end_s,
-                               py::arg("test") = std::string(fdi::to_string(e.test)), py::arg("axis") = e.axis,
-                               py::arg("alarms") = e.alarms, py::arg("peak_ratio") = e.peak_ratio));
-        return py::dict(py::arg("source") = source, py::arg("rate_hz") = rate, py::arg("detections") = detections,
-                        py::arg("episodes") = runs);
+                               py::arg("test") = std::string(fdi::to_string(e.test)),
+                               py::arg("axis") = e.axis, py::arg("alarms") = e.alarms,
+                               py::arg("peak_ratio") = e.peak_ratio));
+        return py::dict(py::arg("source") = source, py::arg("rate_hz") = rate,
+                        py::arg("detections") = detections, py::arg("episodes") = runs);
       },
-      py::arg("t"), py::arg("normalised"), py::arg("rate_hz") = py::none(), py::arg("false_alarms_per_hour") = 1.0,
-      py::arg("shift_sigma") = 1.0, py::arg("window") = 10, py::arg("glr_window") = 20, py::arg("tests") = py::none(),
-      py::arg("merge_gap_s") = fdi::kEpisodeGapS, py::arg("source") = "residual",
+      py::arg("t"), py::arg("normalised"), py::arg("rate_hz") = py::none(),
+      py::arg("false_alarms_per_hour") = 1.0, py::arg("shift_sigma") = 1.0, py::arg("window") = 10,
+      py::arg("glr_window") = 20, py::arg("tests") = py::none(), py::arg("merge_gap_s") = fdi::kEpisodeGapS,
+      py::arg("source") = "residual",
       "The residual tests of fdi/ (chi2, window-chi2, glr, cusum, sprt) on one innovation stream: t (n,) and "
-      "normalised innovations (n, 1..3), N(0, I) without fault, NaN for rows not fused. Returns detections and "
+      "normalised innovations (n, 1..3), N(0, I) without fault, NaN for rows not fused. Returns detections "
+      "and "
       "episodes (alarms less than merge_gap_s apart) as lists of dicts");
   m.def(
       "read_flight_log", [](const std::filesystem::path& dir) { return io::read_flight_log(dir); },

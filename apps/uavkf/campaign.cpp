@@ -12,9 +12,9 @@
 #include <fmt/format.h>
 
 #include "fdi_cases.hpp"
-#include "progress_bar.hpp"
 #include "flight_cases.hpp"
 #include "identification_cases.hpp"
+#include "progress_bar.hpp"
 #include "tracking_cases.hpp"
 #include "uavkf/eval/run_aggregates.hpp"
 
@@ -130,7 +130,8 @@ std::optional<RunMetrics> finished(const Job& job) {
   }
 }
 
-EstimatorSummary summarise(const ApplicationInfo& app, const EstimatorInfo& e, const std::vector<RunMetrics>& runs) {
+EstimatorSummary summarise(const ApplicationInfo& app, const EstimatorInfo& e,
+                           const std::vector<RunMetrics>& runs) {
   EstimatorSummary s;
   s.estimator = e.name;
   s.family = e.family;

@@ -27,9 +27,10 @@ std::string duration(double ns) {
 
 void print_scenario(std::FILE* out, const ScenarioSummary& s) {
   const ApplicationInfo& app = *s.app;
-  const std::string data = !s.spec.tracking_case.empty()        ? ", case " + s.spec.tracking_case
-                           : !s.spec.identification_source.empty() ? ", config " + s.spec.identification_source
-                                                                   : ", flight " + s.spec.flight_source;
+  const std::string data = !s.spec.tracking_case.empty() ? ", case " + s.spec.tracking_case
+                           : !s.spec.identification_source.empty()
+                               ? ", config " + s.spec.identification_source
+                               : ", flight " + s.spec.flight_source;
   fmt::print(out, "\n== {} ({}, {}{}) ==\n", s.spec.name, s.spec.application, s.spec.condition, data);
   std::size_t w = 9;
   for (const EstimatorSummary& e : s.estimators) w = std::max(w, e.estimator.size());

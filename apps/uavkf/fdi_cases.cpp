@@ -13,8 +13,8 @@
 namespace uavkf::app {
 namespace {
 
-constexpr double kAlignmentS = 10.0;   // after the first GNSS fix, before false alarms count
-constexpr double kDesignRate = 1.0;    // false alarms per hour the rows' thresholds are set from
+constexpr double kAlignmentS = 10.0;  // after the first GNSS fix, before false alarms count
+constexpr double kDesignRate = 1.0;   // false alarms per hour the rows' thresholds are set from
 constexpr double kRocRates[] = {0.1, 1.0, 10.0, 100.0, 1000.0};
 
 // The INS channels a sensor's faults show in.
@@ -59,8 +59,11 @@ Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& fault
   Score s;
   double delays = 0.0, detected = 0.0, isolated = 0.0, isolations = 0.0;
   for (const ScoredFault& f : faults) {
-    const auto inside = [&](const fdi::DetectionEpisode& e) { return e.start_s >= f.start_s && e.start_s < f.end_s; };
-    const auto hit = std::find_if(episodes.begin(), episodes.end(), [&](const auto& e) { return inside(e) && on(e, f); });
+    const auto inside = [&](const fdi::DetectionEpisode& e) {
+      return e.start_s >= f.start_s && e.start_s < f.end_s;
+    };
+    const auto hit =
+        std::find_if(episodes.begin(), episodes.end(), [&](const auto& e) { return inside(e) && on(e, f); });
     if (hit != episodes.end()) {
       delays += hit->start_s - f.start_s;
       ++detected;
@@ -80,9 +83,9 @@ Score score(const fdi::ResidualMonitor& m, const std::vector<ScoredFault>& fault
   // alignment (after a fault the filter takes tens of seconds to forget it: its alarms then
   // are the fault's).
   const double scored_s = first_fault_s - from_s;
-  const auto false_alarms = std::count_if(episodes.begin(), episodes.end(), [&](const fdi::DetectionEpisode& e) {
-    return e.start_s >= from_s && e.start_s < first_fault_s;
-  });
+  const auto false_alarms = std::count_if(
+      episodes.begin(), episodes.end(),
+      [&](const fdi::DetectionEpisode& e) { return e.start_s >= from_s && e.start_s < first_fault_s; });
   if (scored_s > 0.0) s.false_alarms_per_hour = 3600.0 * static_cast<double>(false_alarms) / scored_s;
   return s;
 }
@@ -98,12 +101,14 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     faults.push_back({f.start_s, std::min(f.end_s, end_s), channels_of(f.channel)});
   }
   if (faults.empty())
-    throw std::invalid_argument(spec.flight_source +
-                                ": no sensor fault a residual shows (an fdi scenario needs a bias step, drift, "
-                                "stuck, noise increase or spikes on an aiding sensor)");
+    throw std::invalid_argument(
+        spec.flight_source +
+        ": no sensor fault a residual shows (an fdi scenario needs a bias step, drift, "
+        "stuck, noise increase or spikes on an aiding sensor)");
   double first_fault_s = end_s;  // of any kind, scored or not (a dropout, an IMU or rotor fault)
   for (const sim::SensorFault& f : config.sensor_faults) first_fault_s = std::min(first_fault_s, f.start_s);
-  for (const sim::ActuatorFault& f : config.actuator_faults) first_fault_s = std::min(first_fault_s, f.start_s);
+  for (const sim::ActuatorFault& f : config.actuator_faults)
+    first_fault_s = std::min(first_fault_s, f.start_s);
   nav::InsReplayOptions options = ins_options(config);  // the Gated-Adaptive-EKF
   options.record_innovations = true;
   const auto start = std::chrono::steady_clock::now();
@@ -159,7 +164,8 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     const nav::InnovationStats* channel = r.find(faults.front().channels.front());
     if (!channel || channel->series.empty()) continue;
     Trace& t = out.trace.emplace();
-    for (int i = 0; i < channel->rows; ++i) t.components.push_back(fmt::format("{} row {} (σ)", channel->sensor, i));
+    for (int i = 0; i < channel->rows; ++i)
+      t.components.push_back(fmt::format("{} row {} (σ)", channel->sensor, i));
     t.truth.resize(channel->rows);
     t.estimate.resize(channel->rows);
     t.sigma.resize(channel->rows);

@@ -3,8 +3,8 @@
 // Gated-Adaptive-EKF replay of a simulated flight whose scenario injects sensor faults), one
 // estimator row per test (named as fdi::to_string: chi2, window-chi2, glr, cusum, sprt), each
 // test alone with its thresholds set from 1 false alarm per flight hour, shared by the INS's
-// channels (each channel 1/K per hour for K channels). Scored against the scenario's faults (dropouts are data loss,
-// not faults a residual shows; IMU faults have no residual of their own and are not scored):
+// channels (each channel 1/K per hour for K channels). Scored against the scenario's faults (dropouts are
+// data loss, not faults a residual shows; IMU faults have no residual of their own and are not scored):
 //   detection     the first alarm episode (alarms less than 1 s apart) on one of the faulty
 //                 sensor's channels that starts inside the fault's window; its delay from the
 //                 fault's start. RMSE: the delay's RMS over the runs that detected;

@@ -213,7 +213,6 @@ nav::InsReplayOptions ins_options(const sim::SimulationConfig& config) {
 
 namespace {
 
-
 RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
   sim::SimulationConfig config;
   const FlightLog log = fly(spec, seed, &config);

@@ -89,8 +89,8 @@ RunOutput identification_run(const std::string& method, const ScenarioSpec& spec
 std::vector<EstimatorInfo> identification_estimators() {
   std::vector<EstimatorInfo> out;
   for (const MethodName& n : method_names())
-    out.push_back({n.estimator, n.family, [method = n.method](const ScenarioSpec& spec, std::uint64_t seed,
-                                                              bool with_trace) {
+    out.push_back({n.estimator, n.family,
+                   [method = n.method](const ScenarioSpec& spec, std::uint64_t seed, bool with_trace) {
                      return identification_run(method, spec, seed, with_trace);
                    }});
   return out;

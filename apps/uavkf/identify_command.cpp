@@ -84,21 +84,22 @@ nlohmann::ordered_json figures_json(const scenario::IdentificationRun& r) {
   if (r.id.model == "battery")
     j["soc_error"] = {{"at_s", number_or_null(figure(r, "soc_error_at_s"))},
                       {"error", number_or_null(figure(r, "soc_error"))}};
-  if (r.figures.contains("tracking_error_max_m")) j["tracking_error_max_m"] = figure(r, "tracking_error_max_m");
+  if (r.figures.contains("tracking_error_max_m"))
+    j["tracking_error_max_m"] = figure(r, "tracking_error_max_m");
   return j;
 }
 
 void print_figures(const scenario::IdentificationRun& r) {
   if (r.figures.contains("soc_error"))
-    fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * figure(r, "soc_error"), figure(r, "soc_error_at_s"));
+    fmt::print("  SOC error {:+.2f}% at t = {:.1f} s\n", 100.0 * figure(r, "soc_error"),
+               figure(r, "soc_error_at_s"));
 }
 
 void identify_one(const IdentificationConfig& config, const IdentifyOptions& options) {
   const scenario::IdentificationRun r = scenario::run_identification(config, config.seed());
-  nlohmann::ordered_json out = {{"model", r.id.model},        {"method", r.id.method},
-                                {"source", config.source},    {"seed", config.seed()},
-                                {"samples", r.samples},       {"skipped", r.skipped},
-                                {"parameters", to_json(r.id)}};
+  nlohmann::ordered_json out = {
+      {"model", r.id.model},  {"method", r.id.method}, {"source", config.source},    {"seed", config.seed()},
+      {"samples", r.samples}, {"skipped", r.skipped},  {"parameters", to_json(r.id)}};
   const nlohmann::ordered_json figures = figures_json(r);  // items() does not extend a temporary's life
   for (const auto& [k, v] : figures.items()) out[k] = v;
   out["cost_s"] = r.id.cost_s;

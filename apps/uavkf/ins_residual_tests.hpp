@@ -34,6 +34,7 @@ class InsResidualTests {
 };
 
 /// Both steps at once.
-fdi::ResidualMonitor test_ins_residuals(const nav::InsReplayResult& replay, const fdi::ResidualTestOptions& options);
+fdi::ResidualMonitor test_ins_residuals(const nav::InsReplayResult& replay,
+                                        const fdi::ResidualTestOptions& options);
 
 }  // namespace uavkf::app

@@ -105,9 +105,10 @@ int main(int argc, char** argv) {
       "The 24-state INS: three-axis magnetometer with field states, wind from the multirotor's drag");
   replay_cmd->add_flag("--smooth", replay_options.smooth,
                        "Also smooth the track (fixed-interval RTS) and compare it with the filtered one");
-  CLI::Option* fdi_flag = replay_cmd->add_flag("--fdi", replay_options.fdi,
-                       "Run the residual tests (chi2, window-chi2, GLR, CUSUM, SPRT) on every sensor's "
-                       "innovations and list their detections");
+  CLI::Option* fdi_flag =
+      replay_cmd->add_flag("--fdi", replay_options.fdi,
+                           "Run the residual tests (chi2, window-chi2, GLR, CUSUM, SPRT) on every sensor's "
+                           "innovations and list their detections");
   replay_cmd
       ->add_option("--fdi-false-alarms-per-hour", replay_options.fdi_false_alarms_per_hour,
                    "The tests' false-alarm rate, per test and sensor, that their thresholds are set from")

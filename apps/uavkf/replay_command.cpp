@@ -233,8 +233,9 @@ nlohmann::json detections_json(const fdi::ResidualMonitor& m) {
 void print_detections(const fdi::ResidualMonitor& m) {
   const fdi::ResidualTestOptions& o = m.options();
   const std::vector<fdi::DetectionEpisode> episodes = fdi::episodes(m.detections());
-  fmt::print("\n  residual tests ({:g} false alarm per hour per test and sensor): {} detections in {} episodes\n",
-             o.false_alarms_per_hour, m.detections().size(), episodes.size());
+  fmt::print(
+      "\n  residual tests ({:g} false alarm per hour per test and sensor): {} detections in {} episodes\n",
+      o.false_alarms_per_hour, m.detections().size(), episodes.size());
   struct Row {
     int alarms = 0, episodes = 0;
     double first = NAN, last = NAN;
@@ -247,20 +248,22 @@ void print_detections(const fdi::ResidualMonitor& m) {
     r.first = std::isnan(r.first) ? e.start_s : std::min(r.first, e.start_s);
     r.last = std::isnan(r.last) ? e.end_s : std::max(r.last, e.end_s);
   }
-  fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10} {:>10}\n", "sensor", "test", "alarms", "episodes", "first (s)",
-             "last (s)");
+  fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10} {:>10}\n", "sensor", "test", "alarms", "episodes",
+             "first (s)", "last (s)");
   for (const auto& [key, r] : by)
     fmt::print("  {:<14} {:<12} {:>7} {:>9} {:>10.1f} {:>10.1f}\n", m.source_name(key.first),
                fdi::to_string(key.second), r.alarms, r.episodes, r.first, r.last);
   constexpr std::size_t kListed = 40;
-  fmt::print("  episodes (alarms < {:g} s apart), first {}:\n", fdi::kEpisodeGapS, std::min(kListed, episodes.size()));
+  fmt::print("  episodes (alarms < {:g} s apart), first {}:\n", fdi::kEpisodeGapS,
+             std::min(kListed, episodes.size()));
   for (std::size_t i = 0; i < std::min(kListed, episodes.size()); ++i) {
     const fdi::DetectionEpisode& e = episodes[i];
-    fmt::print("  {:>9.2f} .. {:>9.2f} s  {:<14} {:<12} {:<6} {:>5} alarms, peak {:.3g}x threshold\n", e.start_s,
-               e.end_s, m.source_name(e.source), fdi::to_string(e.test), e.axis < 0 ? "" : fmt::format("row {}", e.axis),
-               e.alarms, e.peak_ratio);
+    fmt::print("  {:>9.2f} .. {:>9.2f} s  {:<14} {:<12} {:<6} {:>5} alarms, peak {:.3g}x threshold\n",
+               e.start_s, e.end_s, m.source_name(e.source), fdi::to_string(e.test),
+               e.axis < 0 ? "" : fmt::format("row {}", e.axis), e.alarms, e.peak_ratio);
   }
-  if (episodes.size() > kListed) fmt::print("  ... {} more (--json lists every detection)\n", episodes.size() - kListed);
+  if (episodes.size() > kListed)
+    fmt::print("  ... {} more (--json lists every detection)\n", episodes.size() - kListed);
 }
 
 }  // namespace

@@ -30,9 +30,10 @@ fs::path python_package_dir() {
 fs::path report_command(const ReportOptions& options) {
   if (!fs::is_regular_file(options.results_dir / "results.json") &&
       !fs::is_regular_file(options.results_dir / "identification.json"))
-    throw std::runtime_error(options.results_dir.string() +
-                             ": no results.json or identification.json (run `uavkf compare` or `uavkf identify "
-                             "-o DIR` first)");
+    throw std::runtime_error(
+        options.results_dir.string() +
+        ": no results.json or identification.json (run `uavkf compare` or `uavkf identify "
+        "-o DIR` first)");
   const fs::path output = options.output.empty() ? options.results_dir / "report.html" : options.output;
   const fs::path package = python_package_dir();
 

@@ -9,10 +9,10 @@
 #include <fmt/format.h>
 
 #include "campaign.hpp"
-#include "scenario/scenario.hpp"
-#include "scenario/toml_table.hpp"
 #include "identification_cases.hpp"
 #include "scenario/identification_config.hpp"
+#include "scenario/scenario.hpp"
+#include "scenario/toml_table.hpp"
 #include "tracking_cases.hpp"
 
 namespace uavkf::app {
@@ -45,8 +45,9 @@ void identification_of(Table& t, const std::filesystem::path& base_dir, Scenario
     s.identification_source = file.string();
     s.identification_dir = file.parent_path();
   } else {
-    t.fail(node, "identify",
-           "expected an identification config (a path, relative to the suite) or a [scenario.identify] table");
+    t.fail(
+        node, "identify",
+        "expected an identification config (a path, relative to the suite) or a [scenario.identify] table");
   }
   try {
     const scenario::IdentificationConfig c = scenario::parse_identification_config(

@@ -38,16 +38,16 @@ struct ScenarioSpec {
   std::string name;
   std::string application;  ///< "tracking", "attitude", "ins", "altitude", "identification"
   std::string condition = "nominal";
-  std::string tracking_case;            ///< tracking only
-  std::string flight_text;              ///< attitude and ins: the flight's scenario (TOML)
-  std::string flight_source;            ///< its file, or "SUITE: scenario NAME" when inline
-  std::optional<double> duration_s;     ///< replaces the flight's duration
-  std::string identification_text;      ///< identification: the config (TOML)
-  std::string identification_model;     ///< its model ("battery", "quadrotor", "fixed_wing")
-  std::string identification_source;    ///< its file, or "SUITE: scenario NAME: identify" when inline
+  std::string tracking_case;                 ///< tracking only
+  std::string flight_text;                   ///< attitude and ins: the flight's scenario (TOML)
+  std::string flight_source;                 ///< its file, or "SUITE: scenario NAME" when inline
+  std::optional<double> duration_s;          ///< replaces the flight's duration
+  std::string identification_text;           ///< identification: the config (TOML)
+  std::string identification_model;          ///< its model ("battery", "quadrotor", "fixed_wing")
+  std::string identification_source;         ///< its file, or "SUITE: scenario NAME: identify" when inline
   std::filesystem::path identification_dir;  ///< where its flight's scenario path is relative to
-  std::string identification_inputs;    ///< the config and its flight's scenario, for the fingerprint
-  std::vector<std::string> estimators;  ///< resolved: never empty after parsing
+  std::string identification_inputs;         ///< the config and its flight's scenario, for the fingerprint
+  std::vector<std::string> estimators;       ///< resolved: never empty after parsing
   /// The settings a run depends on, so a resumed campaign redoes runs whose scenario changed.
   std::string fingerprint() const;
 };

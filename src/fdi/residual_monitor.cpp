@@ -7,11 +7,12 @@
 namespace uavkf::fdi {
 namespace {
 
-constexpr std::pair<ResidualTest, std::string_view> kNames[] = {{ResidualTest::ChiSquare, "chi2"},
-                                                                 {ResidualTest::WindowedChiSquare, "window-chi2"},
-                                                                 {ResidualTest::Glr, "glr"},
-                                                                 {ResidualTest::Cusum, "cusum"},
-                                                                 {ResidualTest::Sprt, "sprt"}};
+constexpr std::pair<ResidualTest, std::string_view> kNames[] = {
+    {ResidualTest::ChiSquare, "chi2"},
+    {ResidualTest::WindowedChiSquare, "window-chi2"},
+    {ResidualTest::Glr, "glr"},
+    {ResidualTest::Cusum, "cusum"},
+    {ResidualTest::Sprt, "sprt"}};
 
 bool uses(const ResidualTestOptions& o, ResidualTest t) {
   return std::find(o.tests.begin(), o.tests.end(), t) != o.tests.end();
@@ -46,8 +47,8 @@ std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, do
 }
 
 std::span<const ResidualTest> residual_tests() {
-  static constexpr ResidualTest all[] = {ResidualTest::ChiSquare, ResidualTest::WindowedChiSquare, ResidualTest::Glr,
-                                         ResidualTest::Cusum, ResidualTest::Sprt};
+  static constexpr ResidualTest all[] = {ResidualTest::ChiSquare, ResidualTest::WindowedChiSquare,
+                                         ResidualTest::Glr, ResidualTest::Cusum, ResidualTest::Sprt};
   return all;
 }
 
@@ -74,12 +75,14 @@ ResidualMonitor::ResidualMonitor(ResidualTestOptions options) : options_(std::mo
     throw std::invalid_argument("residual tests: shift_sigma must be > 0");
   if (o.window < 1) throw std::invalid_argument("residual tests: window must be >= 1");
   if (o.glr_window < 1 || o.glr_window > kGlrMaxWindow)
-    throw std::invalid_argument("residual tests: glr_window must be in [1, " + std::to_string(kGlrMaxWindow) + "]");
+    throw std::invalid_argument("residual tests: glr_window must be in [1, " + std::to_string(kGlrMaxWindow) +
+                                "]");
   if (o.tests.empty()) throw std::invalid_argument("residual tests: no test chosen");
 }
 
 std::size_t ResidualMonitor::add_source(std::string name, int rows, double rate_hz) {
-  if (rows < 1 || rows > 3) throw std::invalid_argument("residual monitor: source '" + name + "' must have 1 to 3 rows");
+  if (rows < 1 || rows > 3)
+    throw std::invalid_argument("residual monitor: source '" + name + "' must have 1 to 3 rows");
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
     throw std::invalid_argument("residual monitor: source '" + name + "' needs a rate > 0 Hz");
   const ResidualTestOptions& o = options_;
@@ -88,8 +91,8 @@ std::size_t ResidualMonitor::add_source(std::string name, int rows, double rate_
     add_tests(s, per_sample_false_alarm(o.false_alarms_per_hour, rate_hz));
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("residual monitor: source '" + name + "' at " + std::to_string(rate_hz) +
-                                " Hz and " + std::to_string(o.false_alarms_per_hour) + " false alarms per hour: " +
-                                e.what());
+                                " Hz and " + std::to_string(o.false_alarms_per_hour) +
+                                " false alarms per hour: " + e.what());
   }
   sources_.push_back(std::move(s));
   return sources_.size() - 1;
@@ -146,8 +149,9 @@ Status ResidualMonitor::add(std::size_t source, double t_s, std::span<const doub
     }
   }
   if (added) *added = static_cast<int>(detections_.size() - before);
-  return whole || std::any_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }) ? Status::Accepted
-                                                                                              : Status::InvalidInput;
+  return whole || std::any_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); })
+             ? Status::Accepted
+             : Status::InvalidInput;
 }
 
 }  // namespace uavkf::fdi

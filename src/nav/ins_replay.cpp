@@ -120,7 +120,8 @@ void record_channels(InnovationStats* first, const Report& r, double t_s, bool k
   std::apply(
       [&](const auto&... channel) {
         InnovationStats* s = first;
-        ((channel.status != Status::OutsideValidity ? record(*s, channel, t_s, keep_series) : void(), ++s), ...);
+        ((channel.status != Status::OutsideValidity ? record(*s, channel, t_s, keep_series) : void(), ++s),
+         ...);
       },
       r.channels());
 }

@@ -2,8 +2,8 @@
 // their thresholds were set from, and their detection delays against the closed forms.
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -44,9 +44,7 @@ constexpr double kPoisson3Sigma = 0.15;
 TEST(ChiSquareDetector, GivenFaultFreeInnovationsThenItAlarmsAtItsRate) {
   Normal z(1);
   const ChiSquareDetector d(3, kRate);
-  const double rate = false_alarm_rate([&] {
-    return d.add(z.squared() + z.squared() + z.squared()).alarm;
-  });
+  const double rate = false_alarm_rate([&] { return d.add(z.squared() + z.squared() + z.squared()).alarm; });
   EXPECT_NEAR(rate / kRate, 1.0, kPoisson3Sigma);
 }
 
@@ -103,8 +101,8 @@ double mean_delay(Detector& d, Add&& add, double shift, int runs, std::uint64_t 
 TEST(CusumDetector, GivenAShiftItIsTunedForThenTheDelayIsTheChainsRunLength) {
   for (const double shift : {1.0, 2.0}) {
     CusumDetector d(shift, kRate);
-    const double measured =
-        mean_delay(d, [](CusumDetector& c, double x) { return c.add(x); }, shift, 4000, 6);
+    const double measured = mean_delay(
+        d, [](CusumDetector& c, double x) { return c.add(x); }, shift, 4000, 6);
     // The side that sees the shift (the other's alarms are ~1e-3 as likely); 4000 runs: the
     // mean's σ is ~1% of it.
     const double predicted = cusum_run_length(d.threshold(), d.reference(), shift);
@@ -114,7 +112,8 @@ TEST(CusumDetector, GivenAShiftItIsTunedForThenTheDelayIsTheChainsRunLength) {
 
 TEST(SprtDetector, GivenAShiftItIsTunedForThenTheDelayIsWaldsMeanSampleNumber) {
   SprtDetector d(1.0, kRate);
-  const double measured = mean_delay(d, [](SprtDetector& s, double x) { return s.add(x); }, 1.0, 4000, 7);
+  const double measured = mean_delay(
+      d, [](SprtDetector& s, double x) { return s.add(x); }, 1.0, 4000, 7);
   // Wald's E₁[N] ≈ ((1 − β)A + β B)/(δ²/2) neglects the overshoot over A, and restarts after
   // wrong "no fault" decisions (β = 1%) add to it: measured 17% longer.
   const double predicted = (0.99 * d.upper_threshold() + 0.01 * d.lower_threshold()) / 0.5;

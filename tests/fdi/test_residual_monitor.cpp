@@ -93,10 +93,10 @@ TEST(ResidualMonitor, GivenAVectorUpdateThenWhiteningKeepsTheNis) {
 TEST(DetectionEpisodes, GivenInterleavedAlarmsThenEachTestAndAxisHasItsOwnRuns) {
   using T = ResidualTest;
   const std::vector<Detection> d = {
-      {0.0, 0, T::Cusum, 0, 5.0, 4.0, 1}, {0.2, 0, T::Cusum, 1, 8.0, 4.0, 1},  // another axis
-      {0.5, 0, T::Cusum, 0, 6.0, 4.0, 1},                                      // continues axis 0
-      {0.6, 1, T::Cusum, 0, 4.4, 4.0, 1},                                      // another source
-      {1.5, 0, T::Cusum, 0, 4.2, 4.0, 1},                                      // exactly the gap: new
+      {0.0, 0, T::Cusum, 0, 5.0, 4.0, 1},        {0.2, 0, T::Cusum, 1, 8.0, 4.0, 1},  // another axis
+      {0.5, 0, T::Cusum, 0, 6.0, 4.0, 1},                                             // continues axis 0
+      {0.6, 1, T::Cusum, 0, 4.4, 4.0, 1},                                             // another source
+      {1.5, 0, T::Cusum, 0, 4.2, 4.0, 1},                                             // exactly the gap: new
       {3.0, 0, T::ChiSquare, -1, 20.0, 10.0, 0}, {3.9, 0, T::ChiSquare, -1, 30.0, 10.0, 0}};
   const std::vector<DetectionEpisode> e = episodes(d, 1.0);
   ASSERT_EQ(e.size(), 5u);

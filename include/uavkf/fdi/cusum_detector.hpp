@@ -43,7 +43,8 @@ class CusumDetector {
   /// shift_sigma: the shift the test is tuned for, in σ of the innovation.
   CusumDetector(double shift_sigma, double false_alarm_per_sample) : k_(0.5 * shift_sigma) {
     detail::check_false_alarm(false_alarm_per_sample);
-    if (!(shift_sigma > 0.0) || !std::isfinite(shift_sigma)) throw std::invalid_argument("CUSUM: shift must be > 0");
+    if (!(shift_sigma > 0.0) || !std::isfinite(shift_sigma))
+      throw std::invalid_argument("CUSUM: shift must be > 0");
     // Each side's run length is twice the pair's; the run length grows with h: bisection
     // (to 1e-4 of h: the rate's error is then far below the chain's own).
     const double target = 2.0 / false_alarm_per_sample;

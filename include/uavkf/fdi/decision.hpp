@@ -25,13 +25,15 @@ struct Decision {
 inline double per_sample_false_alarm(double false_alarms_per_hour, double rate_hz) {
   const double p = false_alarms_per_hour / (3600.0 * rate_hz);
   if (!(p > 0.0 && p < 1.0) || !(rate_hz > 0.0))
-    throw std::invalid_argument("false-alarm rate: need false_alarms_per_hour > 0 and rate_hz > 0, below one per sample");
+    throw std::invalid_argument(
+        "false-alarm rate: need false_alarms_per_hour > 0 and rate_hz > 0, below one per sample");
   return p;
 }
 
 namespace detail {
 inline void check_false_alarm(double p) {
-  if (!(p > 0.0 && p < 1.0)) throw std::invalid_argument("false-alarm probability per sample must be in (0, 1)");
+  if (!(p > 0.0 && p < 1.0))
+    throw std::invalid_argument("false-alarm probability per sample must be in (0, 1)");
 }
 }  // namespace detail
 

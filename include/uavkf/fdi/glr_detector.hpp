@@ -26,7 +26,8 @@ class GlrDetector {
  public:
   GlrDetector(std::size_t window, double false_alarm_per_sample) : window_(window) {
     detail::check_false_alarm(false_alarm_per_sample);
-    if (window < 1 || window > MaxWindow) throw std::invalid_argument("GLR: window must be in [1, MaxWindow]");
+    if (window < 1 || window > MaxWindow)
+      throw std::invalid_argument("GLR: window must be in [1, MaxWindow]");
     threshold_ = chi_square_upper_quantile(false_alarm_per_sample / static_cast<double>(window), M);
   }
 

@@ -72,7 +72,8 @@ inline constexpr double kEpisodeGapS = 1.0;
 /// The detections (in time order) grouped per source, test and axis into episodes: an alarm
 /// less than `merge_gap_s` after the previous one of the same test continues its episode.
 /// Episodes in order of their start.
-std::vector<DetectionEpisode> episodes(std::span<const Detection> detections, double merge_gap_s = kEpisodeGapS);
+std::vector<DetectionEpisode> episodes(std::span<const Detection> detections,
+                                       double merge_gap_s = kEpisodeGapS);
 
 class ResidualMonitor {
  public:
@@ -90,7 +91,8 @@ class ResidualMonitor {
   /// Accepted when a row was tested (`detections_added`, when given, says how many alarms it
   /// raised); InvalidInput, nothing tested, for a source out of range, the wrong number of
   /// rows, a non-finite t or no finite row.
-  Status add(std::size_t source, double t_s, std::span<const double> normalised, int* detections_added = nullptr);
+  Status add(std::size_t source, double t_s, std::span<const double> normalised,
+             int* detections_added = nullptr);
 
   const std::vector<Detection>& detections() const { return detections_; }
   const std::string& source_name(std::size_t source) const { return sources_.at(source).name; }

@@ -23,8 +23,10 @@ class SprtDetector {
   SprtDetector(double shift_sigma, double false_alarm_per_sample, double missed_detection = 0.01)
       : delta_(shift_sigma) {
     detail::check_false_alarm(false_alarm_per_sample);
-    if (!(shift_sigma > 0.0) || !std::isfinite(shift_sigma)) throw std::invalid_argument("SPRT: shift must be > 0");
-    if (!(missed_detection > 0.0 && missed_detection < 0.5)) throw std::invalid_argument("SPRT: beta must be in (0, 0.5)");
+    if (!(shift_sigma > 0.0) || !std::isfinite(shift_sigma))
+      throw std::invalid_argument("SPRT: shift must be > 0");
+    if (!(missed_detection > 0.0 && missed_detection < 0.5))
+      throw std::invalid_argument("SPRT: beta must be in (0, 0.5)");
     const double beta = missed_detection, per_side = 0.5 * false_alarm_per_sample;
     const auto rate = [&](double alpha) {
       const double a = std::log((1.0 - beta) / alpha), b = std::log(beta / (1.0 - alpha));

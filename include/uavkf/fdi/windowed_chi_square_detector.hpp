@@ -24,7 +24,8 @@ class WindowedChiSquareDetector {
     detail::check_false_alarm(false_alarm_per_sample);
     const double per_block = false_alarm_per_sample * static_cast<double>(window);
     if (window < 1 || !(per_block < 1.0))
-      throw std::invalid_argument("windowed chi-square: need a window >= 1 with window * false-alarm rate < 1");
+      throw std::invalid_argument(
+          "windowed chi-square: need a window >= 1 with window * false-alarm rate < 1");
     threshold_ = chi_square_upper_quantile(per_block, static_cast<double>(dof) * static_cast<double>(window));
   }
 

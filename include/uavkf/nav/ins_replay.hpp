@@ -86,11 +86,11 @@ struct InnovationStats {
   std::string sensor;
   int samples = 0;  ///< offered to the filter
   int accepted = 0;
-  int rejected = 0;                   ///< gated out
-  std::vector<double> test_ratios;    ///< one per update (NIS / gate threshold)
-  std::vector<double> normalised_sq;  ///< νᵢ²/Sᵢᵢ per axis, pooled
-  std::vector<double> innovation_sq;  ///< νᵢ² per axis, pooled (for the RMS in units)
-  int rows = 0;                       ///< the channel's rows per update (once it has one)
+  int rejected = 0;                          ///< gated out
+  std::vector<double> test_ratios;           ///< one per update (NIS / gate threshold)
+  std::vector<double> normalised_sq;         ///< νᵢ²/Sᵢᵢ per axis, pooled
+  std::vector<double> innovation_sq;         ///< νᵢ² per axis, pooled (for the RMS in units)
+  int rows = 0;                              ///< the channel's rows per update (once it has one)
   std::vector<NormalisedInnovation> series;  ///< with InsReplayOptions::record_innovations
   double test_ratio_median() const;
   double test_ratio_max() const;

@@ -71,7 +71,8 @@ class TomlTable {
                    std::initializer_list<const char*> allowed) {
     return text(key, fallback, std::vector<std::string>(allowed.begin(), allowed.end()));
   }
-  std::string text(const std::string& key, const std::string& fallback, const std::vector<std::string>& allowed) {
+  std::string text(const std::string& key, const std::string& fallback,
+                   const std::vector<std::string>& allowed) {
     const toml::node* n = get(key);
     if (!n) return fallback;
     if (!n->is_string()) fail(n, key, "expected a string");
