@@ -64,14 +64,13 @@ TEST(CusumDetector, GivenFaultFreeInnovationsThenTheMarkovChainThresholdGivesIts
   }
 }
 
-TEST(SprtDetector, GivenFaultFreeInnovationsThenWaldsThresholdsBoundItsRate) {
+TEST(SprtDetector, GivenFaultFreeInnovationsThenWaldsThresholdsLessTheOvershootGiveItsRate) {
   Normal z(4);
   SprtDetector d(1.0, kRate);
   const double rate = false_alarm_rate([&] { return d.add(z()).alarm; });
-  // Wald's boundaries neglect the overshoot: the real α is below the nominal one (measured
-  // 0.49 of the rate over 2e6 samples).
-  EXPECT_LT(rate / kRate, 0.49 + kPoisson3Sigma);
-  EXPECT_GT(rate / kRate, 0.49 - kPoisson3Sigma);
+  // With Siegmund's overshoot the boundaries stop where Wald's would: measured 0.96 of the rate
+  // over 2e6 samples (0.49 without the correction).
+  EXPECT_NEAR(rate / kRate, 0.96, kPoisson3Sigma);
 }
 
 TEST(GlrDetector, GivenFaultFreeInnovationsThenTheBonferroniThresholdIsConservative) {
@@ -114,11 +113,10 @@ TEST(SprtDetector, GivenAShiftItIsTunedForThenTheDelayIsWaldsMeanSampleNumber) {
   SprtDetector d(1.0, kRate);
   const double measured = mean_delay(
       d, [](SprtDetector& s, double x) { return s.add(x); }, 1.0, 4000, 7);
-  // Wald's E₁[N] ≈ ((1 − β)A + β B)/(δ²/2) neglects the overshoot over A, and restarts after
-  // wrong "no fault" decisions (β = 1%) add to it: measured 17% longer.
-  const double predicted = (0.99 * d.upper_threshold() + 0.01 * d.lower_threshold()) / 0.5;
-  EXPECT_GT(measured / predicted, 1.0);
-  EXPECT_LT(measured / predicted, 1.3);
+  // Wald's E₁[N] ≈ ((1 − β)A + β B)/(δ²/2) at the boundaries as crossed, A − ρ + ρ and B + ρ − ρ.
+  const double predicted =
+      (0.99 * (d.upper_threshold() + d.overshoot()) + 0.01 * (d.lower_threshold() - d.overshoot())) / 0.5;
+  EXPECT_NEAR(measured / predicted, 1.0, 0.1);
 }
 
 TEST(Detectors, GivenASmallBiasThenTheSequentialTestsFindItFasterThanThePerSampleTest) {
@@ -200,6 +198,7 @@ TEST(Detectors, GivenAnImpossibleFalseAlarmRateThenConstructionThrows) {
   EXPECT_THROW(CusumDetector(1.0, 1.5), std::invalid_argument);
   EXPECT_THROW(CusumDetector(0.0, kRate), std::invalid_argument);
   EXPECT_THROW(SprtDetector(1.0, NAN), std::invalid_argument);
+  EXPECT_THROW(SprtDetector(20.0, kRate), std::invalid_argument);  // boundaries within an overshoot
   EXPECT_THROW(WindowedChiSquareDetector(1, 0, kRate), std::invalid_argument);
   EXPECT_THROW(WindowedChiSquareDetector(1, 2000, kRate), std::invalid_argument);
   EXPECT_THROW((GlrDetector<2, 8>(0, kRate)), std::invalid_argument);

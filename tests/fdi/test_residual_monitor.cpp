@@ -31,7 +31,7 @@ TEST(ResidualMonitor, GivenFaultFreeInnovationsThenEachTestKeepsItsSourcesBudget
   EXPECT_NEAR(count(m, ResidualTest::ChiSquare), 200, 45);
   EXPECT_NEAR(count(m, ResidualTest::WindowedChiSquare), 200, 45);
   EXPECT_NEAR(count(m, ResidualTest::Cusum), 200, 45);  // both axes together
-  EXPECT_LT(count(m, ResidualTest::Sprt), 200 * 0.5 + 45);
+  EXPECT_NEAR(count(m, ResidualTest::Sprt), 200, 45);
   EXPECT_LT(count(m, ResidualTest::Glr), 200 * 0.3 + 30);
 }
 

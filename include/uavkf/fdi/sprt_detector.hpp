@@ -6,9 +6,13 @@
 // restarting from 0 after either (Wald 1945; Basseville & Nikiforov 1993, sec. 4.3.2). Unlike
 // the CUSUM, which restarts whenever λ < 0, it needs evidence down to B before it forgets. α
 // is per decision; the per-sample rate is α over the mean number of samples a decision takes
-// without fault, by Wald's approximation (overshoot neglected)
+// without fault, by Wald's approximation
 //   E₀[N] ≈ (α A + (1 − α) B) / (−δ²/2),
-// so α is solved for the requested rate (the two signs share it).
+// so α is solved for the requested rate (the two signs share it). λ crosses a boundary by an
+// overshoot Wald neglects, ρ ≈ 0.583 δ for Gaussian increments of σ δ (Siegmund 1985,
+// "Sequential Analysis", sec. 3.1): the test's boundaries are Wald's moved in by ρ, so that it
+// stops where Wald's would have (without it the rate was 0.49 of the design, with it 0.96 at
+// δ = 1; tests/fdi/test_detectors.cpp).
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -39,8 +43,12 @@ class SprtDetector {
       (rate(std::exp(mid)) < per_side ? lo : hi) = mid;
     }
     alpha_ = std::exp(lo);
-    upper_ = std::log((1.0 - beta) / alpha_);
-    lower_ = std::log(beta / (1.0 - alpha_));
+    const double overshoot = 0.583 * delta_;
+    upper_ = std::log((1.0 - beta) / alpha_) - overshoot;
+    lower_ = std::log(beta / (1.0 - alpha_)) + overshoot;
+    if (!(upper_ > 0.0 && lower_ < 0.0))
+      throw std::invalid_argument(
+          "SPRT: the shift is too large for these rates (a boundary within one overshoot of 0)");
   }
 
   Decision add(double x) {
@@ -63,9 +71,10 @@ class SprtDetector {
     return d;
   }
   void reset() { up_ = down_ = 0.0; }
-  double alpha() const { return alpha_; }  ///< per decision, per sign
-  double upper_threshold() const { return upper_; }
-  double lower_threshold() const { return lower_; }
+  double alpha() const { return alpha_; }            ///< per decision, per sign
+  double upper_threshold() const { return upper_; }  ///< A − ρ
+  double lower_threshold() const { return lower_; }  ///< B + ρ
+  double overshoot() const { return 0.583 * delta_; }
   int direction() const { return direction_; }
 
  private:
