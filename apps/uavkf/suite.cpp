@@ -27,28 +27,37 @@ std::string file_text(const std::filesystem::path& file) {
   return text.str();
 }
 
-// identify = "FILE" or [scenario.identify]: the config, checked now (a bad one fails the suite,
-// not the campaign's first run).
-void identification_of(Table& t, const std::filesystem::path& base_dir, ScenarioSpec& s) {
-  const toml::node* node = t.get("identify");
+// KEY = "FILE" (relative to the suite) or a [scenario.KEY] table: its TOML text, where it came
+// from, and the folder its own relative paths start from.
+struct Embedded {
+  std::string text, source;
+  std::filesystem::path dir;
+};
+Embedded file_or_table(Table& t, const std::string& key, const std::string& what,
+                       const std::filesystem::path& base_dir, const std::string& scenario_name) {
+  const toml::node* node = t.get(key);
   if (node && node->is_table()) {
     std::ostringstream text;
     text << *node->as_table();
-    s.identification_text = text.str();
-    s.identification_source = fmt::format("{}: scenario '{}': identify", t.source_name(), s.name);
-    s.identification_dir = base_dir;
-  } else if (node && node->is_string()) {
+    return {text.str(), fmt::format("{}: scenario '{}': {}", t.source_name(), scenario_name, key), base_dir};
+  }
+  if (node && node->is_string()) {
     const std::filesystem::path file = base_dir / *node->value<std::string>();
     if (!std::filesystem::is_regular_file(file))
-      t.fail(node, "identify", file.string() + ": cannot open the identification config");
-    s.identification_text = file_text(file);
-    s.identification_source = file.string();
-    s.identification_dir = file.parent_path();
-  } else {
-    t.fail(
-        node, "identify",
-        "expected an identification config (a path, relative to the suite) or a [scenario.identify] table");
+      t.fail(node, key, file.string() + ": cannot open the " + what);
+    return {file_text(file), file.string(), file.parent_path()};
   }
+  t.fail(node, key,
+         "expected " + what + " (a path, relative to the suite) or a [scenario." + key + "] table");
+}
+
+// identify = "FILE" or [scenario.identify]: the config, checked now (a bad one fails the suite,
+// not the campaign's first run).
+void identification_of(Table& t, const std::filesystem::path& base_dir, ScenarioSpec& s) {
+  const Embedded e = file_or_table(t, "identify", "an identification config", base_dir, s.name);
+  s.identification_text = e.text;
+  s.identification_source = e.source;
+  s.identification_dir = e.dir;
   try {
     const scenario::IdentificationConfig c = scenario::parse_identification_config(
         s.identification_text, s.identification_source, s.identification_dir);
@@ -101,24 +110,9 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
   } else if (s.application == "identification") {
     identification_of(t, base_dir, s);
   } else {
-    const toml::node* f = t.get("flight");
-    if (f && f->is_table()) {
-      std::ostringstream text;
-      text << *f->as_table();
-      s.flight_text = text.str();
-      s.flight_source = fmt::format("{}: scenario '{}': flight", t.source_name(), s.name);
-    } else if (f && f->is_string()) {
-      const std::filesystem::path file = base_dir / *f->value<std::string>();
-      std::ifstream in(file);
-      if (!in) t.fail(f, "flight", file.string() + ": cannot open the scenario file");
-      std::ostringstream text;
-      text << in.rdbuf();
-      s.flight_text = text.str();
-      s.flight_source = file.string();
-    } else {
-      t.fail(f, "flight",
-             "expected a scenario file (a path, relative to the suite) or a [scenario.flight] table");
-    }
+    const Embedded e = file_or_table(t, "flight", "a scenario file", base_dir, s.name);
+    s.flight_text = e.text;
+    s.flight_source = e.source;
     try {
       scenario::parse_scenario(s.flight_text,
                                s.flight_source);  // a bad flight fails the suite now, not mid-campaign
@@ -163,12 +157,7 @@ std::string slug(const std::string& name) {
 }
 
 Suite parse_suite(const std::string& text, const std::string& source, const std::filesystem::path& base_dir) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw SuiteError(fmt::format("{}:{}: {}", source, e.source().begin.line, e.description()));
-  }
+  const toml::table root = scenario::parse_toml<SuiteError>(text, source);
   Table t(root, "", source);
   Suite suite;
   const toml::node* name = t.get("name");

@@ -194,13 +194,7 @@ IdentificationConfig parse_identification_config(const std::string& text, const 
                                                  const std::filesystem::path& base_dir) {
   IdentificationConfig c;
   c.source = source;
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw ScenarioError(source + ":" + std::to_string(e.source().begin.line) + ": " +
-                        std::string(e.description()));
-  }
+  const toml::table root = parse_toml<ScenarioError>(text, source);
   Table top(root, "", source);
   static const std::vector<std::string> models = {"battery", "quadrotor", "fixed_wing"};
   c.model = top.text("model", "", models);

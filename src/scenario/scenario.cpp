@@ -129,13 +129,7 @@ sim::ActuatorFault actuator_fault(Table t) {
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    throw ScenarioError(source + ":" + std::to_string(e.source().begin.line) + ": " +
-                        std::string(e.description()));
-  }
+  const toml::table root = parse_toml<ScenarioError>(text, source);
   Table t(root, "", source);
   Scenario s;
   s.name = std::filesystem::path(source).stem().string();

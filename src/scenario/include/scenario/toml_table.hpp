@@ -17,6 +17,16 @@ namespace uavkf::scenario {
 
 /// A table being read: remembers the keys taken, so leftovers are reported as unknown.
 /// Every error is an `Error` with the message "SOURCE:LINE: key: reason".
+/// TOML text parsed, a syntax error thrown as Error "SOURCE:LINE: reason".
+template <class Error>
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw Error(source + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+}
+
 template <class Error>
 class TomlTable {
  public:
