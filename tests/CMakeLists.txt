@@ -65,6 +65,11 @@ function(uavkf_test_group name)
   if(NOT G_NO_PCH)
     target_precompile_headers(${target} REUSE_FROM ${pch})
   endif()
+  # Compiled four sources at a time (a unity build): the files of a group instantiate the same
+  # filters, and one translation unit instantiates and code-generates each once — measured
+  # under the sanitizer flags, three filter tests in 30 CPU-s together against 62 one by one.
+  # Each test file keeps its helpers in a namespace named after the file, so they cannot clash.
+  set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
   gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST)
 endfunction()
 

@@ -10,7 +10,7 @@
 #include "uavkf/models/range_bearing.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_jacobian {
 
 // Range-bearing with a hand-derived Jacobian, beside the templated model it mirrors.
 struct AnalyticRangeBearing {
@@ -92,5 +92,5 @@ TEST(Jacobian, NumericOnQuaternionManifoldMatchesRightJacobianIdentity) {
   EXPECT_LT(test::max_abs_diff(J, Mat<3, 3>::Identity()), 1e-9);
 }
 
-}  // namespace
+}  // namespace test_jacobian
 }  // namespace uavkf

@@ -10,7 +10,7 @@
 #include "uavkf/core/so3.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_manifold {
 
 using Quat = Eigen::Quaterniond;
 
@@ -80,5 +80,5 @@ TEST(ProductManifold, OffsetsAndRoundTrip) {
   static_assert(Manifold<Product<Vec<2>, Vec<1>>>::kEuclidean);
 }
 
-}  // namespace
+}  // namespace test_manifold
 }  // namespace uavkf

@@ -12,7 +12,7 @@
 #include "uavkf/core/numerics.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_numerics {
 
 TEST(Numerics, SymmetrizeAveragesWithTranspose) {
   Mat<3, 3> P = test::randn_mat<3, 3>();
@@ -126,5 +126,5 @@ TEST(ChiSquare, InvalidArgumentsThrow) {
   EXPECT_THROW(chi_square_quantile(0.5, 0.0), std::domain_error);
 }
 
-}  // namespace
+}  // namespace test_numerics
 }  // namespace uavkf

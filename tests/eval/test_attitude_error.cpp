@@ -12,7 +12,7 @@
 #include "uavkf/io/broad.hpp"
 
 namespace uavkf::eval {
-namespace {
+namespace test_attitude_error {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 using Q = Eigen::Quaterniond;
@@ -121,5 +121,5 @@ TEST(BroadAttitudeRmse, NoCountedSampleIsNaNAndWrongSizeThrows) {
   EXPECT_THROW(broad_attitude_rmse(est, t.log.truth, t.movement), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_attitude_error
 }  // namespace uavkf::eval

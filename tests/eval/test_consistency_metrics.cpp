@@ -15,7 +15,7 @@
 #include "uavkf/eval/verdict.hpp"
 
 namespace uavkf::eval {
-namespace {
+namespace test_consistency_metrics {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -217,5 +217,5 @@ TEST(EstimatorFamily, WordsAreTheTablesAndThePlainOnesAreKfAndEkf) {
   EXPECT_FALSE(is_plain(EstimatorFamily::Robust));
 }
 
-}  // namespace
+}  // namespace test_consistency_metrics
 }  // namespace uavkf::eval

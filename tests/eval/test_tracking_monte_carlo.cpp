@@ -9,7 +9,7 @@
 #include "uavkf/eval/tracking_monte_carlo.hpp"
 
 namespace uavkf::eval {
-namespace {
+namespace test_tracking_monte_carlo {
 
 TrackingScenario scenario() {
   return {TrackingModel{.q = 0.5},
@@ -91,5 +91,5 @@ TEST(TrackingMonteCarlo, RefusesACovarianceThatIsNotPositiveDefinite) {
   EXPECT_THROW((void)simulate_tracking(scenario(), kH, Mat<2, 2>::Zero(), 1, 1), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_tracking_monte_carlo
 }  // namespace uavkf::eval

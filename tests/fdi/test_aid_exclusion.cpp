@@ -11,7 +11,7 @@
 #include "uavkf/fdi/aid_exclusion.hpp"
 
 namespace uavkf::fdi {
-namespace {
+namespace test_aid_exclusion {
 
 constexpr double kRateHz = 10.0;
 
@@ -87,5 +87,5 @@ TEST(AidChannelGuard, RefusesWhatItCannotSet) {
   EXPECT_NO_THROW(AidChannelGuard(3, kRateHz, AidExclusionOptions{.test = ResidualTest::ChiSquare}));
 }
 
-}  // namespace
+}  // namespace test_aid_exclusion
 }  // namespace uavkf::fdi

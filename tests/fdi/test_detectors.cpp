@@ -14,7 +14,7 @@
 #include "uavkf/fdi/windowed_chi_square_detector.hpp"
 
 namespace uavkf::fdi {
-namespace {
+namespace test_detectors {
 
 constexpr double kRate = 1e-3;  // false alarms per sample the thresholds are set for
 constexpr int kSamples = 400000;
@@ -206,5 +206,5 @@ TEST(Detectors, GivenAnImpossibleFalseAlarmRateThenConstructionThrows) {
   EXPECT_NEAR(per_sample_false_alarm(1.0, 5.0), 1.0 / 18000.0, 1e-18);
 }
 
-}  // namespace
+}  // namespace test_detectors
 }  // namespace uavkf::fdi

@@ -14,7 +14,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::fdi {
-namespace {
+namespace test_redundant_imu_bank {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 constexpr double kFirstFaultS = 7.0, kSecondFaultS = 12.0;
@@ -159,5 +159,5 @@ TEST(RedundantImuBank, GivenThreeUnitsWhenAGyroFaultsAndThenASecondThenEachIsIso
   EXPECT_GT(double_avg, 1.4 * double_s);
 }
 
-}  // namespace
+}  // namespace test_redundant_imu_bank
 }  // namespace uavkf::fdi

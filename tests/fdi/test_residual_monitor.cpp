@@ -8,7 +8,7 @@
 #include "uavkf/fdi/whiten.hpp"
 
 namespace uavkf::fdi {
-namespace {
+namespace test_residual_monitor {
 
 int count(const ResidualMonitor& m, ResidualTest test) {
   return static_cast<int>(std::count_if(m.detections().begin(), m.detections().end(),
@@ -136,5 +136,5 @@ TEST(ResidualMonitor, TestNamesRoundTrip) {
   EXPECT_THROW(residual_test("kalman"), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_residual_monitor
 }  // namespace uavkf::fdi

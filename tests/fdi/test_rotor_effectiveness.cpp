@@ -11,7 +11,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::fdi {
-namespace {
+namespace test_rotor_effectiveness {
 
 constexpr double kFaultS = 4.0;
 
@@ -106,5 +106,5 @@ TEST(RotorEffectivenessEstimator, GivenANonFiniteSampleWhenSteppedThenItIsRefuse
   }
 }
 
-}  // namespace
+}  // namespace test_rotor_effectiveness
 }  // namespace uavkf::fdi

@@ -17,7 +17,7 @@
 #include "filters/tracking_monte_carlo.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_adaptive_noise {
 
 using test::TrackingSetup;
 
@@ -277,5 +277,5 @@ TEST(AdaptiveNoise, InvalidInputLeavesBeliefAndEstimateUntouched) {
   EXPECT_EQ(policy.estimate(), estimate);
 }
 
-}  // namespace
+}  // namespace test_adaptive_noise
 }  // namespace uavkf

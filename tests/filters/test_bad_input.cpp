@@ -5,7 +5,7 @@
 #include "filters/filter_cases.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_bad_input {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -108,5 +108,5 @@ TEST(BadInputModel, NonFiniteJacobianIsNumericalFailure) {
   EXPECT_FALSE(belief.cov.hasNaN());
 }
 
-}  // namespace
+}  // namespace test_bad_input
 }  // namespace uavkf

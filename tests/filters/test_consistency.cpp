@@ -13,7 +13,7 @@
 #include "uavkf/eval/nees.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_consistency {
 
 constexpr int kRuns = 200;
 constexpr int kSteps = 100;
@@ -80,5 +80,5 @@ TEST(Consistency, RangeBearingEkfAndUkfNeesAndNisInsideBounds) {
   expect_consistent(monte_carlo(Ukf{cv}, cv, h, R, prior, 0.5), "UKF");
 }
 
-}  // namespace
+}  // namespace test_consistency
 }  // namespace uavkf

@@ -9,7 +9,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_filter_equivalence {
 
 constexpr int N = 4;
 constexpr int M = 2;
@@ -239,5 +239,5 @@ TEST(Equivalence, ConsiderStatesKeepTheirMeanAndVariance) {
   EXPECT_LT(test::max_abs_diff(b.cov, joseph), 1e-14);
 }
 
-}  // namespace
+}  // namespace test_filter_equivalence
 }  // namespace uavkf

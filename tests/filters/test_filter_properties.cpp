@@ -2,7 +2,7 @@
 #include "filters/filter_cases.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_filter_properties {
 
 template <class C>
 class FilterProperties : public test::FilterTest<C> {};
@@ -99,5 +99,5 @@ TYPED_TEST(FilterProperties, SequentialUpdateEqualsBatchUpdate) {
   EXPECT_LT(test::max_abs_diff(sequential.covariance(), batch.covariance()), 1e-12);
 }
 
-}  // namespace
+}  // namespace test_filter_properties
 }  // namespace uavkf

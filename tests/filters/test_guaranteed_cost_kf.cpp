@@ -21,7 +21,7 @@
 #include "uavkf/models/linear.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_guaranteed_cost_kf {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -516,5 +516,5 @@ TEST_F(GuaranteedCostBadInput, NumericalFailureLeavesTheBeliefUntouched) {
   EXPECT_TRUE(same_bits(belief, before));
 }
 
-}  // namespace
+}  // namespace test_guaranteed_cost_kf
 }  // namespace uavkf

@@ -17,7 +17,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_imm {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -441,5 +441,5 @@ TEST(Imm, CombinedMeanOnQuaternionsIsTheWeightedFixedPoint) {
   EXPECT_TRUE(test::IsSymmetricPsd(combined.cov));
 }
 
-}  // namespace
+}  // namespace test_imm
 }  // namespace uavkf

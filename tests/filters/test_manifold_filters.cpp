@@ -6,7 +6,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_manifold_filters {
 
 using Quat = Eigen::Quaterniond;
 
@@ -109,5 +109,5 @@ TEST(ManifoldFilters, ProductStateUkfKeepsVectorPartEuclidean) {
   EXPECT_LT(boxminus(b.mean.get<0>(), Quat::Identity()).norm(), 1e-12);
 }
 
-}  // namespace
+}  // namespace test_manifold_filters
 }  // namespace uavkf

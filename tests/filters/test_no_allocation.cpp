@@ -6,7 +6,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_no_allocation {
 
 // Status checks allocate nothing: each test counts the calls that were not accepted.
 bool accepted(Status s) { return s == Status::Accepted; }
@@ -181,5 +181,5 @@ TEST(NoAllocation, GuaranteedCostKf) {
   EXPECT_EQ(refused, 0);
 }
 
-}  // namespace
+}  // namespace test_no_allocation
 }  // namespace uavkf

@@ -7,7 +7,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_riccati {
 
 constexpr double q = 0.3, r = 2.0;
 const LinearProcess<1> walk{Mat<1, 1>(1.0), Mat<1, 1>(q)};
@@ -42,5 +42,5 @@ TEST(Riccati, SrUkfReachesClosedFormSteadyState) {
   expect_riccati(SrUkf{walk}, SqrtGaussian<Vec<1>>{Vec<1>(0.0), Mat<1, 1>(10.0)});
 }
 
-}  // namespace
+}  // namespace test_riccati
 }  // namespace uavkf

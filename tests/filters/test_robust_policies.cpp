@@ -7,7 +7,7 @@
 #include "filters/tracking_monte_carlo.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_robust_policies {
 
 using test::TrackingSetup;
 
@@ -250,5 +250,5 @@ TEST(RobustPolicies, InvalidInputLeavesTheBeliefBitIdentical) {
   check(FaultNoiseScaling{});
 }
 
-}  // namespace
+}  // namespace test_robust_policies
 }  // namespace uavkf

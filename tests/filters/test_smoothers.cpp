@@ -6,7 +6,7 @@
 #include "uavkf/core.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_smoothers {
 
 constexpr int N = 4, M = 2, T = 30;
 using Belief = Gaussian<Vec<N>>;
@@ -114,5 +114,5 @@ TEST(RtsSmoother, EmptySmootherReportsInvalidInput) {
   EXPECT_EQ(RtsSmoother<Vec<N>>{}.smooth(out), Status::InvalidInput);
 }
 
-}  // namespace
+}  // namespace test_smoothers
 }  // namespace uavkf

@@ -12,7 +12,7 @@
 #include "uavkf/models/linear.hpp"
 
 namespace uavkf {
-namespace {
+namespace test_two_stage_kf {
 
 constexpr int NX = 3, NG = 2, M = 2, NA = NX + NG;
 using TwoStage = TwoStageKf<NX, NG>;
@@ -108,5 +108,5 @@ TEST(TwoStageKf, GivenAnInvalidMeasurementWhenUpdatedThenTheBeliefIsUntouched) {
                                       -Mat<NG, NG>::Identity(), Mat<NX, NG>::Zero()));
 }
 
-}  // namespace
+}  // namespace test_two_stage_kf
 }  // namespace uavkf

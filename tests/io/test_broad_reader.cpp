@@ -16,7 +16,7 @@
 #include "uavkf/io/broad.hpp"
 
 namespace uavkf::io {
-namespace {
+namespace test_broad_reader {
 
 namespace fs = std::filesystem;
 
@@ -188,5 +188,5 @@ TEST(BroadReader, ReadsTrial02) {
   EXPECT_GT(moving, 30000u);
 }
 
-}  // namespace
+}  // namespace test_broad_reader
 }  // namespace uavkf::io

@@ -13,7 +13,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::io {
-namespace {
+namespace test_flight_log_csv {
 
 namespace fs = std::filesystem;
 
@@ -195,5 +195,5 @@ TEST(FlightLogCsv, MalformedFilesNameFileLineAndReason) {
   EXPECT_THROW(read_flight_log(fresh_dir("does_not_exist")), FormatError);
 }
 
-}  // namespace
+}  // namespace test_flight_log_csv
 }  // namespace uavkf::io

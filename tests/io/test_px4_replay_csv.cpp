@@ -14,7 +14,7 @@
 #include "uavkf/io/px4_replay_csv.hpp"
 
 namespace uavkf::io {
-namespace {
+namespace test_px4_replay_csv {
 
 namespace fs = std::filesystem;
 
@@ -162,5 +162,5 @@ TEST(Px4ReplayCsv, MalformedFilesNameTheFileAndLine) {
   fs::remove_all(dir);
 }
 
-}  // namespace
+}  // namespace test_px4_replay_csv
 }  // namespace uavkf::io

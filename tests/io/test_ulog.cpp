@@ -24,7 +24,7 @@
 #include "uavkf/io/ulog.hpp"
 
 namespace uavkf::io {
-namespace {
+namespace test_ulog {
 
 namespace fs = std::filesystem;
 
@@ -668,5 +668,5 @@ TEST(Px4Log, GnssInDegreesAndATopicWithoutAField) {
   }
 }
 
-}  // namespace
+}  // namespace test_ulog
 }  // namespace uavkf::io

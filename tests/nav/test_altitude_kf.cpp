@@ -21,7 +21,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_altitude_kf {
 
 using Quat = Eigen::Quaterniond;
 constexpr double kG = 9.80665;
@@ -577,5 +577,5 @@ TEST(RangeAltitudeKf, InnovationStatisticsOnAPx4Flight) {
   EXPECT_LT(share_95, 0.99);
 }
 
-}  // namespace
+}  // namespace test_altitude_kf
 }  // namespace uavkf::nav

@@ -32,7 +32,7 @@
 #include "uavkf/nav/mahony.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_broad_baselines {
 
 namespace fs = std::filesystem;
 
@@ -148,5 +148,5 @@ TEST_F(BroadBaselines, KalmanAhrsIsFortyPercentBelowThePublishedMadgwick) {
   EXPECT_LE(ours, 0.6 * theirs);
 }
 
-}  // namespace
+}  // namespace test_broad_baselines
 }  // namespace uavkf::nav

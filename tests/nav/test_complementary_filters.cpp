@@ -19,7 +19,7 @@
 #include "uavkf/nav/mahony.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_complementary_filters {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -188,5 +188,5 @@ TEST(ComplementaryFilters, AnUpdateDoesNotAllocate) {
   EXPECT_EQ(test::g_allocations.load() - before, 0);
 }
 
-}  // namespace
+}  // namespace test_complementary_filters
 }  // namespace uavkf::nav

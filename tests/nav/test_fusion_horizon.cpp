@@ -25,7 +25,7 @@
 namespace uavkf::nav {
 
 // A new sensor for the horizon is one overload beside the estimator (found by ADL, so it is
-// declared in uavkf::nav itself, not in the unnamed namespace below): a height sensor over
+// declared in uavkf::nav itself, not in the test namespace below): a height sensor over
 // the flat ground at z = 0, h = −p_z (made here from the range finder's r · cos(tilt)).
 struct HeightSample {
   double t_s, t_received_s, height_m;
@@ -44,7 +44,7 @@ UpdateReport<1> fuse(InsEkf& e, const HeightSample& h) {
   return e.fuse(RangeAsHeight{}, Vec<1>(h.height_m), Mat<1, 1>::Constant(0.05 * 0.05));
 }
 
-namespace {
+namespace test_fusion_horizon {
 
 using Quat = Eigen::Quaterniond;
 
@@ -671,5 +671,5 @@ TEST(FusionHorizon, PushAndUpdateDoNotAllocate) {
   std::printf("sizeof(FusionHorizon<InsEkf>) = %zu bytes\n", sizeof(h));
 }
 
-}  // namespace
+}  // namespace test_fusion_horizon
 }  // namespace uavkf::nav

@@ -12,7 +12,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_heading_alignment {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
@@ -118,5 +118,5 @@ TEST(HeadingAlignment, SingleFiltersDoNotAlignFrom150Degrees) {
   EXPECT_GT(u.final_error_deg, 10.0);
 }
 
-}  // namespace
+}  // namespace test_heading_alignment
 }  // namespace uavkf::nav

@@ -16,7 +16,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_ins_ekf {
 
 using namespace testing;
 
@@ -372,5 +372,5 @@ TEST(InsEkf, EachRowTakesThePolicyTheUserChooses) {
   EXPECT_TRUE(std::isnan(u.test_ratio(0)));  // no gate
 }
 
-}  // namespace
+}  // namespace test_ins_ekf
 }  // namespace uavkf::nav

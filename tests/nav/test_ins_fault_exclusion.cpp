@@ -20,7 +20,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_ins_fault_exclusion {
 
 constexpr double kFaultStartS = 20.0;
 
@@ -216,5 +216,5 @@ TEST(InsFaultExclusion, RangeFinderStepExcludedAndReadmitted) {
   EXPECT_LT(e.handled, e.unaware);
 }
 
-}  // namespace
+}  // namespace test_ins_fault_exclusion
 }  // namespace uavkf::nav

@@ -9,7 +9,7 @@
 #include "ins_flight.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_ins_mag_wind {
 
 using namespace testing;
 
@@ -136,5 +136,5 @@ TEST(InsMagWindUkf, WindFromMultirotorDrag) {
   EXPECT_LT(w.nees / w.n, 2.0);
 }
 
-}  // namespace
+}  // namespace test_ins_mag_wind
 }  // namespace uavkf::nav

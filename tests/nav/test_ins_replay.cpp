@@ -14,7 +14,7 @@
 #include "uavkf/nav/ins_replay.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_ins_replay {
 
 namespace fs = std::filesystem;
 
@@ -148,5 +148,5 @@ TEST_F(RealFlight, FlowConventionOfTheReaderFitsTheFlight) {
   EXPECT_LT(ours, logged / 3.0);
 }
 
-}  // namespace
+}  // namespace test_ins_replay
 }  // namespace uavkf::nav

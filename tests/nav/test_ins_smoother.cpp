@@ -12,7 +12,7 @@
 #include "uavkf/nav/ins_smoother.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_ins_smoother {
 
 using testing::figure_eight;
 
@@ -138,5 +138,5 @@ TEST(InsRtsSmoother, SmoothedReplayOfASimulatedFlightIsCloserToTheTruth) {
   EXPECT_LT(s.attitude_deg, 0.5 * f.attitude_deg);
 }
 
-}  // namespace
+}  // namespace test_ins_smoother
 }  // namespace uavkf::nav

@@ -18,7 +18,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::nav {
-namespace {
+namespace test_kalman_ahrs {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 const Vec3 kField{0.2, 0.0, 0.45};  // NED, gauss (dip ≈ 66°)
@@ -378,5 +378,5 @@ TEST(AttitudeModels, AnalyticJacobiansMatchNumericOnes) {
   EXPECT_FALSE(attitude_from_accel_mag(Vec3::Zero(), &m_b).has_value());
 }
 
-}  // namespace
+}  // namespace test_kalman_ahrs
 }  // namespace uavkf::nav

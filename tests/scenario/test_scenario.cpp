@@ -8,7 +8,7 @@
 #include "scenario/scenario.hpp"
 
 namespace uavkf::scenario {
-namespace {
+namespace test_scenario {
 
 std::string error_for(const std::string& text) {
   try {
@@ -182,5 +182,5 @@ TEST(Scenario, EveryShippedScenarioLoadsAndFlies) {
   EXPECT_THROW(load_scenario("no/such/file.toml"), ScenarioError);
 }
 
-}  // namespace
+}  // namespace test_scenario
 }  // namespace uavkf::scenario

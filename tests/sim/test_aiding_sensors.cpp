@@ -10,7 +10,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_aiding_sensors {
 
 SimulationConfig hover_at(double height_m, double duration_s) {
   SimulationConfig c;
@@ -210,5 +210,5 @@ TEST(Simulator, EveryAidingSensorStampsItsLatency) {
   EXPECT_NEAR(log.flow[3].t_s - log.flow[2].t_s, log.flow[3].dt_s, 1e-12);
 }
 
-}  // namespace
+}  // namespace test_aiding_sensors
 }  // namespace uavkf::sim

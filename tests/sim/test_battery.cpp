@@ -13,7 +13,7 @@
 #include "uavkf/sim/battery.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_battery {
 
 TEST(Battery, OcvIsExactAtBreakpointsLinearBetweenAndMonotone) {
   const OcvTable t = lipo_ocv_chen_rincon_mora_2006();
@@ -233,5 +233,5 @@ TEST(Battery, MonitorNoiseHasTheConfiguredSigmaAndIsSeeded) {
   EXPECT_NE(s[0].voltage_v, other[0].voltage_v);
 }
 
-}  // namespace
+}  // namespace test_battery
 }  // namespace uavkf::sim

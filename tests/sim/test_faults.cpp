@@ -9,7 +9,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_faults {
 
 SimulationConfig scenario() {
   SimulationConfig c;
@@ -216,5 +216,5 @@ TEST(Faults, GivenRedundantUnitsThenUnitZeroIsTheSingleUnitAndAFaultHitsOnlyItsU
   EXPECT_LT((shift2 - shift0).norm(), 1e-3);
 }
 
-}  // namespace
+}  // namespace test_faults
 }  // namespace uavkf::sim

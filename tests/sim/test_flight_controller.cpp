@@ -10,7 +10,7 @@
 #include "uavkf/sim/flight_controller.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_flight_controller {
 
 constexpr double kDt = 1e-3;
 
@@ -119,5 +119,5 @@ TEST(FlightController, GivenARotorsEffectivenessWhenReallocatedThenTheWrenchIsTh
   EXPECT_EQ(controller.mix(15.0, torque), before);
 }
 
-}  // namespace
+}  // namespace test_flight_controller
 }  // namespace uavkf::sim

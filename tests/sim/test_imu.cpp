@@ -10,7 +10,7 @@
 #include "uavkf/sim/imu.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_imu {
 
 // A still IMU for `seconds`: the gyro x and accel z channel series (truth zero / −g).
 struct Series {
@@ -87,5 +87,5 @@ TEST(Imu, SameSeedSameSamplesAndTurnOnBiasIsDrawnOnce) {
   EXPECT_GT(imu.gyro_bias().norm(), 0.0);
 }
 
-}  // namespace
+}  // namespace test_imu
 }  // namespace uavkf::sim

@@ -9,7 +9,7 @@
 #include "uavkf/sim/quadrotor.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_quadrotor {
 
 constexpr double kDt = 1e-3;  // s, the simulator's 1 kHz step
 
@@ -123,5 +123,5 @@ TEST(Quadrotor, RejectsNonPhysicalParameters) {
   EXPECT_THROW(QuadrotorDynamics{p}, std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_quadrotor
 }  // namespace uavkf::sim

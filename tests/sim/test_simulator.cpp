@@ -12,7 +12,7 @@
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_simulator {
 
 SimulationConfig hover_config(double duration_s = 20.0) {
   SimulationConfig c;
@@ -168,5 +168,5 @@ TEST(Simulator, StopsWhenTheStateIsNoLongerFinite) {
   EXPECT_NE(error_of(windy).find("no longer finite at t = "), std::string::npos) << error_of(windy);
 }
 
-}  // namespace
+}  // namespace test_simulator
 }  // namespace uavkf::sim

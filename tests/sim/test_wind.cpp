@@ -18,7 +18,7 @@
 #include "uavkf/sim/wind.hpp"
 
 namespace uavkf::sim {
-namespace {
+namespace test_wind {
 
 WindParams turbulent(double w20_mps) {
   WindParams p;
@@ -180,5 +180,5 @@ TEST(Wind, RejectsInvalidParameters) {
   EXPECT_THROW(wind.step(0.0, 0.0, 10.0, 5.0), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_wind
 }  // namespace uavkf::sim

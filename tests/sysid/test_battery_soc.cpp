@@ -17,7 +17,7 @@
 #include "uavkf/sysid/battery_soc.hpp"
 
 namespace uavkf::sysid {
-namespace {
+namespace test_battery_soc {
 
 // Noise-free samples of a pack whose current ramps linearly between samples (integrated in
 // 100 substeps): the estimator's trapezoid over a step is then exact for the SOC, and with
@@ -239,5 +239,5 @@ TEST(BatterySoc, BadSamplesAreSkippedAndAnEmptyRecordIsRefused) {
       std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_battery_soc
 }  // namespace uavkf::sysid

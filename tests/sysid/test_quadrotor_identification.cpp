@@ -16,7 +16,7 @@
 #include "uavkf/sysid/quadrotor_identification.hpp"
 
 namespace uavkf::sysid {
-namespace {
+namespace test_quadrotor_identification {
 
 // A 60 s flight of the 450 mm quadrotor, no wind (the drag is against the air, and the
 // estimator has no wind state), truth (the mocap attitude) and motors logged at every control step,
@@ -140,5 +140,5 @@ TEST(QuadrotorIdentification, BadSamplesAreRefusedAndAnIncompleteLogIsAnError) {
   EXPECT_THROW(identify_quadrotor(log, quadrotor_knowns(c), bad, {}, {}), std::invalid_argument);
 }
 
-}  // namespace
+}  // namespace test_quadrotor_identification
 }  // namespace uavkf::sysid

@@ -13,7 +13,7 @@
 #include "uavkf/sysid/thrust_stand_fit.hpp"
 
 namespace uavkf::sysid {
-namespace {
+namespace test_recursive_least_squares {
 
 // GIVEN 200 rows y = φᵀθ + v of a 3-parameter model and a prior N(θ₀, P₀) WHEN fused one by
 // one by RLS THEN the estimate and covariance equal the batch Gauss–Markov solution
@@ -130,5 +130,5 @@ TEST(ThrustStandCsv, MalformedFilesNameTheLineAndField) {
   std::filesystem::remove_all(dir);
 }
 
-}  // namespace
+}  // namespace test_recursive_least_squares
 }  // namespace uavkf::sysid

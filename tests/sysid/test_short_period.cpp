@@ -32,7 +32,7 @@
 #include "uavkf/sysid/short_period_identification.hpp"
 
 namespace uavkf::sysid {
-namespace {
+namespace test_short_period {
 
 // MIL-F-8785C's "light" turbulence at low altitude, W20 = 15 kt (sim/wind.hpp).
 constexpr double kMilSpecLightW20Mps = 7.7;
@@ -565,5 +565,5 @@ TEST(ShortPeriodSimulator, BadParametersThrowNamingTheField) {
   EXPECT_NO_THROW(simulate_with([](auto&) {})());
 }
 
-}  // namespace
+}  // namespace test_short_period
 }  // namespace uavkf::sysid
