@@ -6,6 +6,7 @@
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <toml++/toml.h>
 
@@ -130,7 +131,42 @@ sim::ActuatorFault actuator_fault(Table t) {
   return f;
 }
 
+// The names of a list of enumerators (their to_string), and the one named.
+template <class Enum, std::size_t N>
+Enum named(Table& t, const std::string& key, const Enum (&all)[N], Enum fallback) {
+  std::vector<std::string> names;
+  for (const Enum e : all) names.push_back(control::to_string(e));
+  const std::string name = t.text(key, control::to_string(fallback), names);
+  for (const Enum e : all)
+    if (control::to_string(e) == name) return e;
+  return fallback;
+}
+
+// [control]: the law, the feedback, the feed-forward and fault tolerance, and the
+// controller's model of the vehicle as scales of the simulated one (after [vehicle] and [mag]).
+control::ClosedLoopOptions closed_loop(Table t, const sim::SimulationConfig& c) {
+  control::ClosedLoopOptions o = closed_loop_defaults(c);
+  o.law = named(t, "law", kControlLaws, o.law);
+  o.feedback = named(t, "feedback", kFeedbackSources, o.feedback);
+  o.wind_feed_forward = t.boolean("wind_feed_forward", o.wind_feed_forward);
+  o.fault_tolerant = t.boolean("fault_tolerant", o.fault_tolerant);
+  o.model->mass_kg *= t.positive("model_mass_scale", 1.0);
+  o.model->inertia_kgm2 *= t.positive("model_inertia_scale", 1.0);
+  o.score_from_s = t.number("score_from_s", o.score_from_s, 0.0);
+  if (!(o.score_from_s < c.duration_s))
+    t.fail(t.get("score_from_s"), "score_from_s", "must be before the flight's end (duration_s)");
+  t.finish();
+  return o;
+}
+
 }  // namespace
+
+control::ClosedLoopOptions closed_loop_defaults(const sim::SimulationConfig& config) {
+  control::ClosedLoopOptions o;
+  o.model = config.vehicle;
+  o.ins.ins.declination_rad = config.mag.declination_rad;  // known, as PX4 knows it from its tables
+  return o;
+}
 
 Scenario parse_scenario(const std::string& text, const std::string& source) {
   const toml::table root = parse_toml<ScenarioError>(text, source);
@@ -285,6 +321,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
   each_table(
       t, "actuator_faults", [&](Table f) { c.actuator_faults.push_back(actuator_fault(std::move(f))); },
       source);
+  if (t.get("control")) s.control = closed_loop(t.sub("control"), c);
   t.finish();
   return s;
 }

@@ -1,5 +1,6 @@
-// Scenario files: what a file says reaches the simulation, every shipped scenario loads and
-// flies, and every mistake is an error naming the file, the line and the key.
+// Scenario files: what a file says reaches the simulation (and a [control] table the
+// closed loop's options), every shipped scenario loads and flies (closed-loop ones in their
+// loop), and every mistake is an error naming the file, the line and the key.
 #include <filesystem>
 #include <string>
 
@@ -167,13 +168,74 @@ kind = "dropout"
   EXPECT_EQ(parse_scenario("", "one.toml").config.imu_units, 1);
 }
 
+TEST(Scenario, GivenAControlTableThenItsLawFeedbackAndModelReachTheOptions) {
+  const Scenario s = parse_scenario(R"(
+duration_s = 20
+[vehicle]
+mass_kg = 2.0
+[mag]
+declination_deg = 10
+[control]
+law = "sliding mode"
+feedback = "UKF"
+wind_feed_forward = true
+fault_tolerant = true
+model_mass_scale = 0.8
+model_inertia_scale = 1.25
+score_from_s = 4
+)",
+                                    "closed.toml");
+  ASSERT_TRUE(s.control.has_value());
+  const control::ClosedLoopOptions& o = *s.control;
+  EXPECT_EQ(o.law, control::ControlLaw::SlidingMode);
+  EXPECT_EQ(o.feedback, control::FeedbackSource::InsUkf);
+  EXPECT_TRUE(o.wind_feed_forward);
+  EXPECT_TRUE(o.fault_tolerant);
+  ASSERT_TRUE(o.model.has_value());
+  EXPECT_DOUBLE_EQ(o.model->mass_kg, 1.6);  // believed 20% lighter than the 2 kg vehicle
+  EXPECT_EQ(s.config.vehicle.mass_kg, 2.0);
+  EXPECT_TRUE(o.model->inertia_kgm2.isApprox(1.25 * s.config.vehicle.inertia_kgm2));
+  EXPECT_EQ(o.model->thrust_coefficient, s.config.vehicle.thrust_coefficient);
+  EXPECT_EQ(o.score_from_s, 4.0);
+  EXPECT_NEAR(o.ins.ins.declination_rad, s.config.mag.declination_rad, 1e-15);
+
+  const Scenario open = parse_scenario("duration_s = 5\n", "open.toml");
+  EXPECT_FALSE(open.control.has_value());  // no table: the simulator's own loop
+  const Scenario defaults = parse_scenario("[control]\n", "defaults.toml");
+  ASSERT_TRUE(defaults.control.has_value());
+  EXPECT_EQ(defaults.control->law, control::ControlLaw::CascadedPid);
+  EXPECT_EQ(defaults.control->feedback, control::FeedbackSource::Truth);
+  EXPECT_FALSE(defaults.control->wind_feed_forward || defaults.control->fault_tolerant);
+  EXPECT_EQ(defaults.control->model->mass_kg, defaults.config.vehicle.mass_kg);
+  EXPECT_EQ(parse_scenario("[control]\nlaw = \"LQR\"\nfeedback = \"EKF\"\n", "lqr.toml").control->feedback,
+            control::FeedbackSource::InsEkf);
+}
+
+TEST(Scenario, GivenABadControlTableThenTheErrorNamesFileLineAndKey) {
+  EXPECT_EQ(error_for("[control]\nlaw = \"MPC\"\n"),
+            "bad.toml:2: control.law: 'MPC' is not one of: PID, LQR, sliding mode");
+  EXPECT_EQ(error_for("[control]\nfeedback = \"ekf\"\n"),
+            "bad.toml:2: control.feedback: 'ekf' is not one of: truth, EKF, UKF");
+  EXPECT_EQ(error_for("[control]\nlaw = \"PID\"\nmodel_mass_scale = 0\n"),
+            "bad.toml:3: control.model_mass_scale: must be > 0");
+  EXPECT_EQ(error_for("[control]\nmodel_inertia_scale = -0.5\n"),
+            "bad.toml:2: control.model_inertia_scale: value -0.5 is outside [0, inf]");
+  EXPECT_EQ(error_for("[control]\nwind_feed_forward = 1\n"),
+            "bad.toml:2: control.wind_feed_forward: expected true or false");
+  EXPECT_EQ(error_for("duration_s = 5\n[control]\nscore_from_s = 5\n"),
+            "bad.toml:3: control.score_from_s: must be before the flight's end (duration_s)");
+  EXPECT_EQ(error_for("[control]\ngain = 3\n"), "bad.toml:2: control.gain: unknown key");
+  EXPECT_EQ(error_for("control = 3\n"), "bad.toml:1: control: expected a table");
+}
+
 TEST(Scenario, EveryShippedScenarioLoadsAndFlies) {
   int n = 0;
   for (const auto& entry : std::filesystem::directory_iterator(UAVKF_SCENARIO_DIR)) {
     if (entry.path().extension() != ".toml") continue;
     Scenario s = load_scenario(entry.path());
     s.config.duration_s = std::min(s.config.duration_s, 2.0);  // a short flight each
-    const FlightLog log = sim::simulate(s.config);
+    const FlightLog log =
+        s.control ? control::fly_closed_loop(s.config, *s.control).log : sim::simulate(s.config);
     EXPECT_FALSE(log.imu.empty()) << entry.path();
     EXPECT_TRUE(log.truth.back().p_n.allFinite()) << entry.path();
     ++n;

@@ -5,9 +5,11 @@
 // docs/data_formats.md; scenarios/ has examples. (An internal library of the tool and the
 // tests, so the installed uavkf has no TOML dependency.)
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "uavkf/control/closed_loop_run.hpp"
 #include "uavkf/sim/simulator.hpp"
 
 namespace uavkf::scenario {
@@ -20,7 +22,21 @@ class ScenarioError : public std::runtime_error {
 struct Scenario {
   std::string name;  ///< the file's stem
   sim::SimulationConfig config;
+  /// A [control] table: the flight is closed by this law on this feedback
+  /// (control::fly_closed_loop); none: the simulator's cascaded PID on the truth.
+  std::optional<control::ClosedLoopOptions> control;
 };
+
+/// Every control law and feedback, in the order of the [control] table's names and the
+/// campaign's rows (named as control::to_string: "PID", "LQR", "sliding mode"; "truth", ...).
+inline constexpr control::ControlLaw kControlLaws[] = {
+    control::ControlLaw::CascadedPid, control::ControlLaw::Lqr, control::ControlLaw::SlidingMode};
+inline constexpr control::FeedbackSource kFeedbackSources[] = {
+    control::FeedbackSource::Truth, control::FeedbackSource::InsEkf, control::FeedbackSource::InsUkf};
+
+/// What an empty [control] table gives on a flight: the library's defaults, the controller's
+/// model the vehicle itself, the INS told the place's magnetic declination.
+control::ClosedLoopOptions closed_loop_defaults(const sim::SimulationConfig& config);
 
 Scenario load_scenario(const std::filesystem::path& file);
 
