@@ -28,6 +28,8 @@ std::string_view to_string(EstimatorFamily f) {
       return "smoother";
     case EstimatorFamily::Batch:
       return "batch";
+    case EstimatorFamily::Truth:
+      return "truth";
   }
   return "?";
 }

@@ -211,10 +211,12 @@ TEST(EstimatorFamily, WordsAreTheTablesAndThePlainOnesAreKfAndEkf) {
   EXPECT_EQ(to_string(EstimatorFamily::AdaptiveUkf), "adaptive UKF");
   EXPECT_EQ(to_string(EstimatorFamily::RobustParameters), "robust (parameters)");
   EXPECT_EQ(to_string(EstimatorFamily::Complementary), "complementary");
+  EXPECT_EQ(to_string(EstimatorFamily::Truth), "truth");
   EXPECT_TRUE(is_plain(EstimatorFamily::Kf));
   EXPECT_TRUE(is_plain(EstimatorFamily::Ekf));
   EXPECT_FALSE(is_plain(EstimatorFamily::Ukf));
   EXPECT_FALSE(is_plain(EstimatorFamily::Robust));
+  EXPECT_FALSE(is_plain(EstimatorFamily::Truth));
 }
 
 }  // namespace test_consistency_metrics

@@ -18,11 +18,12 @@ enum class EstimatorFamily {
   MultipleModel,     ///< banks of filters: IMM, the Gaussian-sum heading alignment
   Smoother,          ///< fixed-interval smoothers (every measurement of the run: not causal)
   Batch,             ///< batch fits over a whole record (output error): no filter, the reference
+  Truth,             ///< no estimator: the true state (a controller fed the truth, the reference)
 };
 
 /// The table's word: "KF", "EKF", "UKF", "robust", "adaptive", "adaptive UKF",
 /// "robust adaptive", "robust (parameters)", "complementary", "multiple model", "smoother",
-/// "batch".
+/// "batch", "truth".
 [[nodiscard]] std::string_view to_string(EstimatorFamily family);
 
 /// The plain filters (KF, EKF) the robust and adaptive ones are measured against.
