@@ -208,6 +208,25 @@ if(TARGET uavkf_cli)
                    "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_identification_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_bad_identification"
                    -DEXPECTED=1 "-DERROR_MATCH=bad_identification_suite.toml:7: scenario\\[0\\]\\.estimators: 'coulomb counting' is not one of: EKF, IEKF, UKF, output error, RLS"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  # The control application: closed-loop rows by law and feedback, a feed-forward and a
+  # fault-tolerant row with their figures (8 s flights, one seed).
+  set(UAVKF_COMPARE_CONTROL_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_control)
+  add_test(NAME cli_compare_control_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_CONTROL_DIR})
+  uavkf_cli_test(cli_compare_control 0
+                 "5 runs made, 0 reused.*== circle in wind \\(control, model-error, flight [^)]*\\) ==.*PID \\(truth\\) +truth +0\\.[0-9]+ .*LQR \\(EKF\\) +EKF +0\\.[0-9]+ .*PID \\(EKF\\) \\+ wind feed-forward +EKF .*RMSE: tracking RMSE \\(m\\), over 1 seeds.*peak \\(m\\) +effort \\(rad/s\\).*wind \\(m/s\\).*== rotor loss \\(control, faults.*PID \\(EKF\\) \\+ fault-tolerant +EKF .*re-allocated \\(s\\) +before fault \\(m\\) +during \\(m\\).*PID \\(EKF\\) \\+ fault-tolerant +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ .*Results in"
+                 compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/control_suite.toml -o ${UAVKF_COMPARE_CONTROL_DIR} --threads 2 --no-progress)
+  set_tests_properties(cli_compare_control PROPERTIES DEPENDS cli_compare_control_clean)
+  # A closed-loop scenario: `uavkf simulate` prints the tracking figures and writes control.csv.
+  uavkf_cli_test(cli_simulate_closed_loop 0
+                 "simulating closed_loop_scenario.*closed loop: LQR on the EKF.*tracking from 1\\.0 s: RMSE 0\\.[0-9]+ m, peak 0\\.[0-9]+ m.*written to [^\n]* with control\\.csv"
+                 simulate ${CMAKE_CURRENT_SOURCE_DIR}/cli/closed_loop_scenario.toml
+                 -o ${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_closed_loop --no-progress)
+  add_test(NAME cli_simulate_closed_loop_csv
+           COMMAND ${CMAKE_COMMAND} -DEXE=${CMAKE_COMMAND}
+                   "-DARGS=-E;cat;${CMAKE_CURRENT_BINARY_DIR}/cli_simulate_closed_loop/control.csv" -DEXPECTED=0
+                   "-DMATCH=^t_s,ref_p_n_x,ref_p_n_y,ref_p_n_z,fed_p_n_x,fed_p_n_y,fed_p_n_z,fed_v_n_x,fed_v_n_y,fed_v_n_z,cmd_0,cmd_1,cmd_2,cmd_3\n0\\.01,"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  set_tests_properties(cli_simulate_closed_loop_csv PROPERTIES DEPENDS cli_simulate_closed_loop)
   uavkf_cli_test(cli_report_no_results 1 "" report ${CMAKE_CURRENT_SOURCE_DIR}/cli)
   uavkf_cli_test(cli_simulate 0 "simulating hover.*samples: truth 6000, imu 15000, gnss 300.*written to"
                  simulate ${PROJECT_SOURCE_DIR}/scenarios/hover.toml

@@ -16,6 +16,7 @@ add_executable(uavkf_cli
   attitude_estimators.cpp
   campaign.cpp
   compare_command.cpp
+  control_cases.cpp
   fdi_cases.cpp
   fault_tolerant_ins_cases.cpp
   flight_cases.cpp

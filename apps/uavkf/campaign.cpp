@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "control_cases.hpp"
 #include "fdi_cases.hpp"
 #include "flight_cases.hpp"
 #include "identification_cases.hpp"
@@ -76,6 +77,11 @@ ordered_json to_json(const Trace& t) {
     ordered_json a = ordered_json::array();
     for (const auto& z : t.measurements) a.push_back(series(z));
     j["measurements"] = a;
+  }
+  if (!t.reference.empty()) {
+    ordered_json a = ordered_json::array();
+    for (const auto& c : t.reference) a.push_back(series(c));
+    j["reference"] = a;
   }
   return j;
 }
@@ -198,6 +204,11 @@ const std::vector<ApplicationInfo>& applications() {
        "fault detection: the residual tests on the INS's innovations, against the scenario's sensor faults "
        "(extra: detection delay, false alarms per hour, missed detections, isolation, ROC)",
        "detection delay (s), RMS over the runs that detected", 1, 1, fdi_estimators(), fdi_mean_extras()},
+      {"control",
+       "closed-loop flight: a control law (PID, LQR, sliding mode) fed the truth or the INS (EKF, UKF) in "
+       "the "
+       "loop, with wind feed-forward or fault-tolerant re-allocation, scored against the reference",
+       "tracking RMSE (m)", 1, 1, control_estimators(), control_mean_extras(), control_table_extras()},
   };
   return all;
 }

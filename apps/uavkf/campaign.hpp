@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -50,6 +51,8 @@ struct Trace {
   /// The measurements, for a tracking run (so another implementation can be checked on
   /// exactly these data, as the Python tests do): [step][row], NaN rows where lost.
   std::vector<std::vector<double>> measurements;
+  /// The reference the truth should follow, for a control run: [component][step].
+  std::vector<std::vector<double>> reference;
 };
 
 struct RunOutput {
@@ -73,6 +76,9 @@ struct ApplicationInfo {
   /// The extra figures that are means over the runs (rates, probabilities); the others are
   /// RMS over the runs, like the RMSE.
   std::set<std::string> mean_extras = {};
+  /// The extra figures `uavkf compare` prints in a second table, in this order, as (key,
+  /// column header); empty: the mean_extras but the ROC points, headed by their keys.
+  std::vector<std::pair<std::string, std::string>> table_extras = {};
 };
 
 /// The applications the campaign knows; throws std::invalid_argument for an unknown one.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -45,19 +46,31 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
                eval::to_string(verdict(e, app.nees_dof)));
   fmt::print(out, "RMSE: {}, over {} seeds.\n", app.rmse_label,
              s.estimators.empty() ? 0 : s.estimators.front().seeds);
-  // The application's own figures (means over the runs), the ROC points left to the report.
-  std::vector<std::string> figures;
-  for (const std::string& k : app.mean_extras)
-    if (!k.starts_with("roc_")) figures.push_back(k);
+  // The application's own figures (by default its means over the runs, the ROC points left
+  // to the report), in columns as wide as their headers (the default's at 22).
+  // An application's own list leaves out the columns no row has a figure in.
+  std::vector<std::pair<std::string, std::string>> figures;
+  for (const auto& column : app.table_extras)
+    if (std::any_of(s.estimators.begin(), s.estimators.end(), [&](const EstimatorSummary& e) {
+          const auto v = e.extra.find(column.first);
+          return v != e.extra.end() && std::isfinite(v->second);
+        }))
+      figures.push_back(column);
+  if (app.table_extras.empty())
+    for (const std::string& k : app.mean_extras)
+      if (!k.starts_with("roc_")) figures.emplace_back(k, k);
+  const auto width = [&](const std::string& header) {
+    return std::max<std::size_t>(app.table_extras.empty() ? 22 : 8, header.size());
+  };
   if (!figures.empty()) {
     fmt::print(out, "{:<{}}", "", w);
-    for (const std::string& k : figures) fmt::print(out, " {:>22}", k);
+    for (const auto& [key, header] : figures) fmt::print(out, " {:>{}}", header, width(header));
     fmt::print(out, "\n");
     for (const EstimatorSummary& e : s.estimators) {
       fmt::print(out, "{:<{}}", e.estimator, w);
-      for (const std::string& k : figures) {
-        const auto v = e.extra.find(k);
-        fmt::print(out, " {:>22}", v == e.extra.end() ? "n/a" : cell(v->second));
+      for (const auto& [key, header] : figures) {
+        const auto v = e.extra.find(key);
+        fmt::print(out, " {:>{}}", v == e.extra.end() ? "n/a" : cell(v->second), width(header));
       }
       fmt::print(out, "\n");
     }
@@ -97,8 +110,13 @@ void print_scenario(std::FILE* out, const ScenarioSummary& s) {
     if (v == eval::Verdict::Consistent) consistent.push_back(e.estimator);
     if (v == eval::Verdict::Overconfident) over.push_back(e.estimator);
   }
-  words += fmt::format(". Consistent: {}",
-                       consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
+  // Rows without a covariance (detectors, controllers) have no consistency to speak of.
+  const bool any_covariance = std::any_of(
+      s.estimators.begin(), s.estimators.end(),
+      [&](const EstimatorSummary& e) { return verdict(e, app.nees_dof) != eval::Verdict::NoCovariance; });
+  if (any_covariance)
+    words += fmt::format(". Consistent: {}",
+                         consistent.empty() ? "none" : fmt::format("{}", fmt::join(consistent, ", ")));
   if (!over.empty()) words += fmt::format("; overconfident: {}", fmt::join(over, ", "));
   // What the robust or adaptive filters buy against the plain one of their family.
   const auto plain = std::find_if(s.estimators.begin(), s.estimators.end(),

@@ -23,12 +23,18 @@ constexpr int kTraceEvery = 10;  // truth samples per trace point (10 Hz at the 
 
 }  // namespace
 
+scenario::Scenario flight_scenario(const ScenarioSpec& spec, std::uint64_t seed) {
+  scenario::Scenario s = scenario::parse_scenario(spec.flight_text, spec.flight_source);
+  s.config.seed = seed;
+  if (spec.duration_s) s.config.duration_s = *spec.duration_s;
+  return s;
+}
+
 FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfig* used) {
-  sim::SimulationConfig c = scenario::parse_scenario(spec.flight_text, spec.flight_source).config;
-  c.seed = seed;
-  if (spec.duration_s) c.duration_s = *spec.duration_s;
+  const scenario::Scenario s = flight_scenario(spec, seed);
+  const sim::SimulationConfig& c = s.config;
   if (used) *used = c;
-  FlightLog log = sim::simulate(c);
+  FlightLog log = s.control ? control::fly_closed_loop(c, *s.control).log : sim::simulate(c);
   if (log.imu.size() < 2 || log.truth.empty())
     throw std::invalid_argument(spec.flight_source + ": the flight is too short to estimate anything");
   return log;

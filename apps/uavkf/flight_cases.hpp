@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "campaign.hpp"
+#include "scenario/scenario.hpp"
 #include "uavkf/nav/ins_replay.hpp"
 #include "uavkf/sim/simulator.hpp"
 
@@ -38,7 +39,11 @@ class TimeCursor {
   std::size_t next_ = 0;
 };
 
-/// The scenario's flight simulated with `seed` (and its duration), the config flown in `used`.
+/// The scenario of a spec's flight with `seed` (and the spec's duration) in its config.
+scenario::Scenario flight_scenario(const ScenarioSpec& spec, std::uint64_t seed);
+
+/// The scenario's flight simulated with `seed` (and its duration), the config flown in `used`;
+/// closed by its [control] table's law and feedback when it has one.
 /// Throws std::invalid_argument for a flight too short to estimate anything.
 FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfig* used = nullptr);
 

@@ -72,7 +72,9 @@ int main(int argc, char** argv) {
 
   uavkf::app::SimulateOptions simulate_options;
   CLI::App* simulate_cmd = app.add_subcommand(
-      "simulate", "Fly a scenario file in the quadrotor simulator and write its flight log");
+      "simulate",
+      "Fly a scenario file in the quadrotor simulator and write its flight log (closed-loop with a "
+      "[control] table: also control.csv and the tracking figures)");
   simulate_cmd->add_option("scenario", simulate_options.scenario, "Scenario file (TOML)")->required();
   simulate_cmd->add_option("-o,--output", simulate_options.output, "Flight-log directory")
       ->capture_default_str();

@@ -1,5 +1,6 @@
 #pragma once
-// `uavkf simulate SCENARIO.toml -o DIR`: fly a scenario, write the flight log, summarise it.
+// `uavkf simulate SCENARIO.toml -o DIR`: fly a scenario, write the flight log, summarise it;
+// a closed-loop scenario ([control]) also writes DIR/control.csv and its tracking figures.
 #include <filesystem>
 
 namespace uavkf::app {

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "campaign.hpp"
+#include "control_cases.hpp"
 #include "fdi_cases.hpp"
 #include "identification_cases.hpp"
 #include "scenario/identification_config.hpp"
@@ -76,6 +77,8 @@ bool applies(const ScenarioSpec& s, const std::string& estimator) {
   if (s.application == "tracking") return tracking_case_has(s.tracking_case, estimator);
   if (s.application == "fdi")
     return fdi_estimator_applies(scenario::parse_scenario(s.flight_text, s.flight_source).config, estimator);
+  if (s.application == "control")
+    return control_row_applies(scenario::parse_scenario(s.flight_text, s.flight_source).config, estimator);
   if (s.application != "identification") return true;
   const std::vector<std::string>& methods = scenario::identification_methods(s.identification_model);
   return std::find(methods.begin(), methods.end(), identification_method(estimator)) != methods.end();

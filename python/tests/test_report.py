@@ -69,3 +69,30 @@ def test_identification_page(cli, tmp_path):
     assert 'alt="parameter convergence"' in text
     for name in ["C_L_alpha", "C_L_delta_e", "C_m_alpha", "C_m_q", "C_m_delta_e"]:
         assert f"<td>{name}</td>" in text
+
+
+def test_control_scenarios_plot_reference_truth_and_estimate(cli, tmp_path):
+    import json
+
+    out = tmp_path / "control"
+    subprocess.run([cli, "compare", str(SOURCE_DIR / "tests" / "cli" / "control_suite.toml"), "-o", str(out),
+                    "--no-progress", "--threads", "2"], check=True, capture_output=True)
+    results = json.loads((out / "results.json").read_text())
+    circle = results["scenarios"][0]
+    assert circle["application"] == "control" and circle["rmse_label"] == "tracking RMSE (m)"
+    rows = {e["name"]: e for e in circle["estimators"]}
+    assert set(rows) == {"PID (truth)", "LQR (EKF)", "PID (EKF) + wind feed-forward"}
+    assert rows["PID (truth)"]["family"] == "truth" and rows["LQR (EKF)"]["family"] == "EKF"
+    assert rows["PID (truth)"]["extra"]["estimate_rmse_m"] == 0.0  # fed the truth
+    assert rows["LQR (EKF)"]["extra"]["estimate_rmse_m"] > 0.0
+    assert rows["PID (EKF) + wind feed-forward"]["extra"]["wind_rmse_mps"] > 0.0
+    rotor = {e["name"]: e for e in results["scenarios"][1]["estimators"]}
+    assert "tracking_rmse_during_m" in rotor["PID (EKF)"]["extra"]
+    assert rotor["PID (EKF) + fault-tolerant"]["extra"]["reallocated_at_s"] >= 4.0  # the fault's start
+    trace = json.loads((out / "traces" / "circle-in-wind" / "lqr-ekf.json").read_text())
+    assert len(trace["reference"]) == len(trace["truth"]) == len(trace["estimate"]) == 3
+    assert len(trace["reference"][0]) == len(trace["t_s"]) > 100
+    subprocess.run([cli, "report", str(out)], check=True, capture_output=True)
+    text = (out / "report.html").read_text()
+    assert 'alt="circle in wind paths"' in text and 'alt="circle in wind tracking errors"' in text
+    assert 'alt="rotor loss paths"' in text

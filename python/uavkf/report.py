@@ -8,8 +8,9 @@ Reads DIR/results.json and the traces in DIR/traces/ and writes one self-contain
 against the truth, the errors with their ±3σ bounds, and NEES / NIS per step against the
 per-step 95% chi-square interval; for an identification scenario, each parameter's
 convergence (estimate ± 2σ against time, the truth dashed) instead of the estimates and
-errors. A DIR with identification.json and no results.json gets the convergence page of
-that one identification. The plots are drawn by matplotlib (Agg backend).
+errors; for a control scenario, the reference with each row's true and estimated path (north
+against east) and the tracking and estimate errors over time. A DIR with identification.json
+and no results.json gets the convergence page of that one identification. The plots are drawn by matplotlib (Agg backend).
 """
 import argparse
 import base64
@@ -174,6 +175,60 @@ def trace_convergence_figure(scenario, traces):
     runs = {name: (t["t_s"], t["estimate"], t["sigma"]) for name, t in traces.items()}
     return convergence_figure(f"{scenario['name']}: parameter convergence, estimate ± 2σ (seed 1)",
                               first["components"], runs, truths)
+
+
+def _has_estimate(trace):
+    """Whether a control row's fed position differs from the truth (not a truth-fed row)."""
+    diff = [np.abs(_array(e) - _array(t)) for e, t in zip(trace["estimate"], trace["truth"])]
+    return any(np.nanmax(d, initial=0.0) > 1e-9 for d in diff)
+
+
+def control_path_figure(scenario, traces):
+    """A closed-loop scenario's paths, north against east: the reference (dashed black) and
+    per row the true path (solid) and the fed, estimated one (dotted, same colour; none for a
+    row fed the truth)."""
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, ax = plt.subplots(figsize=(8, 7))
+    first = next(iter(traces.values()))
+    ax.plot(_array(first["reference"][1]), _array(first["reference"][0]), color="black", ls="--", lw=1.6,
+            label="reference")
+    for i, (name, t) in enumerate(traces.items()):
+        color = colors[i % len(colors)]
+        ax.plot(_array(t["truth"][1]), _array(t["truth"][0]), color=color, lw=1.0, label=f"{name}: truth")
+        if _has_estimate(t):
+            ax.plot(_array(t["estimate"][1]), _array(t["estimate"][0]), color=color, lw=0.8, ls=":",
+                    label=f"{name}: estimate")
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="best", framealpha=0.8)
+    fig.suptitle(f"{scenario['name']}: reference, true and estimated path (seed 1)")
+    return _png(fig)
+
+
+def control_error_figure(scenario, traces):
+    """Per row over time: the tracking error |p_true − p_ref| and the estimate's error
+    |p_fed − p_true| fed to the controller."""
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.2), sharex=True)
+    for i, (name, t) in enumerate(traces.items()):
+        color = colors[i % len(colors)]
+        time = _array(t["t_s"])
+        truth, est, ref = ([_array(c) for c in t[k]] for k in ("truth", "estimate", "reference"))
+        axes[0].plot(time, np.sqrt(sum((a - b) ** 2 for a, b in zip(truth, ref))), color=color, lw=0.9,
+                     label=name)
+        if _has_estimate(t):
+            axes[1].plot(time, np.sqrt(sum((a - b) ** 2 for a, b in zip(est, truth))), color=color, lw=0.9,
+                         label=name)
+    axes[0].set_ylabel("tracking error (m)")
+    axes[1].set_ylabel("estimate error (m)")
+    axes[1].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3, loc="best", framealpha=0.8)
+    fig.suptitle(f"{scenario['name']}: tracking error and the fed estimate's error (seed 1)")
+    return _png(fig)
 
 
 FDI_FIGURES = [("detection_delay_s", "delay (s)"), ("false_alarms_per_hour", "false alarms / h"),
@@ -371,6 +426,11 @@ def write_report(results_dir, output=None):
         traces = load_traces(results_dir, s)
         if traces and s["application"] == "identification":
             parts.append(_img(trace_convergence_figure(s, traces), s["name"] + " convergence"))
+        elif traces and s["application"] == "control":
+            traces = {name: t for name, t in traces.items() if t.get("reference")}
+            if traces:
+                parts.append(_img(control_path_figure(s, traces), s["name"] + " paths"))
+                parts.append(_img(control_error_figure(s, traces), s["name"] + " tracking errors"))
         elif traces:
             parts.append(_img(estimate_figure(s, traces), s["name"] + " estimates"))
             parts.append(_img(error_figure(s, traces), s["name"] + " errors"))
