@@ -53,8 +53,10 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 #   uavkf::io    io/: readers and writers — the only one that needs HDF5 (BROAD)
 #   uavkf::sysid sysid/: system identification (on core and data; knows no simulator)
 #   uavkf::fdi   fdi/: residual tests, their monitor, the redundant-IMU bank, rotor effectiveness (on nav)
+#   uavkf::control control/: DARE/LQR, sliding mode, wind feed-forward, the estimator in the loop,
+#                fault-tolerant flight (on sim, nav and fdi: it closes the simulator's loop)
 #   uavkf::uavkf all of them
-set(UAVKF_COMPONENTS core data eval nav sim io sysid fdi)
+set(UAVKF_COMPONENTS core data eval nav sim io sysid fdi control)
 add_library(uavkf_core INTERFACE)
 target_compile_features(uavkf_core INTERFACE cxx_std_20)
 target_include_directories(uavkf_core INTERFACE
@@ -69,7 +71,7 @@ function(uavkf_layer name)
   add_library(uavkf_${name} STATIC ${L_SOURCES})
   target_link_libraries(uavkf_${name} PUBLIC ${L_DEPENDS})
   set_target_properties(uavkf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
-  if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io|sysid|fdi)$")
+  if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io|sysid|fdi|control)$")
     # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters, the
     # replay and the identification runs are what the flight and real-data tests spend their
     # time in (and the redundant-IMU bank's filters, fdi), so they alone are optimised there
@@ -133,9 +135,16 @@ uavkf_layer(fdi DEPENDS uavkf_data uavkf_nav SOURCES
   src/fdi/redundant_imu_bank.cpp
   src/fdi/residual_monitor.cpp
   src/fdi/rotor_effectiveness.cpp)
+uavkf_layer(control DEPENDS uavkf_data uavkf_sim uavkf_nav uavkf_fdi SOURCES
+  src/control/closed_loop_run.cpp
+  src/control/estimator_feedback.cpp
+  src/control/fault_tolerant.cpp
+  src/control/hover_lqr.cpp
+  src/control/sliding_mode.cpp
+  src/control/wind_feed_forward.cpp)
 add_library(uavkf INTERFACE)
 target_link_libraries(uavkf INTERFACE uavkf_core uavkf_data uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid
-                                      uavkf_fdi)
+                                      uavkf_fdi uavkf_control)
 foreach(c ${UAVKF_COMPONENTS})
   set_target_properties(uavkf_${c} PROPERTIES EXPORT_NAME ${c})
   add_library(uavkf::${c} ALIAS uavkf_${c})

@@ -4,7 +4,7 @@ include(GoogleTest)
 # Everything ctest runs, so `make test` builds only that (not the benchmarks): the test
 # executables, the tool and the example (their ctest cases), and the installed targets.
 add_custom_target(uavkf_test_programs)
-add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid uavkf_fdi)
+add_dependencies(uavkf_test_programs uavkf_eval uavkf_nav uavkf_sim uavkf_io uavkf_sysid uavkf_fdi uavkf_control)
 if(TARGET uavkf_cli)
   add_dependencies(uavkf_test_programs uavkf_cli)
 endif()
@@ -115,6 +115,9 @@ uavkf_test_group(fdi OPTIMISED SOURCES
   fdi/test_residual_monitor.cpp
   fdi/test_rotor_effectiveness.cpp)
 target_link_libraries(test_fdi PRIVATE uavkf_scenario)  # scenario/simulated_quadrotor.hpp
+uavkf_test_group(control OPTIMISED SOURCES
+  control/test_dare.cpp
+  control/test_closed_loop.cpp)
 uavkf_test_group(scenario SOURCES
   scenario/test_scenario.cpp)
 target_link_libraries(test_scenario PRIVATE uavkf_scenario)

@@ -168,26 +168,13 @@ double RotorEffectivenessEstimator::fading_factor() const {
   return method_ == RotorEffectivenessMethod::TwoStage ? 1.0 : fading_.factor();
 }
 
-namespace {
-
-// The motors' speeds at t, linear between samples (held beyond the ends).
-class SpeedTrack {
- public:
-  explicit SpeedTrack(const std::vector<MotorSample>& m) : m_(m) {}
-  Vec<4> at(double t) {
-    while (i_ + 1 < m_.size() && m_[i_ + 1].t_s <= t) ++i_;
-    if (t <= m_[i_].t_s || i_ + 1 == m_.size()) return m_[i_].speed_radps;
-    const MotorSample &a = m_[i_], &b = m_[i_ + 1];
-    const double f = (t - a.t_s) / (b.t_s - a.t_s);
-    return a.speed_radps + f * (b.speed_radps - a.speed_radps);
-  }
-
- private:
-  const std::vector<MotorSample>& m_;
-  std::size_t i_ = 0;
-};
-
-}  // namespace
+Vec<4> RotorSpeedTrack::at(double t) {
+  while (i_ + 1 < m_.size() && m_[i_ + 1].t_s <= t) ++i_;
+  if (t <= m_[i_].t_s || i_ + 1 == m_.size()) return m_[i_].speed_radps;
+  const MotorSample &a = m_[i_], &b = m_[i_ + 1];
+  const double f = (t - a.t_s) / (b.t_s - a.t_s);
+  return a.speed_radps + f * (b.speed_radps - a.speed_radps);
+}
 
 std::vector<RotorEffectivenessSample> estimate_rotor_effectiveness(
     const FlightLog& log, const RotorCraft& craft, const RotorEffectivenessNoise& noise,
@@ -195,7 +182,7 @@ std::vector<RotorEffectivenessSample> estimate_rotor_effectiveness(
   if (log.imu.empty() || log.motors.empty())
     throw std::invalid_argument("rotor effectiveness: the log needs IMU and motor (rotor speed) samples");
   RotorEffectivenessEstimator estimator(craft, noise, method);
-  SpeedTrack speeds(log.motors);
+  RotorSpeedTrack speeds(log.motors);
   std::vector<RotorEffectivenessSample> history;
   std::size_t refused = 0;
   double next_row = -std::numeric_limits<double>::infinity();
@@ -214,41 +201,39 @@ std::vector<RotorEffectivenessSample> estimate_rotor_effectiveness(
   return history;
 }
 
-std::vector<RotorFaultAlarm> isolate_rotor_faults(const std::vector<RotorEffectivenessSample>& history,
-                                                  const RotorIsolationOptions& options) {
-  std::vector<RotorFaultAlarm> alarms;
-  std::array<double, 4> over_since;
-  over_since.fill(NAN);
-  std::array<int, 4> open;  // the rotor's alarm in `alarms`, −1 when none is on
-  open.fill(-1);
-  for (const RotorEffectivenessSample& h : history) {
-    const double sum = h.effectiveness.sum();
-    for (int i = 0; i < 4; ++i) {
-      const double others = (sum - h.effectiveness(i)) / 3.0;
-      const double deficit = others - h.effectiveness(i);
-      Vec<4> a = Vec<4>::Constant(1.0 / 3.0);  // deficit = aᵀ γ
-      a(i) = -1.0;
-      const double sigma = std::sqrt(a.dot(h.covariance * a));
-      if (open[i] >= 0) {
-        if (deficit < 0.5 * options.loss) {
-          alarms[open[i]].end_s = h.t_s;
-          open[i] = -1;
-          over_since[i] = NAN;
-        }
-        continue;
+void RotorFaultIsolator::step(const RotorEffectivenessSample& h) {
+  const double sum = h.effectiveness.sum();
+  for (int i = 0; i < 4; ++i) {
+    const double others = (sum - h.effectiveness(i)) / 3.0;
+    const double deficit = others - h.effectiveness(i);
+    Vec<4> a = Vec<4>::Constant(1.0 / 3.0);  // deficit = aᵀ γ
+    a(i) = -1.0;
+    const double sigma = std::sqrt(a.dot(h.covariance * a));
+    if (open_[i] >= 0) {
+      if (deficit < 0.5 * options_.loss) {
+        alarms_[open_[i]].end_s = h.t_s;
+        open_[i] = -1;
+        over_since_[i] = NAN;
       }
-      if (deficit > options.loss && deficit > options.sigma_factor * sigma) {
-        if (std::isnan(over_since[i])) over_since[i] = h.t_s;
-        if (h.t_s - over_since[i] >= options.confirm_s) {
-          open[i] = static_cast<int>(alarms.size());
-          alarms.push_back({h.t_s, std::numeric_limits<double>::infinity(), i, deficit});
-        }
-      } else {
-        over_since[i] = NAN;
+      continue;
+    }
+    if (deficit > options_.loss && deficit > options_.sigma_factor * sigma) {
+      if (std::isnan(over_since_[i])) over_since_[i] = h.t_s;
+      if (h.t_s - over_since_[i] >= options_.confirm_s) {
+        open_[i] = static_cast<int>(alarms_.size());
+        alarms_.push_back({h.t_s, std::numeric_limits<double>::infinity(), i, deficit});
       }
+    } else {
+      over_since_[i] = NAN;
     }
   }
-  return alarms;
+}
+
+std::vector<RotorFaultAlarm> isolate_rotor_faults(const std::vector<RotorEffectivenessSample>& history,
+                                                  const RotorIsolationOptions& options) {
+  RotorFaultIsolator isolator(options);
+  for (const RotorEffectivenessSample& h : history) isolator.step(h);
+  return isolator.alarms();
 }
 
 }  // namespace uavkf::fdi

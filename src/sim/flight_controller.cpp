@@ -9,9 +9,8 @@
 
 namespace uavkf::sim {
 
-FlightController::FlightController(const QuadrotorDynamics& vehicle, ControllerGains gains)
-    : vehicle_(vehicle), gains_(gains) {
-  // [T, τx, τy, τz]ᵀ = A ω², from the wrench in quadrotor.hpp.
+RotorMixer::RotorMixer(const QuadrotorDynamics& vehicle)
+    : max_speed_radps_(vehicle.params().rotor_speed_max_radps) {
   const QuadrotorParams& p = vehicle.params();
   for (int i = 0; i < 4; ++i) {
     const Vec3 r = vehicle.rotor_position_b(i);
@@ -21,19 +20,26 @@ FlightController::FlightController(const QuadrotorDynamics& vehicle, ControllerG
   mixer_inverse_ = mixer_.inverse();  // 4×4, constant, well conditioned for an X layout
 }
 
-bool FlightController::set_rotor_effectiveness(const Vec4& effectiveness) {
+bool RotorMixer::set_rotor_effectiveness(const Vec4& effectiveness) {
   if (!(effectiveness.array() >= 0.05).all() || !(effectiveness.array() <= 1.5).all()) return false;
   // (A diag(e))⁻¹ = diag(1/e) A⁻¹
   mixer_inverse_ = effectiveness.cwiseInverse().asDiagonal() * mixer_.inverse();
   return true;
 }
 
-Vec4 FlightController::mix(double thrust_n, const Vec3& torque_b) const {
+Vec4 RotorMixer::mix(double thrust_n, const Vec3& torque_b) const {
   return mixer_inverse_ * Vec4{thrust_n, torque_b.x(), torque_b.y(), torque_b.z()};
 }
 
-Vec4 FlightController::command(const QuadrotorState& x, const Reference& ref, double dt) {
-  const QuadrotorParams& p = vehicle_.params();
+Vec4 RotorMixer::speeds(double thrust_n, const Vec3& torque_b) const {
+  return mix(thrust_n, torque_b).cwiseMax(0.0).cwiseSqrt().cwiseMin(max_speed_radps_);
+}
+
+PositionLoop::PositionLoop(const QuadrotorParams& model, const ControllerGains& gains)
+    : model_(model), gains_(gains) {}
+
+AttitudeTarget PositionLoop::target(const QuadrotorState& x, const Reference& ref, double dt) {
+  const QuadrotorParams& p = model_;
   const ControllerGains& g = gains_;
 
   // Position → velocity → acceleration (PI on velocity).
@@ -55,21 +61,26 @@ Vec4 FlightController::command(const QuadrotorState& x, const Reference& ref, do
   const Vec3 y_b = z_b.cross(x_c).normalized();
   Eigen::Matrix3d R_des;
   R_des << y_b.cross(z_b), y_b, z_b;
-  const Eigen::Quaterniond q_des(R_des);
-  const Eigen::Matrix3d R = x.q_nb.toRotationMatrix();
-  const double thrust = std::max(0.0, f.dot(-R.col(2)));
+  const double thrust = std::max(0.0, f.dot(-x.q_nb.toRotationMatrix().col(2)));
+  return {thrust, Eigen::Quaterniond(R_des)};
+}
+
+FlightController::FlightController(const QuadrotorDynamics& vehicle, ControllerGains gains)
+    : model_(vehicle.params()), gains_(gains), position_(model_, gains_), mixer_(vehicle) {}
+
+Vec4 FlightController::command(const QuadrotorState& x, const Reference& ref, double dt) {
+  const ControllerGains& g = gains_;
+  const AttitudeTarget target = position_.target(x, ref, dt);
 
   // Attitude (rotation vector of q⁻¹ q_des, body frame) → rates → angular acceleration.
-  const Vec3 e_att = so3::log(Eigen::Quaterniond(x.q_nb.conjugate() * q_des));
+  const Vec3 e_att = so3::log(Eigen::Quaterniond(x.q_nb.conjugate() * target.q_nb));
   const Vec3 rate_sp = (g.attitude_p * e_att).cwiseMax(-g.max_rate_radps).cwiseMin(g.max_rate_radps);
   const Vec3 rate_err = rate_sp - x.omega_b;
   rate_integral_ += rate_err * dt;
   const Vec3 alpha = g.rate_p.cwiseProduct(rate_err) + g.rate_i.cwiseProduct(rate_integral_);
-  const Vec3 J = p.inertia_kgm2;
+  const Vec3 J = model_.inertia_kgm2;
   const Vec3 torque = J.cwiseProduct(alpha) + x.omega_b.cross(J.cwiseProduct(x.omega_b));
-
-  const Vec4 speed2 = mix(thrust, torque).cwiseMax(0.0);
-  return speed2.cwiseSqrt().cwiseMin(p.rotor_speed_max_radps);
+  return mixer_.speeds(target.thrust_n, torque);
 }
 
 }  // namespace uavkf::sim

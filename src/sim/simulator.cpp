@@ -42,7 +42,12 @@ struct InertialUnit {
 
 }  // namespace
 
-FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>& progress) {
+FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress) {
+  return simulate(config, ClosedLoop{}, progress);
+}
+
+FlightLog simulate(const SimulationConfig& c, const ClosedLoop& loop,
+                   const std::function<void(double)>& progress) {
   if (!(c.physics_rate_hz > 0.0) || !(c.duration_s > 0.0) || !std::isfinite(c.physics_rate_hz) ||
       !std::isfinite(c.duration_s))
     throw std::invalid_argument("simulation: physics_rate_hz and duration_s must be finite and > 0");
@@ -66,7 +71,8 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
     throw std::invalid_argument(
         "simulation: duration_s is shorter than one truth sample (1 / truth_rate_hz)");
   const QuadrotorDynamics quad(c.vehicle);
-  FlightController controller(quad, c.gains);
+  FlightController cascaded_pid(quad, c.gains);
+  Controller& controller = loop.controller ? *loop.controller : cascaded_pid;
   // One seed per stream, derived from the run's seed (splitmix-style constants); inertial unit
   // u's IMU, magnetometer and faults at 16 u + 1, 4, 5 (unit 0's are those of one unit).
   if (c.imu_units < 1 || c.imu_units > kMaxImuUnits)
@@ -115,7 +121,17 @@ FlightLog simulate(const SimulationConfig& c, const std::function<void(double)>&
   long reported = -1;
   for (long k = 1; k <= steps; ++k) {
     const double t0 = static_cast<double>(k - 1) * dt, t = static_cast<double>(k) * dt;
-    Vec4 command = controller.command(x, reference_at(c.trajectory, t0), dt);
+    const Reference reference = reference_at(c.trajectory, t0);
+    const QuadrotorState fed = loop.feedback ? loop.feedback->state(t0, x, log) : x;
+    Vec4 command = controller.command({t0, dt, fed, reference, log});
+    if (!command.allFinite())
+      throw std::runtime_error((std::ostringstream{}
+                                << "simulation: the controller commanded a non-finite rotor speed at t = "
+                                << t0 << " s")
+                                   .str());
+    // Recorded at the truth samples' times: the step that starts at the sample's time.
+    if (loop.record && k > 1 && truth_due.due(k - 1))
+      loop.record->push_back({t0, reference, fed.p_n, fed.v_n, fed.q_nb, command});
     x.rotor_effectiveness.setOnes();
     for (const ActuatorFault& f : c.actuator_faults) {
       if (t0 < f.start_s || t0 >= f.end_s) {

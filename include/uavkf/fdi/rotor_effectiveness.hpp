@@ -29,6 +29,7 @@
 //                      alone faded only part of it does, so λ overshoots what a full fading
 //                      would need — an approximation that errs towards opening γ's covariance.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -123,6 +124,19 @@ class RotorEffectivenessEstimator {
   AdaptiveFading<4> fading_;
 };
 
+/// The motors' speeds at t, linear between samples (held beyond the ends). The stream may grow
+/// between calls (online use); times asked must not go back.
+class RotorSpeedTrack {
+ public:
+  explicit RotorSpeedTrack(const std::vector<MotorSample>& motors) : m_(motors) {}
+  /// Needs at least one sample.
+  Vec<4> at(double t);
+
+ private:
+  const std::vector<MotorSample>& m_;
+  std::size_t i_ = 0;
+};
+
 /// The estimator over a log's IMU samples, the rotor speeds interpolated linearly between the
 /// motor samples (speed_radps, the ESC telemetry); a history row every `history_period_s`
 /// (0: every sample). Throws std::invalid_argument for a log without IMU or motor samples;
@@ -150,6 +164,26 @@ struct RotorFaultAlarm {
   double deficit;  ///< the rotor's effectiveness below the others' mean when confirmed
 };
 
+/// The isolation one estimate at a time (online: fault-tolerant flight, control/).
+class RotorFaultIsolator {
+ public:
+  explicit RotorFaultIsolator(RotorIsolationOptions options = {}) : options_(options) {
+    over_since_.fill(NAN);
+    open_.fill(-1);
+  }
+  /// The next estimate, in time order: confirms or ends alarms (alarms()).
+  void step(const RotorEffectivenessSample& estimate);
+  /// Every alarm so far, in order of confirmation.
+  const std::vector<RotorFaultAlarm>& alarms() const { return alarms_; }
+
+ private:
+  RotorIsolationOptions options_;
+  std::vector<RotorFaultAlarm> alarms_;
+  std::array<double, 4> over_since_;
+  std::array<int, 4> open_;  // the rotor's alarm in alarms_, −1 when none is on
+};
+
+/// The whole history through a RotorFaultIsolator.
 std::vector<RotorFaultAlarm> isolate_rotor_faults(const std::vector<RotorEffectivenessSample>& history,
                                                   const RotorIsolationOptions& options = {});
 

@@ -1,6 +1,7 @@
 #pragma once
 // A simulated flight: the quadrotor at the physics rate (RK4), the flight controller closing
-// the loop on the true state, and every sensor at its own rate, written into a FlightLog.
+// the loop on the true state (or another controller on an estimate: closed_loop.hpp), and
+// every sensor at its own rate, written into a FlightLog.
 // Same configuration and seed, bit-identical log: every random stream is seeded from `seed`.
 // Every stream's rate must divide the physics rate (exact sample intervals). Range finder,
 // optical flow and UWB can be switched off (`enabled`).
@@ -9,6 +10,7 @@
 
 #include "uavkf/data/flight_log.hpp"
 #include "uavkf/sim/battery.hpp"
+#include "uavkf/sim/closed_loop.hpp"
 #include "uavkf/sim/faults.hpp"
 #include "uavkf/sim/flight_controller.hpp"
 #include "uavkf/sim/imu.hpp"
@@ -58,5 +60,12 @@ inline constexpr long kMaxPhysicsSteps = 100'000'000;
 /// std::invalid_argument for a configuration it cannot fly (no step, more than
 /// kMaxPhysicsSteps) and std::runtime_error when the vehicle's state stops being finite.
 FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress = {});
+
+/// The same flight with the loop closed by `loop` (closed_loop.hpp): another controller,
+/// an estimate fed back instead of the truth, the loop recorded. Deterministic for a seed
+/// when the controller and the feedback are. Throws std::runtime_error also when the
+/// controller commands a non-finite rotor speed.
+FlightLog simulate(const SimulationConfig& config, const ClosedLoop& loop,
+                   const std::function<void(double)>& progress = {});
 
 }  // namespace uavkf::sim

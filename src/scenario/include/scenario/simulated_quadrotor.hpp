@@ -6,6 +6,7 @@
 // of each other.
 #include <array>
 
+#include "uavkf/control/fault_tolerant.hpp"
 #include "uavkf/fdi/rotor_effectiveness.hpp"
 
 #include "uavkf/sim/simulator.hpp"
@@ -44,28 +45,7 @@ inline std::array<double, 10> quadrotor_truth(const sim::QuadrotorParams& v) {
           v.motor_time_constant_s};
 }
 
-/// The vehicle as the controller knows it: the rotor-effectiveness model's parameters.
-inline fdi::RotorCraft rotor_craft(const sim::QuadrotorParams& v) {
-  const sim::QuadrotorDynamics dynamics(v);
-  fdi::RotorCraft c;
-  c.mass_kg = v.mass_kg;
-  c.thrust_coefficient = v.thrust_coefficient;
-  c.torque_coefficient = v.torque_coefficient;
-  c.inertia_kgm2 = v.inertia_kgm2;
-  for (int i = 0; i < 4; ++i) {
-    c.rotor_b[i] = dynamics.rotor_position_b(i);
-    c.spin[i] = dynamics.spin_sign(i);
-  }
-  return c;
-}
-
-/// The IMU's noise per sample (its datasheet densities at its rate, its quantisation), for the
-/// rotor effectiveness estimation; the rest of RotorEffectivenessNoise keeps its defaults.
-inline fdi::RotorEffectivenessNoise rotor_effectiveness_noise(const sim::ImuParams& imu) {
-  fdi::RotorEffectivenessNoise n;
-  n.gyro_sigma_radps = sim::per_sample_sigma(imu.gyro, imu.rate_hz);
-  n.accel_sigma_mps2 = sim::per_sample_sigma(imu.accel, imu.rate_hz);
-  return n;
-}
+using control::rotor_craft;  ///< the rotor-effectiveness model's parameters of a simulated vehicle
+using control::rotor_effectiveness_noise;  ///< the IMU's per-sample noise, the rest the defaults
 
 }  // namespace uavkf::scenario
