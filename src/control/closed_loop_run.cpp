@@ -28,6 +28,8 @@ std::string to_string(FeedbackSource feedback) {
       return "EKF";
     case FeedbackSource::InsUkf:
       return "UKF";
+    case FeedbackSource::Ahrs:
+      return "AHRS";
   }
   return "?";
 }
@@ -57,6 +59,8 @@ std::unique_ptr<sim::StateFeedback> make_feedback(const ClosedLoopOptions& o,
       return std::make_unique<InsEkfFeedback>(preflight, o.ins);
     case FeedbackSource::InsUkf:
       return std::make_unique<InsUkfFeedback>(preflight, o.ins);
+    case FeedbackSource::Ahrs:
+      return std::make_unique<AhrsFeedback>(preflight);
   }
   return nullptr;
 }

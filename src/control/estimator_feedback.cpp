@@ -42,6 +42,29 @@ sim::QuadrotorState InsFeedback<Ins>::state(double t_s, const sim::QuadrotorStat
   return fed_;
 }
 
+AhrsFeedback::AhrsFeedback(const sim::QuadrotorState& preflight, nav::KalmanAhrsParams p)
+    : ahrs_(p), fed_(preflight) {}
+
+sim::QuadrotorState AhrsFeedback::state(double t_s, const sim::QuadrotorState& truth, const FlightLog& log) {
+  fed_.p_n = truth.p_n;  // the position's estimator is not the one measured here
+  fed_.v_n = truth.v_n;
+  for (; imu_ < log.imu.size() && log.imu[imu_].t_s <= t_s; ++imu_) {
+    const ImuSample& s = log.imu[imu_];
+    // The newest magnetometer reading that has arrived, each used once.
+    const Vec<3>* mag = nullptr;
+    for (; mag_ < log.mag.size() && log.mag[mag_].t_received_s <= s.t_s; ++mag_)
+      mag = &log.mag[mag_].field_b_gauss;
+    // Started on the first sample with a magnetometer reading (levelled and headed at once).
+    if (!ahrs_.initialised() && !mag) continue;
+    ahrs_.update(s.gyro_radps, s.accel_mps2, mag, ahrs_.initialised() ? s.dt_s : 0.0);
+    if (ahrs_.initialised()) {
+      fed_.q_nb = ahrs_.attitude();
+      fed_.omega_b = s.gyro_radps - ahrs_.gyro_bias();
+    }
+  }
+  return fed_;
+}
+
 template class InsFeedback<nav::InsEkf>;
 template class InsFeedback<nav::InsUkf>;
 

@@ -102,6 +102,13 @@ TEST(ClosedLoop, EveryLawTracksACircleInWindOnTheTruthAndOnTheInsInTheLoop) {
   const ClosedLoopRun ukf =
       fly_closed_loop(circle_in_wind(2), options(ControlLaw::Lqr, FeedbackSource::InsUkf));
   EXPECT_LT(ukf.metrics.tracking_rmse_m, 0.55);
+  const ClosedLoopRun ahrs =
+      fly_closed_loop(circle_in_wind(2), options(ControlLaw::Lqr, FeedbackSource::Ahrs));
+  // The AHRS alone (position and velocity the truth's): 0.104 m with its attitude 7.6° off —
+  // its BROAD-tuned defaults trust the accelerometer's gravity little and the heading slowly.
+  EXPECT_LT(ahrs.metrics.tracking_rmse_m, 0.16);
+  EXPECT_LT(ahrs.metrics.estimate_attitude_rmse_deg, 10.0);
+  EXPECT_EQ(ahrs.metrics.estimate_rmse_m, 0.0);
 }
 
 // The controller believes the vehicle 20% lighter or heavier (mass and inertia): the integral

@@ -18,9 +18,9 @@
 namespace uavkf::control {
 
 enum class ControlLaw { CascadedPid, Lqr, SlidingMode };
-enum class FeedbackSource { Truth, InsEkf, InsUkf };
+enum class FeedbackSource { Truth, InsEkf, InsUkf, Ahrs };
 
-/// "PID", "LQR", "sliding mode"; "truth", "EKF", "UKF" (the campaign's row names).
+/// "PID", "LQR", "sliding mode"; "truth", "EKF", "UKF", "AHRS" (the campaign's row names).
 std::string to_string(ControlLaw law);
 std::string to_string(FeedbackSource feedback);
 

@@ -14,6 +14,7 @@
 
 #include "uavkf/nav/fusion_horizon.hpp"
 #include "uavkf/nav/ins/ins_filter.hpp"
+#include "uavkf/nav/kalman_ahrs.hpp"
 #include "uavkf/sim/closed_loop.hpp"
 #include "uavkf/sim/sensors.hpp"
 
@@ -53,6 +54,30 @@ class InsFeedback final : public sim::StateFeedback {
   sim::QuadrotorState fed_;
   std::unique_ptr<Horizon> horizon_;  // ~40 kB of ring buffers: allocated once, at start-up
   std::size_t imu_ = 0, gnss_ = 0, baro_ = 0, mag_ = 0;
+};
+
+/// The attitude estimator alone in the loop: attitude and body rate from the Kalman AHRS (the
+/// MEKF on the IMU and the magnetometer, nav/kalman_ahrs.hpp), position and velocity the
+/// truth's — what the attitude estimate alone costs the controller (the INS feedback adds
+/// the position's cost). Its parameters are the AHRS's own defaults (chosen on BROAD), the
+/// declination the simulated place's.
+class AhrsFeedback final : public sim::StateFeedback {
+ public:
+  explicit AhrsFeedback(
+      const sim::QuadrotorState& preflight, nav::KalmanAhrsParams p = [] {
+        nav::KalmanAhrsParams a;
+        a.declination_rad = sim::MagParams{}.declination_rad;
+        return a;
+      }());
+
+  sim::QuadrotorState state(double t_s, const sim::QuadrotorState& truth, const FlightLog& log) override;
+
+  const nav::KalmanAhrs<Ekf<nav::GyroAttitudeModel>>& ahrs() const { return ahrs_; }
+
+ private:
+  nav::KalmanAhrs<Ekf<nav::GyroAttitudeModel>> ahrs_;
+  sim::QuadrotorState fed_;
+  std::size_t imu_ = 0, mag_ = 0;
 };
 
 using InsEkfFeedback = InsFeedback<nav::InsEkf>;
