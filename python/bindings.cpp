@@ -1,8 +1,10 @@
 // The uavkf Python module (pybind11 + numpy): the generic filters at dynamic sizes with models
 // as Python callables, the simulator, the INS replay and the attitude estimators, the log
 // readers. Vectors and matrices are numpy arrays; quaternions are [w, x, y, z].
+#include <memory>
 #include <numbers>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <variant>
 
@@ -14,6 +16,8 @@
 
 #include "scenario/identification_run.hpp"
 #include "scenario/scenario.hpp"
+#include "uavkf/control/closed_loop_run.hpp"
+#include "uavkf/core/so3.hpp"
 #include "uavkf/fdi/residual_monitor.hpp"
 #include "uavkf/io/broad.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
@@ -173,11 +177,14 @@ void bind_nonlinear(py::module_& m, const char* name, const char* doc) {
           py::arg("policy") = "standard", "h(x) -> z; jacobian(x) -> H (default: central differences)");
 }
 
-py::array_t<double> rows(const std::vector<Vec<3>>& v) {
-  py::array_t<double> a({static_cast<py::ssize_t>(v.size()), py::ssize_t{3}});
+// Fixed-size vectors as the rows of an (n, size) array.
+template <class V>
+py::array_t<double> rows(const std::vector<V>& v) {
+  constexpr int kSize = V::RowsAtCompileTime;
+  py::array_t<double> a({static_cast<py::ssize_t>(v.size()), py::ssize_t{kSize}});
   auto r = a.mutable_unchecked<2>();
   for (std::size_t i = 0; i < v.size(); ++i)
-    for (int c = 0; c < 3; ++c) r(i, c) = v[i](c);
+    for (int c = 0; c < kSize; ++c) r(i, c) = v[i](c);
   return a;
 }
 
@@ -295,6 +302,274 @@ py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_ran
 // A config argument is a file when it is one line ending in .toml, else the config's text.
 bool is_toml_file(const std::string& config) {
   return config.find('\n') == std::string::npos && config.ends_with(".toml");
+}
+
+// The flight `simulate` and `fly_closed_loop` take: a scenario (a .toml file or its text), its
+// seed and duration replaced when given.
+scenario::Scenario flight(const std::string& scenario, std::optional<std::uint64_t> seed,
+                          std::optional<double> duration_s) {
+  scenario::Scenario s = is_toml_file(scenario) ? scenario::load_scenario(scenario)
+                                                : scenario::parse_scenario(scenario, "<scenario text>");
+  if (seed) s.config.seed = *seed;
+  if (duration_s) s.config.duration_s = *duration_s;
+  return s;
+}
+
+// A control law written in Python: controller(t_s, state, reference) -> 4 rotor speeds (rad/s),
+// fed what the loop feeds a built-in law (the truth or the estimate). A flight with one runs
+// with the GIL held throughout, as the filters with Python models do: each physics step is a
+// plain call, and a Python exception leaves sim::simulate as error_already_set (the C++ frames
+// only unwind).
+class PyController final : public sim::Controller {
+ public:
+  explicit PyController(py::function f) : f_(std::move(f)) {}
+
+  sim::Vec4 command(const sim::ControlInput& in) override {
+    const sim::QuadrotorState& x = in.state;
+    const sim::Reference& r = in.reference;
+    const py::object out = f_(in.t_s,
+                              py::dict(py::arg("p_n") = x.p_n, py::arg("v_n") = x.v_n,
+                                       py::arg("q_nb") = wxyz(x.q_nb), py::arg("omega_b") = x.omega_b),
+                              py::dict(py::arg("p_n") = r.p_n, py::arg("v_n") = r.v_n, py::arg("a_n") = r.a_n,
+                                       py::arg("yaw_rad") = r.yaw_rad));
+    const auto speeds = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(out);
+    if (!speeds || speeds.ndim() != 1 || speeds.size() != 4) {
+      std::ostringstream got;
+      if (speeds) {
+        got << "an array of shape (";
+        for (py::ssize_t i = 0; i < speeds.ndim(); ++i) got << (i ? ", " : "") << speeds.shape(i);
+        got << (speeds.ndim() == 1 ? ",)" : ")");
+      } else {
+        got << "a " << py::str(py::type::handle_of(out).attr("__name__")).cast<std::string>();
+      }
+      throw py::value_error(at(in.t_s) + "expected 4 rotor speeds (rad/s), got " + got.str());
+    }
+    const sim::Vec4 w(speeds.at(0), speeds.at(1), speeds.at(2), speeds.at(3));
+    if (!w.allFinite()) {
+      std::ostringstream got;
+      got << w.transpose();
+      throw py::value_error(at(in.t_s) + "non-finite rotor speed in [" + got.str() + "]");
+    }
+    return w;
+  }
+
+ private:
+  static std::string at(double t_s) {
+    std::ostringstream s;
+    s << "controller at t = " << t_s << " s: ";
+    return s.str();
+  }
+  py::function f_;
+};
+
+// The metrics of a flight with a Python controller. control::fly_closed_loop scores only the
+// flights it flies itself (its scoring is not exported, nor can it take another law), so the
+// definitions of control::ClosedLoopMetrics are evaluated here again over the same records.
+control::ClosedLoopMetrics score(const control::ClosedLoopRun& run, const sim::QuadrotorParams& vehicle,
+                                 double from_s) {
+  control::ClosedLoopMetrics m;
+  const control::WindowError track = control::tracking_error(run, from_s, INFINITY);
+  const double hover = sim::QuadrotorDynamics(vehicle).hover_rotor_speed();
+  double effort = 0.0, variation = 0.0, est_p = 0.0, est_v = 0.0, est_q = 0.0;
+  int n = 0, n_var = 0;
+  for (std::size_t i = 0; i < run.record.size() && i < run.log.truth.size(); ++i) {
+    const sim::ControlSample& r = run.record[i];
+    const TruthSample& t = run.log.truth[i];
+    if (r.t_s < from_s) continue;
+    effort += (r.command_radps.array() - hover).square().mean();
+    if (i > 0 && run.record[i - 1].t_s >= from_s) {
+      variation += (r.command_radps - run.record[i - 1].command_radps).squaredNorm() / 4.0;
+      ++n_var;
+    }
+    est_p += (r.fed_p_n - t.p_n).squaredNorm();
+    est_v += (r.fed_v_n - t.v_n).squaredNorm();
+    const double deg =
+        so3::log(Eigen::Quaterniond(t.q_nb.conjugate() * r.fed_q_nb)).norm() * 180.0 / std::numbers::pi;
+    est_q += deg * deg;
+    ++n;
+  }
+  m.scored_samples = n;
+  if (n == 0) return m;
+  m.tracking_rmse_m = track.rmse_m;
+  m.peak_error_m = track.peak_m;
+  m.control_effort_radps = std::sqrt(effort / n);
+  m.command_variation_radps = n_var ? std::sqrt(variation / n_var) : 0.0;
+  m.estimate_rmse_m = std::sqrt(est_p / n);
+  m.estimate_velocity_rmse_mps = std::sqrt(est_v / n);
+  m.estimate_attitude_rmse_deg = std::sqrt(est_q / n);
+  if (!run.wind_track.empty()) {  // the horizontal wind at the truth samples, as fly_closed_loop
+    double w = 0.0;
+    int nw = 0;
+    std::size_t j = 0;
+    for (const TruthSample& t : run.log.truth) {
+      if (t.t_s < from_s) continue;
+      while (j + 1 < run.wind_track.size() && run.wind_track[j + 1].t_s <= t.t_s) ++j;
+      if (run.wind_track[j].t_s > t.t_s) continue;
+      w += (run.wind_track[j].wind_n - t.wind_n).head<2>().squaredNorm();
+      ++nw;
+    }
+    if (nw) m.wind_rmse_mps = std::sqrt(w / nw);
+  }
+  return m;
+}
+
+// control::fly_closed_loop with the Python law in place of a built-in one: the same feedback
+// and wind feed-forward (fault tolerance re-allocates a built-in law's mixer: refused before).
+control::ClosedLoopRun fly_python(const sim::SimulationConfig& c, const control::ClosedLoopOptions& o,
+                                  py::function f) {
+  PyController law(std::move(f));
+  sim::Controller* controller = &law;
+  std::optional<control::WindFeedForward> feed_forward;
+  if (o.wind_feed_forward) controller = &feed_forward.emplace(law, o.model.value_or(c.vehicle), o.wind);
+  std::unique_ptr<sim::StateFeedback> feedback;  // as fly_closed_loop makes it
+  switch (o.feedback) {
+    case control::FeedbackSource::Truth:
+      break;
+    case control::FeedbackSource::InsEkf:
+      feedback = std::make_unique<control::InsEkfFeedback>(c.initial, o.ins);
+      break;
+    case control::FeedbackSource::InsUkf:
+      feedback = std::make_unique<control::InsUkfFeedback>(c.initial, o.ins);
+      break;
+    case control::FeedbackSource::Ahrs:
+      feedback = std::make_unique<control::AhrsFeedback>(c.initial);
+      break;
+  }
+  control::ClosedLoopRun run;
+  run.log = sim::simulate(c, sim::ClosedLoop{controller, feedback.get(), &run.record});
+  if (feed_forward) run.wind_track = feed_forward->track();
+  run.metrics = score(run, c.vehicle, o.score_from_s);
+  return run;
+}
+
+// One of the names control::to_string gives (the [control] table's), or a ValueError.
+template <class Enum, std::size_t N>
+Enum named(const std::string& what, const std::string& name, const Enum (&all)[N]) {
+  std::string names;
+  for (const Enum e : all) {
+    if (control::to_string(e) == name) return e;
+    names += std::string(names.empty() ? "" : ", ") + "'" + control::to_string(e) + "'";
+  }
+  throw py::value_error("fly_closed_loop: " + what + ": expected " + names + ", got '" + name + "'");
+}
+
+double positive(const char* what, double v) {
+  if (!(v > 0.0) || !std::isfinite(v))
+    throw py::value_error(std::string("fly_closed_loop: ") + what + " must be positive and finite");
+  return v;
+}
+
+// A closed-loop run as a dict: the log, the loop's record as arrays, the metrics.
+py::dict closed_loop_dict(control::ClosedLoopRun&& run) {
+  std::vector<double> t;
+  std::vector<Vec<3>> reference, fed_p, fed_v;
+  std::vector<Eigen::Quaterniond> fed_q;
+  std::vector<Vec<4>> command;
+  for (const sim::ControlSample& r : run.record) {
+    t.push_back(r.t_s);
+    reference.push_back(r.reference.p_n);
+    fed_p.push_back(r.fed_p_n);
+    fed_v.push_back(r.fed_v_n);
+    fed_q.push_back(r.fed_q_nb);
+    command.push_back(r.command_radps);
+  }
+  const control::ClosedLoopMetrics& m = run.metrics;
+  py::dict out(
+      py::arg("record") =
+          py::dict(py::arg("t_s") = py::array_t<double>(static_cast<py::ssize_t>(t.size()), t.data()),
+                   py::arg("reference_p_n") = rows(reference), py::arg("fed_p_n") = rows(fed_p),
+                   py::arg("fed_v_n") = rows(fed_v), py::arg("fed_q_nb") = quaternion_rows(fed_q),
+                   py::arg("command_radps") = rows(command)),
+      py::arg("metrics") = py::dict(
+          py::arg("tracking_rmse_m") = m.tracking_rmse_m, py::arg("peak_error_m") = m.peak_error_m,
+          py::arg("control_effort_radps") = m.control_effort_radps,
+          py::arg("command_variation_radps") = m.command_variation_radps,
+          py::arg("estimate_rmse_m") = m.estimate_rmse_m,
+          py::arg("estimate_velocity_rmse_mps") = m.estimate_velocity_rmse_mps,
+          py::arg("estimate_attitude_rmse_deg") = m.estimate_attitude_rmse_deg,
+          py::arg("wind_rmse_mps") = m.wind_rmse_mps, py::arg("reallocated_at_s") = m.reallocated_at_s,
+          py::arg("scored_samples") = m.scored_samples));
+  if (!run.wind_track.empty()) {
+    std::vector<double> tw;
+    std::vector<Vec<3>> wind;
+    for (const control::WindEstimateSample& w : run.wind_track) {
+      tw.push_back(w.t_s);
+      wind.push_back(w.wind_n);
+    }
+    out["wind_track"] =
+        py::dict(py::arg("t_s") = py::array_t<double>(static_cast<py::ssize_t>(tw.size()), tw.data()),
+                 py::arg("wind_n") = rows(wind));
+  }
+  out["log"] = py::cast(std::move(run.log));
+  return out;
+}
+
+constexpr const char* kFlyClosedLoopDoc =
+    R"(A closed-loop flight (control::fly_closed_loop, `uavkf compare`'s control rows).
+
+The flight is `simulate`'s (scenario: a .toml file or its text; seed, duration_s replace
+the scenario's). Each option left None takes the scenario's [control] value, else the default:
+  law: "PID" (the cascaded PID) | "LQR" (hover LQR) | "sliding mode"; default "PID"
+  feedback: "truth" | "EKF" | "UKF" (the INS in the loop); default "truth"
+  wind_feed_forward: the wind UKF's disturbance taken off the reference; default False
+  fault_tolerant: rotor-loss detection and re-allocation (built-in laws only); default False
+  model_mass_scale, model_inertia_scale: the controller's model of the vehicle, as scales of
+    the simulated vehicle's mass and inertia (model error); default 1.0
+  score_from_s: metrics from this time (s), in [0, duration_s); default 2.0
+  controller: a Python law instead of `law` (TypeError with both), called at the physics rate
+    (1 kHz) as controller(t_s, state, reference) -> 4 rotor speeds, rad/s (rotors 0 front-right
+    CCW, 1 rear-left CCW, 2 front-left CW, 3 rear-right CW); state: the fed state (the truth,
+    or the EKF/UKF estimate), dict of p_n (m, NED), v_n (m/s), q_nb ([w, x, y, z], body FRD to
+    NED), omega_b (rad/s, FRD); reference: dict of p_n (m), v_n (m/s), a_n (m/s^2), yaw_rad.
+    Its exceptions propagate; a return that is not 4 finite numbers is a ValueError naming t.
+
+Returns a dict:
+  log: the FlightLog
+  record: the loop at the truth samples' times (log.truth[i] is record[i]'s instant):
+    t_s (N,), reference_p_n (N, 3) m, fed_p_n (N, 3) m, fed_v_n (N, 3) m/s,
+    fed_q_nb (N, 4) [w, x, y, z], command_radps (N, 4) rad/s
+  metrics (from score_from_s; true position against the reference, fed state against the
+    truth): tracking_rmse_m, peak_error_m, control_effort_radps (RMS of the commands' deviation
+    from hover speed), command_variation_radps (RMS change between records), estimate_rmse_m,
+    estimate_velocity_rmse_mps, estimate_attitude_rmse_deg, wind_rmse_mps (NaN without
+    feed-forward), reallocated_at_s (NaN: never), scored_samples
+  wind_track (with wind_feed_forward): t_s (M,), wind_n (M, 3) m/s, the wind UKF's estimate
+Raises ValueError for a bad option, RuntimeError when the flight diverges.)";
+
+py::dict fly(const std::string& scenario, std::optional<std::uint64_t> seed, std::optional<double> duration_s,
+             const std::optional<std::string>& law, const std::optional<std::string>& feedback,
+             std::optional<bool> wind_feed_forward, std::optional<bool> fault_tolerant,
+             std::optional<double> model_mass_scale, std::optional<double> model_inertia_scale,
+             std::optional<double> score_from_s, std::optional<py::function> controller) {
+  if (controller && law)
+    throw py::type_error(
+        "fly_closed_loop: give law= (a built-in law) or controller= (a Python one), not both");
+  const scenario::Scenario s = flight(scenario, seed, duration_s);
+  const sim::SimulationConfig& c = s.config;
+  control::ClosedLoopOptions o = s.control.value_or(scenario::closed_loop_defaults(c));
+  if (!o.model) o.model = c.vehicle;
+  if (law) o.law = named("law", *law, scenario::kControlLaws);
+  if (feedback) o.feedback = named("feedback", *feedback, scenario::kFeedbackSources);
+  if (wind_feed_forward) o.wind_feed_forward = *wind_feed_forward;
+  if (fault_tolerant) o.fault_tolerant = *fault_tolerant;
+  if (model_mass_scale)
+    o.model->mass_kg = c.vehicle.mass_kg * positive("model_mass_scale", *model_mass_scale);
+  if (model_inertia_scale)
+    o.model->inertia_kgm2 = c.vehicle.inertia_kgm2 * positive("model_inertia_scale", *model_inertia_scale);
+  if (score_from_s) o.score_from_s = *score_from_s;
+  if (!(o.score_from_s >= 0.0 && o.score_from_s < c.duration_s))
+    throw py::value_error("fly_closed_loop: score_from_s must be in [0, duration_s)");
+  if (controller && o.fault_tolerant)
+    throw py::value_error(
+        "fly_closed_loop: fault_tolerant re-allocates a built-in law's mixer; it cannot with controller=");
+  control::ClosedLoopRun run;
+  if (controller) {
+    run = fly_python(c, o, std::move(*controller));  // with the GIL: it calls Python every step
+  } else {
+    py::gil_scoped_release release;
+    run = control::fly_closed_loop(c, o);
+  }
+  return closed_loop_dict(std::move(run));
 }
 
 // One identification as the CLI's --json prints it, with the history as numpy arrays.
@@ -513,17 +788,18 @@ PYBIND11_MODULE(_uavkf, m) {
   m.def(
       "simulate",
       [](const std::string& scenario, std::optional<std::uint64_t> seed, std::optional<double> duration_s) {
-        const scenario::Scenario s = is_toml_file(scenario)
-                                         ? scenario::load_scenario(scenario)
-                                         : scenario::parse_scenario(scenario, "<scenario text>");
-        sim::SimulationConfig c = s.config;
-        if (seed) c.seed = *seed;
-        if (duration_s) c.duration_s = *duration_s;
+        const sim::SimulationConfig c = flight(scenario, seed, duration_s).config;
         py::gil_scoped_release release;
         return sim::simulate(c);
       },
       py::arg("scenario"), py::arg("seed") = py::none(), py::arg("duration_s") = py::none(),
       "Flies a scenario (a .toml file or its text) in the quadrotor simulator");
+  m.def("fly_closed_loop", &fly, py::arg("scenario"), py::arg("seed") = py::none(),
+        py::arg("duration_s") = py::none(), py::kw_only(), py::arg("law") = py::none(),
+        py::arg("feedback") = py::none(), py::arg("wind_feed_forward") = py::none(),
+        py::arg("fault_tolerant") = py::none(), py::arg("model_mass_scale") = py::none(),
+        py::arg("model_inertia_scale") = py::none(), py::arg("score_from_s") = py::none(),
+        py::arg("controller") = py::none(), kFlyClosedLoopDoc);
   m.def(
       "identify",
       [](const std::string& config, std::optional<std::string> method, std::optional<std::uint64_t> seed) {

@@ -333,7 +333,7 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
                    "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*== fixed-wing short-period identification.*output error.*report written to .*report.html"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   set_tests_properties(cli_demo PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600 DEPENDS cli_compare_clean)
-  foreach(t filters sim_nav readers report identify fdi)
+  foreach(t filters sim_nav readers report identify fdi control)
     add_test(NAME python_${t}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
     set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)

@@ -7,6 +7,9 @@ The C++ core through pybind11, numpy arrays in and out:
   ``RtsSmoother`` over their tracks (``predict_with_cross_covariance``), ``ImmKf`` over two
   ``Kf`` modes;
 - the quadrotor simulator: ``simulate(scenario_toml, seed=None, duration_s=None)``;
+- closed-loop flight: ``fly_closed_loop(scenario_toml, law="PID" | "LQR" | "sliding mode",
+  feedback="truth" | "EKF" | "UKF", ...)`` or with ``controller=callable(t_s, state,
+  reference) -> 4 rotor speeds``: the log, the loop's record and the tracking metrics;
 - system identification: ``identify(config_toml, method=None, seed=None)`` (``uavkf identify``:
   estimates, sigmas, truths and the convergence history) and ``identify_thrust_stand(csv)``;
 - fault detection: ``detect_faults(t, normalised)``, the residual tests on an innovation stream;
@@ -34,6 +37,7 @@ from ._uavkf import (  # noqa: F401
     read_flight_log,
     read_px4_replay_csv,
     detect_faults,
+    fly_closed_loop,
     identify,
     identify_thrust_stand,
     read_ulog,
@@ -43,6 +47,6 @@ from ._uavkf import (  # noqa: F401
 
 __all__ = [
     "AttitudeMekf", "Ekf", "FlightLog", "Gaussian", "Kf", "Madgwick", "Mahony", "Status", "Ukf",
-    "UpdateReport", "detect_faults", "identify", "identify_thrust_stand", "read_broad_trial", "read_flight_log",
-    "read_px4_replay_csv", "read_ulog", "replay_ins", "simulate",
+    "UpdateReport", "detect_faults", "fly_closed_loop", "identify", "identify_thrust_stand", "read_broad_trial",
+    "read_flight_log", "read_px4_replay_csv", "read_ulog", "replay_ins", "simulate",
 ]
