@@ -104,13 +104,48 @@ def test_a_python_pd_controller_holds_the_hover_in_wind():
 
 
 def test_a_python_controller_on_the_ekf_is_fed_the_estimate():
-    r = uavkf.fly_closed_loop(HOVER, duration_s=3, controller=pd_controller, feedback="EKF")
+    fed = []
+
+    def controller(t_s, state, reference):
+        fed.append(state["p_n"])
+        return pd_controller(t_s, state, reference)
+
+    r = uavkf.fly_closed_loop(HOVER, duration_s=3, controller=controller, feedback="EKF")
     m, rec, truth = r["metrics"], r["record"], r["log"].truth
+    # What the callable got at the truth samples' times (0.01 s, then every 10th physics step)
+    # is the record's.
+    np.testing.assert_allclose(rec["t_s"][:2], [0.01, 0.02])
+    np.testing.assert_array_equal(np.array(fed[10::10]), rec["fed_p_n"])
     # Measured (seed 1): estimate RMSE 0.293 m, tracking RMSE 0.371 m (the LQR on the same
     # EKF: 0.276 m): the estimate's error, GNSS-grade, is most of the tracking error.
     assert 0.0 < m["estimate_rmse_m"] < 0.6, m
     assert not np.array_equal(rec["fed_p_n"], truth["p_n"][: len(rec["t_s"])])
     assert m["tracking_rmse_m"] < 0.75, m
+
+
+def test_the_wind_feed_forward_wraps_a_python_controller():
+    r = uavkf.fly_closed_loop(HOVER, duration_s=3, controller=pd_controller, wind_feed_forward=True,
+                              score_from_s=1.0)
+    m, wind = r["metrics"], r["wind_track"]
+    assert wind["wind_n"].shape == (len(wind["t_s"]), 3)
+    # Measured (seed 1, 3 s): the wind UKF's horizontal error 0.45 m/s; the PD's offset
+    # against the drag taken off by the feed-forward, tracking RMSE 0.037 m against 0.083 m
+    # without.
+    assert m["wind_rmse_mps"] < 1.0, m
+    assert m["tracking_rmse_m"] < 0.06, m
+
+
+def test_the_scenario_control_table_is_the_default():
+    table = HOVER + '[control]\nlaw = "LQR"\n'
+    with_table = uavkf.fly_closed_loop(table, duration_s=2, score_from_s=1.0)
+    given = uavkf.fly_closed_loop(HOVER, duration_s=2, score_from_s=1.0, law="LQR")
+    np.testing.assert_equal(with_table["metrics"], given["metrics"])  # deterministic for a seed
+    pid = uavkf.fly_closed_loop(HOVER, duration_s=2, score_from_s=1.0)
+    assert pid["metrics"]["tracking_rmse_m"] != given["metrics"]["tracking_rmse_m"]
+    # A Python law replaces the table's (only law= and controller= together are refused).
+    hover = np.full(4, np.sqrt(MASS_KG * G_MPS2 / (4 * K_T)))
+    python = uavkf.fly_closed_loop(table, duration_s=2, score_from_s=1.0, controller=lambda t, s, r: hover)
+    np.testing.assert_allclose(python["record"]["command_radps"], np.tile(hover, (199, 1)))
 
 
 @pytest.mark.parametrize("feedback", ["truth", "EKF"])
