@@ -47,16 +47,11 @@ const std::vector<ControlRow>& control_rows() {
   return rows;
 }
 
+// The feedback's: the truth, the UKF, else an EKF (the INS EKF, a Kalman AHRS).
 eval::EstimatorFamily family_of(control::FeedbackSource feedback) {
-  switch (feedback) {
-    case control::FeedbackSource::Truth:
-      break;
-    case control::FeedbackSource::InsEkf:
-      return eval::EstimatorFamily::Ekf;
-    case control::FeedbackSource::InsUkf:
-      return eval::EstimatorFamily::Ukf;
-  }
-  return eval::EstimatorFamily::Truth;
+  if (feedback == control::FeedbackSource::Truth) return eval::EstimatorFamily::Truth;
+  if (feedback == control::FeedbackSource::InsUkf) return eval::EstimatorFamily::Ukf;
+  return eval::EstimatorFamily::Ekf;
 }
 
 // The flight's first actuator fault (the earliest to start), its window ending at the
@@ -114,8 +109,10 @@ RunOutput control_run(const ControlRow& row, const ScenarioSpec& spec, std::uint
   try {
     flown = control::fly_closed_loop(c, o);
   } catch (const std::runtime_error&) {
-    // A flight whose state went non-finite is the row's result, not the campaign's end.
+    // A flight whose state went non-finite is the row's result, not the campaign's end (an
+    // empty trace, so a resumed campaign does not fly it again).
     m.extra["diverged"] = 1.0;
+    if (with_trace) out.trace.emplace().components = {"north (m)", "east (m)", "down (m)"};
     return out;
   }
   const double ns =
