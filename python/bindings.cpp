@@ -1,7 +1,6 @@
 // The uavkf Python module (pybind11 + numpy): the generic filters at dynamic sizes with models
 // as Python callables, the simulator, the INS replay and the attitude estimators, the log
 // readers. Vectors and matrices are numpy arrays; quaternions are [w, x, y, z].
-#include <memory>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -17,7 +16,6 @@
 #include "scenario/identification_run.hpp"
 #include "scenario/scenario.hpp"
 #include "uavkf/control/closed_loop_run.hpp"
-#include "uavkf/core/so3.hpp"
 #include "uavkf/fdi/residual_monitor.hpp"
 #include "uavkf/io/broad.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
@@ -362,86 +360,6 @@ class PyController final : public sim::Controller {
   py::function f_;
 };
 
-// The metrics of a flight with a Python controller. control::fly_closed_loop scores only the
-// flights it flies itself (its scoring is not exported, nor can it take another law), so the
-// definitions of control::ClosedLoopMetrics are evaluated here again over the same records.
-control::ClosedLoopMetrics score(const control::ClosedLoopRun& run, const sim::QuadrotorParams& vehicle,
-                                 double from_s) {
-  control::ClosedLoopMetrics m;
-  const control::WindowError track = control::tracking_error(run, from_s, INFINITY);
-  const double hover = sim::QuadrotorDynamics(vehicle).hover_rotor_speed();
-  double effort = 0.0, variation = 0.0, est_p = 0.0, est_v = 0.0, est_q = 0.0;
-  int n = 0, n_var = 0;
-  for (std::size_t i = 0; i < run.record.size() && i < run.log.truth.size(); ++i) {
-    const sim::ControlSample& r = run.record[i];
-    const TruthSample& t = run.log.truth[i];
-    if (r.t_s < from_s) continue;
-    effort += (r.command_radps.array() - hover).square().mean();
-    if (i > 0 && run.record[i - 1].t_s >= from_s) {
-      variation += (r.command_radps - run.record[i - 1].command_radps).squaredNorm() / 4.0;
-      ++n_var;
-    }
-    est_p += (r.fed_p_n - t.p_n).squaredNorm();
-    est_v += (r.fed_v_n - t.v_n).squaredNorm();
-    const double deg =
-        so3::log(Eigen::Quaterniond(t.q_nb.conjugate() * r.fed_q_nb)).norm() * 180.0 / std::numbers::pi;
-    est_q += deg * deg;
-    ++n;
-  }
-  m.scored_samples = n;
-  if (n == 0) return m;
-  m.tracking_rmse_m = track.rmse_m;
-  m.peak_error_m = track.peak_m;
-  m.control_effort_radps = std::sqrt(effort / n);
-  m.command_variation_radps = n_var ? std::sqrt(variation / n_var) : 0.0;
-  m.estimate_rmse_m = std::sqrt(est_p / n);
-  m.estimate_velocity_rmse_mps = std::sqrt(est_v / n);
-  m.estimate_attitude_rmse_deg = std::sqrt(est_q / n);
-  if (!run.wind_track.empty()) {  // the horizontal wind at the truth samples, as fly_closed_loop
-    double w = 0.0;
-    int nw = 0;
-    std::size_t j = 0;
-    for (const TruthSample& t : run.log.truth) {
-      if (t.t_s < from_s) continue;
-      while (j + 1 < run.wind_track.size() && run.wind_track[j + 1].t_s <= t.t_s) ++j;
-      if (run.wind_track[j].t_s > t.t_s) continue;
-      w += (run.wind_track[j].wind_n - t.wind_n).head<2>().squaredNorm();
-      ++nw;
-    }
-    if (nw) m.wind_rmse_mps = std::sqrt(w / nw);
-  }
-  return m;
-}
-
-// control::fly_closed_loop with the Python law in place of a built-in one: the same feedback
-// and wind feed-forward (fault tolerance re-allocates a built-in law's mixer: refused before).
-control::ClosedLoopRun fly_python(const sim::SimulationConfig& c, const control::ClosedLoopOptions& o,
-                                  py::function f) {
-  PyController law(std::move(f));
-  sim::Controller* controller = &law;
-  std::optional<control::WindFeedForward> feed_forward;
-  if (o.wind_feed_forward) controller = &feed_forward.emplace(law, o.model.value_or(c.vehicle), o.wind);
-  std::unique_ptr<sim::StateFeedback> feedback;  // as fly_closed_loop makes it
-  switch (o.feedback) {
-    case control::FeedbackSource::Truth:
-      break;
-    case control::FeedbackSource::InsEkf:
-      feedback = std::make_unique<control::InsEkfFeedback>(c.initial, o.ins);
-      break;
-    case control::FeedbackSource::InsUkf:
-      feedback = std::make_unique<control::InsUkfFeedback>(c.initial, o.ins);
-      break;
-    case control::FeedbackSource::Ahrs:
-      feedback = std::make_unique<control::AhrsFeedback>(c.initial);
-      break;
-  }
-  control::ClosedLoopRun run;
-  run.log = sim::simulate(c, sim::ClosedLoop{controller, feedback.get(), &run.record});
-  if (feed_forward) run.wind_track = feed_forward->track();
-  run.metrics = score(run, c.vehicle, o.score_from_s);
-  return run;
-}
-
 // One of the names control::to_string gives (the [control] table's), or a ValueError.
 template <class Enum, std::size_t N>
 Enum named(const std::string& what, const std::string& name, const Enum (&all)[N]) {
@@ -564,7 +482,9 @@ py::dict fly(const std::string& scenario, std::optional<std::uint64_t> seed, std
         "fly_closed_loop: fault_tolerant re-allocates a built-in law's mixer; it cannot with controller=");
   control::ClosedLoopRun run;
   if (controller) {
-    run = fly_python(c, o, std::move(*controller));  // with the GIL: it calls Python every step
+    PyController law(std::move(*controller));
+    o.outside_law = &law;
+    run = control::fly_closed_loop(c, o);  // with the GIL: it calls Python every step
   } else {
     py::gil_scoped_release release;
     run = control::fly_closed_loop(c, o);

@@ -119,8 +119,8 @@ void score(ClosedLoopRun& run, const sim::QuadrotorParams& vehicle, double from_
 ClosedLoopRun fly_closed_loop(const sim::SimulationConfig& c, const ClosedLoopOptions& o,
                               const std::function<void(double)>& progress) {
   const sim::QuadrotorParams model = o.model.value_or(c.vehicle);
-  std::unique_ptr<sim::Controller> law = make_law(o, c, model);
-  sim::Controller* controller = law.get();
+  std::unique_ptr<sim::Controller> law = o.outside_law ? nullptr : make_law(o, c, model);
+  sim::Controller* controller = o.outside_law ? o.outside_law : law.get();
   std::unique_ptr<WindFeedForward> feed_forward;
   if (o.wind_feed_forward) {
     feed_forward = std::make_unique<WindFeedForward>(*controller, model, o.wind);

@@ -26,6 +26,9 @@ std::string to_string(FeedbackSource feedback);
 
 struct ClosedLoopOptions {
   ControlLaw law = ControlLaw::CascadedPid;
+  /// A law from outside (a Python callable's, a user's) in place of `law`, wrapped by the
+  /// same feed-forward and fault tolerance; the caller owns it, and it must outlive the call.
+  sim::Controller* outside_law = nullptr;
   FeedbackSource feedback = FeedbackSource::Truth;
   bool wind_feed_forward = false;
   bool fault_tolerant = false;
