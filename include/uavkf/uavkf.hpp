@@ -1,6 +1,13 @@
 #pragma once
 // uavkf — Kalman filtering for unmanned aerial vehicles: every layer (uavkf::uavkf). A program
 // that needs only the filters includes uavkf/core.hpp and links uavkf::core.
+#include "uavkf/control/closed_loop_run.hpp"
+#include "uavkf/control/dare.hpp"
+#include "uavkf/control/estimator_feedback.hpp"
+#include "uavkf/control/fault_tolerant.hpp"
+#include "uavkf/control/hover_lqr.hpp"
+#include "uavkf/control/sliding_mode.hpp"
+#include "uavkf/control/wind_feed_forward.hpp"
 #include "uavkf/core.hpp"
 #include "uavkf/data/flight_log.hpp"
 #include "uavkf/data/ocv_table.hpp"
@@ -44,6 +51,7 @@
 #include "uavkf/nav/output_predictor.hpp"
 #include "uavkf/nav/rest_detector.hpp"
 #include "uavkf/sim/battery.hpp"
+#include "uavkf/sim/closed_loop.hpp"
 #include "uavkf/sim/faults.hpp"
 #include "uavkf/sim/fixed_wing_short_period.hpp"
 #include "uavkf/sim/flight_controller.hpp"
