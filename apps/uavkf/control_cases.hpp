@@ -2,7 +2,7 @@
 // The "control" application: the scenario's flight closed by a control law on a feedback
 // (control::fly_closed_loop), flown again for every seed and scored against its reference.
 // One row per law and feedback, "<law> (<feedback>)" as control::to_string names them
-// ("PID (EKF)", "sliding mode (truth)"), and rows with " + wind feed-forward" (the wind UKF's
+// ("PID (EKF)", "sliding mode (truth)", "LQR (AHRS)"), and rows with " + wind feed-forward" (the wind UKF's
 // estimate fed forward) or " + fault-tolerant" (the mixer re-allocated on the
 // rotor-effectiveness estimate). A row sets the law, the feedback, the feed-forward and the
 // fault tolerance on top of the scenario's [control] table (the controller's model of the

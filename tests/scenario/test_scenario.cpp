@@ -215,7 +215,7 @@ TEST(Scenario, GivenABadControlTableThenTheErrorNamesFileLineAndKey) {
   EXPECT_EQ(error_for("[control]\nlaw = \"MPC\"\n"),
             "bad.toml:2: control.law: 'MPC' is not one of: PID, LQR, sliding mode");
   EXPECT_EQ(error_for("[control]\nfeedback = \"ekf\"\n"),
-            "bad.toml:2: control.feedback: 'ekf' is not one of: truth, EKF, UKF");
+            "bad.toml:2: control.feedback: 'ekf' is not one of: truth, EKF, UKF, AHRS");
   EXPECT_EQ(error_for("[control]\nlaw = \"PID\"\nmodel_mass_scale = 0\n"),
             "bad.toml:3: control.model_mass_scale: must be > 0");
   EXPECT_EQ(error_for("[control]\nmodel_inertia_scale = -0.5\n"),

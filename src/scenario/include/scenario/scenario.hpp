@@ -28,11 +28,13 @@ struct Scenario {
 };
 
 /// Every control law and feedback, in the order of the [control] table's names and the
-/// campaign's rows (named as control::to_string: "PID", "LQR", "sliding mode"; "truth", ...).
+/// campaign's rows (named as control::to_string: "PID", "LQR", "sliding mode"; "truth", "EKF",
+/// "UKF", "AHRS").
 inline constexpr control::ControlLaw kControlLaws[] = {
     control::ControlLaw::CascadedPid, control::ControlLaw::Lqr, control::ControlLaw::SlidingMode};
 inline constexpr control::FeedbackSource kFeedbackSources[] = {
-    control::FeedbackSource::Truth, control::FeedbackSource::InsEkf, control::FeedbackSource::InsUkf};
+    control::FeedbackSource::Truth, control::FeedbackSource::InsEkf, control::FeedbackSource::InsUkf,
+    control::FeedbackSource::Ahrs};
 
 /// What an empty [control] table gives on a flight: the library's defaults, the controller's
 /// model the vehicle itself, the INS told the place's magnetic declination.
