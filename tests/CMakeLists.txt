@@ -214,11 +214,19 @@ if(TARGET uavkf_cli)
   # The control application: closed-loop rows by law and feedback, a feed-forward and a
   # fault-tolerant row with their figures (8 s flights, one seed).
   set(UAVKF_COMPARE_CONTROL_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli_compare_control)
-  add_test(NAME cli_compare_control_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_CONTROL_DIR})
+  add_test(NAME cli_compare_control_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${UAVKF_COMPARE_CONTROL_DIR}
+                                                  ${UAVKF_COMPARE_CONTROL_DIR}_default_rows)
   uavkf_cli_test(cli_compare_control 0
                  "5 runs made, 0 reused.*== circle in wind \\(control, model-error, flight [^)]*\\) ==.*PID \\(truth\\) +truth +0\\.[0-9]+ .*LQR \\(EKF\\) +EKF +0\\.[0-9]+ .*PID \\(EKF\\) \\+ wind feed-forward +EKF .*RMSE: tracking RMSE \\(m\\), over 1 seeds.*peak \\(m\\) +effort \\(rad/s\\).*wind \\(m/s\\).*== rotor loss \\(control, faults.*PID \\(EKF\\) \\+ fault-tolerant +EKF .*re-allocated \\(s\\) +before fault \\(m\\) +during \\(m\\).*PID \\(EKF\\) \\+ fault-tolerant +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9.]+ .*Results in"
                  compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/control_suite.toml -o ${UAVKF_COMPARE_CONTROL_DIR} --threads 2 --no-progress)
   set_tests_properties(cli_compare_control PROPERTIES DEPENDS cli_compare_control_clean)
+  # Its default rows on a windless flight with a rotor fault: the twelve law x feedback rows and
+  # the six fault-tolerant ones (18 runs: no feed-forward row without wind).
+  uavkf_cli_test(cli_compare_control_default_rows 0
+                 "18 runs made, 0 reused.*PID \\(truth\\) +truth .*sliding mode \\(AHRS\\) +EKF .*PID \\(truth\\) \\+ fault-tolerant +truth .*sliding mode \\(EKF\\) \\+ fault-tolerant +EKF "
+                 compare ${CMAKE_CURRENT_SOURCE_DIR}/cli/control_default_rows_suite.toml
+                 -o ${UAVKF_COMPARE_CONTROL_DIR}_default_rows --threads 2 --no-progress)
+  set_tests_properties(cli_compare_control_default_rows PROPERTIES DEPENDS cli_compare_control_clean)
   # A closed-loop scenario: `uavkf simulate` prints the tracking figures and writes control.csv.
   uavkf_cli_test(cli_simulate_closed_loop 0
                  "simulating closed_loop_scenario.*closed loop: LQR on the EKF.*tracking from 1\\.0 s: RMSE 0\\.[0-9]+ m, peak 0\\.[0-9]+ m.*written to [^\n]* with control\\.csv"
