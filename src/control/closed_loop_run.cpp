@@ -59,8 +59,11 @@ std::unique_ptr<sim::StateFeedback> make_feedback(const ClosedLoopOptions& o,
       return std::make_unique<InsEkfFeedback>(preflight, o.ins);
     case FeedbackSource::InsUkf:
       return std::make_unique<InsUkfFeedback>(preflight, o.ins);
-    case FeedbackSource::Ahrs:
-      return std::make_unique<AhrsFeedback>(preflight);
+    case FeedbackSource::Ahrs: {
+      nav::KalmanAhrsParams ahrs;
+      ahrs.declination_rad = o.ins.ins.declination_rad;  // the place's, as the INS is told it
+      return std::make_unique<AhrsFeedback>(preflight, ahrs);
+    }
   }
   return nullptr;
 }

@@ -38,7 +38,7 @@ struct ClosedLoopOptions {
   HoverLqrWeights lqr;
   SlidingModeGains sliding_mode;
   WindUkfParams wind;
-  InsFeedbackParams ins;
+  InsFeedbackParams ins;                     ///< its declination is the AHRS feedback's too
   fdi::RotorEffectivenessNoise rotor_noise;  ///< its per-sample IMU σ are replaced by the simulated IMU's
   fdi::RotorIsolationOptions isolation;
   /// Scoring starts here (s): the INS's first seconds of convergence are the estimator's, not

@@ -60,7 +60,7 @@ class InsFeedback final : public sim::StateFeedback {
 /// MEKF on the IMU and the magnetometer, nav/kalman_ahrs.hpp), position and velocity the
 /// truth's — what the attitude estimate alone costs the controller (the INS feedback adds
 /// the position's cost). Its parameters are the AHRS's own defaults (chosen on BROAD), the
-/// declination the simulated place's.
+/// declination the place's (fly_closed_loop passes the INS's, which the scenario sets).
 class AhrsFeedback final : public sim::StateFeedback {
  public:
   explicit AhrsFeedback(
