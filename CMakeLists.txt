@@ -70,7 +70,10 @@ function(uavkf_layer name)
   cmake_parse_arguments(L "" "" "SOURCES;DEPENDS" ${ARGN})
   add_library(uavkf_${name} STATIC ${L_SOURCES})
   target_link_libraries(uavkf_${name} PUBLIC ${L_DEPENDS})
-  set_target_properties(uavkf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # Four sources a translation unit (a unity build): a layer's sources instantiate the same
+  # templates (the four INS filters share the core and the mechanisation: 64 CPU-s together
+  # against 147 one by one under the sanitizer flags).
+  set_target_properties(uavkf_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
   if(UAVKF_SANITIZE AND name MATCHES "^(sim|nav|io|sysid|fdi|control)$")
     # The sanitizer build runs at -O0; the simulator, the log readers, the INS filters, the
     # replay and the identification runs are what the flight and real-data tests spend their

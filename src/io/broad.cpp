@@ -13,8 +13,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 // An HDF5 identifier closed on scope exit.
 class Handle {
  public:
@@ -106,7 +104,7 @@ class Reader {
     if (!a.valid() || H5Sget_simple_extent_npoints(space.get()) != 1 ||
         (cls != H5T_FLOAT && cls != H5T_INTEGER))
       throw FormatError(where + "not a single number");
-    double x = kNaN;
+    double x = NAN;
     if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &x) < 0) throw FormatError(where + "read failed");
     if (!std::isfinite(x) || x <= 0.0) throw FormatError(where + "must be finite and > 0");
     return x;
@@ -174,7 +172,7 @@ BroadTrial read_broad_trial(const fs::path& file) {
 
   // ENU -> NED swaps x and y and negates z: a rotation by pi about (1, 1, 0)/sqrt(2).
   const Eigen::Quaterniond q_ned_enu(0.0, std::numbers::sqrt2 / 2, std::numbers::sqrt2 / 2, 0.0);
-  const Vec<3> nan3 = Vec<3>::Constant(kNaN);
+  const Vec<3> nan3 = Vec<3>::Constant(NAN);
   const double dt = 1.0 / trial.sampling_rate_hz;
   FlightLog& log = trial.log;
   log.source = f;
@@ -195,15 +193,15 @@ BroadTrial read_broad_trial(const fs::path& file) {
     const double* q = &quat[4 * k];  // w, x, y, z
     const Eigen::Quaterniond q_enu_b(q[0], q[1], q[2], q[3]);
     const Vec<3> p_enu = row3(pos, k);
-    log.truth.push_back({.t_s = t,
-                         .p_n = p_enu.allFinite() ? Vec<3>{p_enu.y(), p_enu.x(), -p_enu.z()} : nan3,
-                         .v_n = nan3,
-                         .q_nb = q_enu_b.coeffs().allFinite() ? q_ned_enu * q_enu_b
-                                                              : Eigen::Quaterniond(kNaN, kNaN, kNaN, kNaN),
-                         .omega_b = nan3,
-                         .specific_force_b = nan3,
-                         .wind_n = nan3,
-                         .battery_soc = kNaN});
+    log.truth.push_back(
+        {.t_s = t,
+         .p_n = p_enu.allFinite() ? Vec<3>{p_enu.y(), p_enu.x(), -p_enu.z()} : nan3,
+         .v_n = nan3,
+         .q_nb = q_enu_b.coeffs().allFinite() ? q_ned_enu * q_enu_b : Eigen::Quaterniond(NAN, NAN, NAN, NAN),
+         .omega_b = nan3,
+         .specific_force_b = nan3,
+         .wind_n = nan3,
+         .battery_soc = NAN});
   }
   return trial;
 }

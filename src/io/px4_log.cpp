@@ -11,7 +11,6 @@
 namespace uavkf::io {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRelativeTimestampInvalid = 2147483647.0;  // PX4's RELATIVE_TIMESTAMP_INVALID
 constexpr double kDownwardFacing = 25.0;                    // distance_sensor.ROTATION_DOWNWARD_FACING
 constexpr double kWgs84A = 6378137.0;                       // m, semi-major axis (NIMA TR8350.2)
@@ -308,7 +307,7 @@ void estimate(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const std::vector<double> t_s = c.time_s(), xy_ok = flag("xy_valid"), z_ok = flag("z_valid"),
                             vxy_ok = flag("v_xy_valid"), vz_ok = flag("v_z_valid");
   const std::vector<Vec<3>> p = c.vec3({"x", "y", "z"}), v = c.vec3({"vx", "vy", "vz"});
-  const auto valid = [](double ok, double x) { return ok != 0.0 ? x : kNaN; };
+  const auto valid = [](double ok, double x) { return ok != 0.0 ? x : NAN; };
   for (std::size_t k = 0; k < c.size(); ++k)
     out.estimate.local_position.push_back(
         {t_s[k],

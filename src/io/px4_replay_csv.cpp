@@ -2,6 +2,7 @@
 
 #include "csv_table.hpp"
 
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <string_view>
@@ -10,8 +11,6 @@ namespace uavkf::io {
 namespace {
 
 namespace fs = std::filesystem;
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double seconds(double time_us) { return time_us * 1e-6; }
 
@@ -64,7 +63,7 @@ void flow(const CsvTable& t, FlightLog& log) {
                         .t_received_s = seconds(r[0]),
                         .dt_s = dt,
                         .flow_rad = (2.0 * Vec<2>{r[4], r[5]} - Vec<2>{r[2], r[3]}) * dt,  // see the header
-                        .gyro_rad = {r[4] * dt, r[5] * dt, kNaN},
+                        .gyro_rad = {r[4] * dt, r[5] * dt, NAN},
                         .quality = r[1]});
   }
 }

@@ -15,7 +15,7 @@
 namespace uavkf::sysid {
 namespace {
 
-using State = Vec<6>;  // SOC, V1 (V), ln R0, ln R1, ln τ1, ln Q (Ah)
+using SocState = Vec<6>;  // SOC, V1 (V), ln R0, ln R1, ln τ1, ln Q (Ah)
 enum : int { kSoc, kV1, kLnR0, kLnR1, kLnTau, kLnQ };
 
 // The UKF's sigma points at ±α√n σ: α = 1 put them at ±2.45σ, which for the prior's SOC
@@ -28,7 +28,7 @@ constexpr double kUkfAlpha = 0.5;
 
 // The discrete Thevenin model over one step with the measured current held (eq. in the header).
 struct TheveninProcess {
-  using State = sysid::State;
+  using State = sysid::SocState;
   double current_a = 0.0;  // measured, held over the step
   double current_sigma_a = 0.0;
   double random_walk = 0.0;
@@ -134,7 +134,7 @@ std::pair<double, double> from_log(double mu, double var) {
   return {std::exp(mu), std::exp(mu) * std::sqrt(var)};
 }
 
-void record(const Gaussian<State>& b, double t, bool parameters, Identification& out) {
+void record(const Gaussian<SocState>& b, double t, bool parameters, Identification& out) {
   const auto [r0, r0_s] = from_log(b.mean(kLnR0), b.cov(kLnR0, kLnR0));
   const auto [r1, r1_s] = from_log(b.mean(kLnR1), b.cov(kLnR1, kLnR1));
   // ln C1 = ln τ1 − ln R1.
@@ -178,7 +178,7 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
     out.parameters.push_back({"capacity", "Ah", 0.0, 0.0, {}});
   }
 
-  Gaussian<State> b;
+  Gaussian<SocState> b;
   b.mean << prior.soc, 0.0, std::log(prior.r0_ohm.median), std::log(prior.r1_ohm.median),
       std::log(prior.tau1_s.median), std::log(prior.capacity_ah.median);
   const auto sq = [](double v) { return v * v; };
@@ -193,10 +193,10 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
   struct Row {
     double t_s;
     std::size_t step;
-    Gaussian<State> belief;
+    Gaussian<SocState> belief;
   };
   std::vector<Row> rows;
-  RtsSmoother<State> smoother;
+  RtsSmoother<SocState> smoother;
 
   std::size_t bad = 0, k = 0;  // k: the usable samples so far (the smoother's steps)
   double previous_t = -std::numeric_limits<double>::infinity(), previous_i = 0.0, next_history = 0.0,
@@ -210,8 +210,8 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
     if (first) next_history = t0 = s.t_s;
     // What the smoother needs of this step: the prediction and cov(x_k, x_k+1). A failed
     // predict leaves the belief as it was: x_k+1 = x_k, their covariance P_k.
-    Gaussian<State> predicted = b;
-    CovOf<State> C_prev_next = b.cov;
+    Gaussian<SocState> predicted = b;
+    CovOf<SocState> C_prev_next = b.cov;
     if (!first) {
       Filter step = filter;
       // The current between two samples: their mean (trapezoid), with an error of the
@@ -256,7 +256,7 @@ Identification run(Filter filter, std::span<const BatterySample> samples, const 
   if (first) throw std::invalid_argument("battery samples: none is usable (finite, increasing in time)");
   if (rows.back().t_s != previous_t) rows.push_back({previous_t, k - 1, b});
   if (options.smooth) {
-    std::vector<Gaussian<State>> smoothed;
+    std::vector<Gaussian<SocState>> smoothed;
     if (smoother.smooth(smoothed) != Status::Accepted)
       throw std::runtime_error("battery smoother: a predicted covariance is not positive definite");
     for (Row& row : rows) row.belief = smoothed[row.step];

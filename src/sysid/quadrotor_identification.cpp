@@ -16,7 +16,7 @@ namespace uavkf::sysid {
 namespace {
 
 constexpr int kN = 26;
-using State = Vec<kN>;
+using RigidBodyState = Vec<kN>;
 // Blocks of the state, and the parameters' places in θ.
 constexpr int kV = 0, kW = 3, kRotor = 6, kBa = 10, kBg = 13, kTheta = 16, kParams = 10;
 constexpr int kMass = 0, kKt = 1, kKq = 2, kDxy = 3, kDz = 4, kKrd = 5, kJx = 6, kJy = 7, kJz = 8, kTau = 9;
@@ -70,7 +70,7 @@ Wrench<T> wrench(const VecT<T, kN>& x, const Mat<3, 3>& R_nb, const Layout& layo
 }
 
 struct RigidBodyProcess {
-  using State = sysid::State;
+  using State = sysid::RigidBodyState;
   const QuadrotorKnowns* knowns = nullptr;
   const QuadrotorIdentificationNoise* noise = nullptr;
   const Layout* layout = nullptr;
@@ -267,7 +267,7 @@ const char* kUnits[kParams] = {
     "kg",     "N/(rad/s)^2", "N m/(rad/s)^2", "N/(m/s)", "N/(m/s)", "N/((m/s)(rad/s))",
     "kg m^2", "kg m^2",      "kg m^2",        "s"};
 
-void record(const Gaussian<State>& b, double t, const Layout& layout, Identification& out) {
+void record(const Gaussian<RigidBodyState>& b, double t, const Layout& layout, Identification& out) {
   ConvergenceSample row{t, {}, {}};
   for (int i = 0; i < kParams; ++i) {
     const double mu = b.mean(kTheta + i), sd = std::sqrt(b.cov(kTheta + i, kTheta + i));
@@ -339,7 +339,7 @@ Identification run(Filter filter, const FlightLog& raw, const QuadrotorKnowns& k
 
   // The start: velocity and rotor speeds from the first usable samples, biases zero,
   // parameters at their priors' medians.
-  Gaussian<State> b;
+  Gaussian<RigidBodyState> b;
   b.mean.setZero();
   b.mean.segment<3>(kV) = first_velocity->v_n;
   b.mean.segment<4>(kRotor) = log.motors.front().speed_radps;
