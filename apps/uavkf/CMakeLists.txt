@@ -30,7 +30,9 @@ add_executable(uavkf_cli
   simulate_command.cpp
   suite.cpp
   tracking_cases.cpp)
-set_target_properties(uavkf_cli PROPERTIES OUTPUT_NAME uavkf)
+# Four sources a translation unit (a unity build): they share the campaign's, the JSON's and
+# the filters' templates; each file's helpers stay in its own namespace.
+set_target_properties(uavkf_cli PROPERTIES OUTPUT_NAME uavkf UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
 target_include_directories(uavkf_cli PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 target_compile_definitions(uavkf_cli PRIVATE
   UAVKF_PYTHON_EXECUTABLE="${Python3_EXECUTABLE}"

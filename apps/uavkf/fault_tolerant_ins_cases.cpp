@@ -11,9 +11,6 @@
 namespace uavkf::app {
 namespace {
 
-constexpr double kAlignmentS = 10.0;  // after the first GNSS fix, before false alarms count (fdi_cases.cpp)
-constexpr double kDesignRate = 1.0;   // false alarms per flight hour, shared by the channels (fdi_cases.cpp)
-
 struct Row {
   const char* name;
   fdi::FaultResponse response;
@@ -38,7 +35,7 @@ RunOutput exclusion_run(const Row& row, const ScenarioSpec& spec, std::uint64_t 
 
   nav::InsReplayOptions options = ins_options(config);  // the Gated-Adaptive-EKF, as the tests watch
   options.fault_exclusion = fdi::AidExclusionOptions{
-      .false_alarms_per_hour = kDesignRate / std::max(1, guarded_channels(log)), .response = row.response};
+      .false_alarms_per_hour = kFdiDesignRate / std::max(1, guarded_channels(log)), .response = row.response};
   const auto start = std::chrono::steady_clock::now();
   const nav::InsReplayResult r = nav::replay_ins(log, options);
   const auto elapsed =
@@ -55,7 +52,7 @@ RunOutput exclusion_run(const Row& row, const ScenarioSpec& spec, std::uint64_t 
     alarm_channel.push_back(e.channel);
     faulty_s += (std::isnan(e.end_s) ? end_s : e.end_s) - e.start_s;
   }
-  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kAlignmentS;
+  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kFdiAlignmentS;
   record_score(score_channel_alarms(alarm_s, alarm_channel, faults, from_s, first_fault_s(config, end_s)), m);
   m.extra["faulty_s"] = faulty_s;  // every channel's time excluded (or R-scaled), summed
   m.steps = static_cast<int>(log.imu.size());

@@ -16,8 +16,6 @@
 namespace uavkf::app {
 namespace {
 
-constexpr double kAlignmentS = 10.0;  // after the first GNSS fix, before false alarms count
-constexpr double kDesignRate = 1.0;   // false alarms per hour the rows' thresholds are set from
 constexpr double kRocRates[] = {0.1, 1.0, 10.0, 100.0, 1000.0};
 
 // The INS channels a sensor's faults show in.
@@ -61,7 +59,7 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
   RunOutput out = fdi_ins_output(log, r, elapsed, faults.front().window);
   RunMetrics& m = out.metrics;
-  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kAlignmentS;
+  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kFdiAlignmentS;
   std::size_t updates = 0, channels = 0;
   for (const nav::InnovationStats& s : r.sensors) {
     updates += s.series.size();
@@ -82,7 +80,7 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
       // A rate no test can be set for on a slow channel (above one per sample, or a windowed
       // block beyond one per block): no ROC point there.
       m.extra["roc_detection_" + key] = m.extra["roc_false_alarms_" + key] = NAN;
-      if (rate == kDesignRate) throw;
+      if (rate == kFdiDesignRate) throw;
       continue;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -100,7 +98,7 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
     const FdiScore s = score_channel_alarms(alarm_s, alarm_channel, faults, from_s, fault_free_until_s);
     m.extra["roc_detection_" + key] = s.detected;
     m.extra["roc_false_alarms_" + key] = s.false_alarms_per_hour;
-    if (rate != kDesignRate) continue;
+    if (rate != kFdiDesignRate) continue;
     record_score(s, m);
     m.steps = static_cast<int>(updates);
     m.ns_per_step = updates ? ns / static_cast<double>(updates) : NAN;

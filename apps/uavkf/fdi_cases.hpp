@@ -34,6 +34,11 @@
 
 namespace uavkf::app {
 
+/// From the first GNSS fix, the INS's alignment (s): false alarms count only after it.
+inline constexpr double kFdiAlignmentS = 10.0;
+/// The false alarms per flight hour every row's thresholds are set from (shared by the channels).
+inline constexpr double kFdiDesignRate = 1.0;
+
 std::vector<EstimatorInfo> fdi_estimators();
 
 /// Whether an fdi row runs on a flight: each family of rows scores one kind of fault (the
