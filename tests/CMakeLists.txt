@@ -167,7 +167,7 @@ add_test(NAME install_and_find_package
                  "-DCONSUMER_FLAGS=${UAVKF_CONSUMER_FLAGS}"
                  -DCONSUMER_CXX=${CMAKE_CXX_COMPILER}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.cmake)
-set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 600 COST 26)  # starts first: see cli_demo's COST
 
 # The command-line tool: output shape and exit codes (0 success, 2 usage error).
 if(TARGET uavkf_cli)
@@ -346,6 +346,14 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
     set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)
   endforeach()
+  # The longest of these start first on a fresh clone, which has no timings of an earlier run
+  # (ctest orders by COST): otherwise the demo, numbered late, ran alone at the suite's end.
+  # Seconds under the sanitizer build, measured.
+  set_tests_properties(cli_demo PROPERTIES COST 44)
+  set_tests_properties(python_sim_nav PROPERTIES COST 25)
+  set_tests_properties(python_fdi PROPERTIES COST 16)
+  set_tests_properties(cli_identify_quadrotor_json PROPERTIES COST 14)
+  set_tests_properties(python_readers python_report PROPERTIES COST 13)
 endif()
 
 # The README's worked example runs and gates its outlier.
