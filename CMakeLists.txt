@@ -138,7 +138,7 @@ uavkf_layer(fdi DEPENDS uavkf_data uavkf_nav SOURCES
   src/fdi/redundant_imu_bank.cpp
   src/fdi/residual_monitor.cpp
   src/fdi/rotor_effectiveness.cpp)
-uavkf_layer(control DEPENDS uavkf_data uavkf_sim uavkf_nav uavkf_fdi SOURCES
+uavkf_layer(control DEPENDS uavkf_data uavkf_eval uavkf_sim uavkf_nav uavkf_fdi SOURCES
   src/control/closed_loop_run.cpp
   src/control/estimator_feedback.cpp
   src/control/fault_tolerant.cpp

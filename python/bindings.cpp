@@ -428,7 +428,8 @@ constexpr const char* kFlyClosedLoopDoc =
 The flight is `simulate`'s (scenario: a .toml file or its text; seed, duration_s replace
 the scenario's). Each option left None takes the scenario's [control] value, else the default:
   law: "PID" (the cascaded PID) | "LQR" (hover LQR) | "sliding mode"; default "PID"
-  feedback: "truth" | "EKF" | "UKF" (the INS in the loop); default "truth"
+  feedback: "truth" | "EKF" | "UKF" (the INS in the loop) | "AHRS" (its attitude, the true
+    position); default "truth"
   wind_feed_forward: the wind UKF's disturbance taken off the reference; default False
   fault_tolerant: rotor-loss detection and re-allocation (built-in laws only); default False
   model_mass_scale, model_inertia_scale: the controller's model of the vehicle, as scales of
@@ -465,7 +466,6 @@ py::dict fly(const std::string& scenario, std::optional<std::uint64_t> seed, std
   const scenario::Scenario s = flight(scenario, seed, duration_s);
   const sim::SimulationConfig& c = s.config;
   control::ClosedLoopOptions o = s.control.value_or(scenario::closed_loop_defaults(c));
-  if (!o.model) o.model = c.vehicle;
   if (law) o.law = named("law", *law, scenario::kControlLaws);
   if (feedback) o.feedback = named("feedback", *feedback, scenario::kFeedbackSources);
   if (wind_feed_forward) o.wind_feed_forward = *wind_feed_forward;

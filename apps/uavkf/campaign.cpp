@@ -205,9 +205,9 @@ const std::vector<ApplicationInfo>& applications() {
        "(extra: detection delay, false alarms per hour, missed detections, isolation, ROC)",
        "detection delay (s), RMS over the runs that detected", 1, 1, fdi_estimators(), fdi_mean_extras()},
       {"control",
-       "closed-loop flight: a control law (PID, LQR, sliding mode) fed the truth or the INS (EKF, UKF) in "
-       "the "
-       "loop, with wind feed-forward or fault-tolerant re-allocation, scored against the reference",
+       "closed-loop flight: a control law (PID, LQR, sliding mode) fed the truth, the INS (EKF, UKF) or the "
+       "AHRS "
+       "in the loop, with wind feed-forward or fault-tolerant re-allocation, scored against the reference",
        "tracking RMSE (m)", 1, 1, control_estimators(), control_mean_extras(), control_table_extras()},
   };
   return all;

@@ -98,7 +98,8 @@ RunOutput control_run(const ControlRow& row, const ScenarioSpec& spec, std::uint
     throw std::invalid_argument(spec.flight_source +
                                 ": the flight ends before its scoring starts (score_from_s)");
   const std::optional<FaultWindow> fault = first_actuator_fault(c);
-  if (row.fault_tolerant && !fault)
+  if (row.fault_tolerant &&
+      !std::any_of(c.actuator_faults.begin(), c.actuator_faults.end(), scored_rotor_fault))
     throw std::invalid_argument(spec.flight_source +
                                 ": no actuator fault (a fault-tolerant row needs an [[actuator_faults]])");
 
@@ -108,7 +109,7 @@ RunOutput control_run(const ControlRow& row, const ScenarioSpec& spec, std::uint
   std::optional<control::ClosedLoopRun> flown;
   try {
     flown = control::fly_closed_loop(c, o);
-  } catch (const std::runtime_error&) {
+  } catch (const sim::FlightDiverged&) {
     // A flight whose state went non-finite is the row's result, not the campaign's end (an
     // empty trace, so a resumed campaign does not fly it again).
     m.extra["diverged"] = 1.0;

@@ -4,7 +4,7 @@
 #include <memory>
 #include <numbers>
 
-#include "uavkf/core/so3.hpp"
+#include "uavkf/eval/attitude_error.hpp"
 
 namespace uavkf::control {
 
@@ -51,17 +51,21 @@ std::unique_ptr<sim::Controller> make_law(const ClosedLoopOptions& o, const sim:
 
 std::unique_ptr<sim::StateFeedback> make_feedback(const ClosedLoopOptions& o,
                                                   const sim::SimulationConfig& c) {
-  sim::QuadrotorState preflight = c.initial;
+  const sim::QuadrotorState& preflight = c.initial;
+  // The estimators are told the place's magnetic declination (the flight's), as a flight
+  // controller looks it up from its position.
+  InsFeedbackParams ins = o.ins;
+  ins.ins.declination_rad = c.mag.declination_rad;
   switch (o.feedback) {
     case FeedbackSource::Truth:
       return nullptr;
     case FeedbackSource::InsEkf:
-      return std::make_unique<InsEkfFeedback>(preflight, o.ins);
+      return std::make_unique<InsEkfFeedback>(preflight, ins);
     case FeedbackSource::InsUkf:
-      return std::make_unique<InsUkfFeedback>(preflight, o.ins);
+      return std::make_unique<InsUkfFeedback>(preflight, ins);
     case FeedbackSource::Ahrs: {
       nav::KalmanAhrsParams ahrs;
-      ahrs.declination_rad = o.ins.ins.declination_rad;  // the place's, as the INS is told it
+      ahrs.declination_rad = c.mag.declination_rad;
       return std::make_unique<AhrsFeedback>(preflight, ahrs);
     }
   }
@@ -71,15 +75,12 @@ std::unique_ptr<sim::StateFeedback> make_feedback(const ClosedLoopOptions& o,
 void score(ClosedLoopRun& run, const sim::QuadrotorParams& vehicle, double from_s) {
   ClosedLoopMetrics& m = run.metrics;
   const double hover = sim::QuadrotorDynamics(vehicle).hover_rotor_speed();
-  double track = 0.0, effort = 0.0, variation = 0.0, est_p = 0.0, est_v = 0.0, est_q = 0.0;
+  double effort = 0.0, variation = 0.0, est_p = 0.0, est_v = 0.0, est_q = 0.0;
   int n = 0, n_var = 0;
   for (std::size_t i = 0; i < run.record.size() && i < run.log.truth.size(); ++i) {
     const sim::ControlSample& r = run.record[i];
     const TruthSample& t = run.log.truth[i];
     if (r.t_s < from_s) continue;
-    const double e = (t.p_n - r.reference.p_n).norm();
-    track += e * e;
-    m.peak_error_m = std::max(m.peak_error_m, e);
     effort += (r.command_radps.array() - hover).square().mean();
     if (i > 0 && run.record[i - 1].t_s >= from_s) {
       variation += (r.command_radps - run.record[i - 1].command_radps).squaredNorm() / 4.0;
@@ -87,14 +88,19 @@ void score(ClosedLoopRun& run, const sim::QuadrotorParams& vehicle, double from_
     }
     est_p += (r.fed_p_n - t.p_n).squaredNorm();
     est_v += (r.fed_v_n - t.v_n).squaredNorm();
-    const double deg =
-        so3::log(Eigen::Quaterniond(t.q_nb.conjugate() * r.fed_q_nb)).norm() * 180.0 / std::numbers::pi;
+    const double deg = eval::attitude_error(r.fed_q_nb, t.q_nb).total_rad * 180.0 / std::numbers::pi;
     est_q += deg * deg;
     ++n;
   }
   m.scored_samples = n;
-  if (n == 0) return;
-  m.tracking_rmse_m = std::sqrt(track / n);
+  if (n == 0) {  // nothing scored: no figure, rather than a perfect one
+    m.tracking_rmse_m = m.peak_error_m = m.control_effort_radps = m.command_variation_radps = NAN;
+    m.estimate_rmse_m = m.estimate_velocity_rmse_mps = m.estimate_attitude_rmse_deg = NAN;
+    return;
+  }
+  const WindowError track = tracking_error(run, from_s, INFINITY);
+  m.tracking_rmse_m = track.rmse_m;
+  m.peak_error_m = track.peak_m;
   m.control_effort_radps = std::sqrt(effort / n);
   m.command_variation_radps = n_var ? std::sqrt(variation / n_var) : 0.0;
   m.estimate_rmse_m = std::sqrt(est_p / n);

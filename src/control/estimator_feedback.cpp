@@ -21,7 +21,8 @@ sim::QuadrotorState InsFeedback<Ins>::state(double t_s, const sim::QuadrotorStat
                        p_.initial_position_sigma_m) != Status::Accepted)
       return fed_;
     horizon_ = std::make_unique<Horizon>(std::move(ins), p_.horizon);
-    imu_ = 1;
+    imu_ = 1;  // the first IMU sample levelled it and the first magnetometer reading headed it:
+    mag_ = 1;  // neither is fused again
   }
   // Every sample that has reached the estimator by t_s, aiding samples before the IMU sample
   // that follows them (the horizon sorts by validity time).

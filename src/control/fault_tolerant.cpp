@@ -30,11 +30,12 @@ FaultTolerantController::FaultTolerantController(sim::Controller& inner, const F
 
 Vec4 FaultTolerantController::command(const sim::ControlInput& in) {
   const FlightLog& log = in.log;
-  if (!speeds_ && !log.motors.empty()) speeds_.emplace(log.motors);
+  if (log.motors.empty()) return inner_.command(in);
+  fdi::RotorSpeedTrack speeds(log.motors, speed_index_);
   // Each IMU sample once the ESC speeds cover its interval (as the offline estimate takes them).
-  for (; speeds_ && imu_ < log.imu.size() && log.motors.back().t_s >= log.imu[imu_].t_s; ++imu_) {
+  for (; imu_ < log.imu.size() && log.motors.back().t_s >= log.imu[imu_].t_s; ++imu_) {
     const ImuSample& s = log.imu[imu_];
-    const Vec4 start = speeds_->at(s.t_s - s.dt_s), middle = speeds_->at(s.t_s - 0.5 * s.dt_s);
+    const Vec4 start = speeds.at(s.t_s - s.dt_s), middle = speeds.at(s.t_s - 0.5 * s.dt_s);
     if (estimator_.step(s, start, middle) != Status::Accepted) continue;
     isolator_.step({s.t_s, estimator_.effectiveness(), estimator_.covariance(), estimator_.nis()});
     Vec4 allocation = Vec4::Ones();
@@ -50,6 +51,7 @@ Vec4 FaultTolerantController::command(const sim::ControlInput& in) {
       reallocated_ = faulty;
     }
   }
+  speed_index_ = speeds.index();
   return inner_.command(in);
 }
 

@@ -36,7 +36,11 @@ HoverModel hover_model(const sim::QuadrotorParams& m, double dt) {
 }
 
 HoverLqrController::HoverLqrController(const sim::QuadrotorParams& model, double dt_s, HoverLqrWeights w)
-    : params_(model), weights_(w), model_(hover_model(model, dt_s)), mixer_(sim::QuadrotorDynamics(model)) {
+    : params_(model),
+      max_position_error_m_(w.max_position_error_m),
+      dt_s_(dt_s),
+      model_(hover_model(model, dt_s)),
+      mixer_(sim::QuadrotorDynamics(model)) {
   const auto inv_sq = [](double v) { return 1.0 / (v * v); };
   Vec<kLqrStates> q;
   q << Vec3::Constant(inv_sq(w.position_m)), Vec3::Constant(inv_sq(w.velocity_mps)), inv_sq(w.tilt_rad),
@@ -61,13 +65,13 @@ Vec4 HoverLqrController::command(const sim::ControlInput& in) {
   const Eigen::Matrix3d R_nh = heading.toRotationMatrix();
 
   Vec3 e_p = R_nh.transpose() * (x.p_n - ref.p_n);
-  if (e_p.norm() > weights_.max_position_error_m) e_p *= weights_.max_position_error_m / e_p.norm();
+  if (e_p.norm() > max_position_error_m_) e_p *= max_position_error_m_ / e_p.norm();
   const Vec3 e_v = R_nh.transpose() * (x.v_n - ref.v_n);
   const Vec3 a_h = R_nh.transpose() * ref.a_n;
   const Vec3 theta = so3::log(Eigen::Quaterniond(Eigen::Quaterniond(heading).conjugate() * x.q_nb));
   const Vec3 theta_ref{a_h.y() / g, -a_h.x() / g, 0.0};
-  // Anti-windup: the integral is held within what a ±50% thrust error needs at the gain.
-  position_integral_ = (position_integral_ + e_p * in.dt_s).cwiseMax(-5.0).cwiseMin(5.0);
+  // Anti-windup: the integral is held within ±5 m·s per axis while the rotors saturate.
+  position_integral_ = (position_integral_ + e_p * dt_s_).cwiseMax(-5.0).cwiseMin(5.0);
 
   Vec<kLqrStates> e;
   e << e_p, e_v, theta - theta_ref, x.omega_b, position_integral_;

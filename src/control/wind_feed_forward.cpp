@@ -94,19 +94,20 @@ WindFeedForward::WindFeedForward(sim::Controller& inner, const sim::QuadrotorPar
 
 Vec4 WindFeedForward::command(const sim::ControlInput& in) {
   const FlightLog& log = in.log;
-  if (!speeds_ && !log.motors.empty()) speeds_.emplace(log.motors);
+  if (log.motors.empty()) return inner_.command(in);
+  fdi::RotorSpeedTrack speeds(log.motors, speed_index_);
   // Each new IMU sample once the ESC speeds cover its middle; the velocity fed back corrects
   // the newest.
   std::size_t last = imu_;
-  while (speeds_ && last < log.imu.size() &&
-         log.motors.back().t_s >= log.imu[last].t_s - 0.5 * log.imu[last].dt_s)
+  while (last < log.imu.size() && log.motors.back().t_s >= log.imu[last].t_s - 0.5 * log.imu[last].dt_s)
     ++last;
   for (; imu_ < last; ++imu_) {
     const ImuSample& s = log.imu[imu_];
     const std::optional<Vec3> v = imu_ + 1 == last ? std::optional<Vec3>(in.state.v_n) : std::nullopt;
-    if (ukf_.step(s, in.state.q_nb, speeds_->at(s.t_s - 0.5 * s.dt_s), v) == Status::Accepted)
+    if (ukf_.step(s, in.state.q_nb, speeds.at(s.t_s - 0.5 * s.dt_s), v) == Status::Accepted)
       track_.push_back({s.t_s, ukf_.wind_n()});
   }
+  speed_index_ = speeds.index();
   sim::Reference ref = in.reference;
   if (!track_.empty()) ref.a_n -= ukf_.disturbance_accel_n(in.state.q_nb);
   return inner_.command({in.t_s, in.dt_s, in.state, ref, log});

@@ -125,10 +125,10 @@ FlightLog simulate(const SimulationConfig& c, const ClosedLoop& loop,
     const QuadrotorState fed = loop.feedback ? loop.feedback->state(t0, x, log) : x;
     Vec4 command = controller.command({t0, dt, fed, reference, log});
     if (!command.allFinite())
-      throw std::runtime_error((std::ostringstream{}
-                                << "simulation: the controller commanded a non-finite rotor speed at t = "
-                                << t0 << " s")
-                                   .str());
+      throw FlightDiverged((std::ostringstream{}
+                            << "simulation: the controller commanded a non-finite rotor speed at t = " << t0
+                            << " s")
+                               .str());
     // Recorded at the truth samples' times: the step that starts at the sample's time.
     if (loop.record && k > 1 && truth_due.due(k - 1))
       loop.record->push_back({t0, reference, fed.p_n, fed.v_n, fed.q_nb, command});
@@ -154,11 +154,11 @@ FlightLog simulate(const SimulationConfig& c, const ClosedLoop& loop,
     x = quad.step(x, command, wind_n, dt);
     if (!x.p_n.allFinite() || !x.v_n.allFinite() || !x.q_nb.coeffs().allFinite() || !x.omega_b.allFinite() ||
         !x.rotor_speed_radps.allFinite())
-      throw std::runtime_error((std::ostringstream{}
-                                << "simulation: the vehicle's state is no longer finite at t = " << t
-                                << " s (check the vehicle's mass and inertia, the wind "
-                                   "and the trajectory)")
-                                   .str());
+      throw FlightDiverged((std::ostringstream{}
+                            << "simulation: the vehicle's state is no longer finite at t = " << t
+                            << " s (check the vehicle's mass and inertia, the wind "
+                               "and the trajectory)")
+                               .str());
     const Vec3 specific_force = quad.wrench(x, wind_n).force_b / c.vehicle.mass_kg;
     omega_sum += x.omega_b;
     force_sum += specific_force;

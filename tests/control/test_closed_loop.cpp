@@ -138,8 +138,9 @@ TEST(ClosedLoop, GivenRtkGnssThenTheLqrOnTheEkfIsWithinOneAndAHalfTimesTheLqrOnT
   }
 }
 
-// The survey's [27], measured: the wind UKF's disturbance fed forward. Seed 1: the LQR on the
-// truth 0.086 → 0.030 m, on the EKF 0.095 → 0.060 m; the horizontal wind within 0.5 m/s.
+// The survey's [27], measured: the wind UKF's disturbance fed forward (on seed 1, the tuning
+// flight: the LQR on the truth 0.086 → 0.030 m, on the EKF 0.095 → 0.060 m). Asserted on seed 2:
+// at least 15% lower, the horizontal wind within 1.0 m/s (truth fed) and 1.6 m/s (EKF fed).
 TEST(ClosedLoop, GivenGustsThenTheWindFeedForwardLowersTheTrackingError) {
   for (const FeedbackSource fb : {FeedbackSource::Truth, FeedbackSource::InsEkf}) {
     ClosedLoopOptions o = options(ControlLaw::Lqr, fb);
@@ -191,6 +192,17 @@ TEST(ClosedLoop, GivenARotorsLossThenTheFaultTolerantFlightReallocatesWithinASec
   EXPECT_LT(tracking_error(ftc, 9.0, 16.0).rmse_m, tracking_error(plain, 9.0, 16.0).rmse_m);
 }
 
+// The estimators are told the flight's declination: at 30° (the default place's is 2.9°) the
+// attitude fed stays as good as at home (measured on this circle: the EKF's 1.7°, the AHRS's 6.7°).
+TEST(ClosedLoop, GivenAnotherPlacesDeclinationThenTheEstimatorsInTheLoopAreToldIt) {
+  sim::SimulationConfig c = circle_in_wind(2);
+  c.mag.declination_rad = 30.0 * 3.14159265358979 / 180.0;
+  const ClosedLoopRun ekf = fly_closed_loop(c, options(ControlLaw::Lqr, FeedbackSource::InsEkf));
+  const ClosedLoopRun ahrs = fly_closed_loop(c, options(ControlLaw::Lqr, FeedbackSource::Ahrs));
+  EXPECT_LT(ekf.metrics.estimate_attitude_rmse_deg, 3.0);
+  EXPECT_LT(ahrs.metrics.estimate_attitude_rmse_deg, 10.0);
+}
+
 struct NanController final : sim::Controller {
   Vec4 command(const sim::ControlInput&) override { return Vec4::Constant(NAN); }
 };
@@ -199,7 +211,7 @@ TEST(ClosedLoop, GivenAControllerThatCommandsNanThenTheFlightStopsWithAnError) {
   sim::SimulationConfig c = circle_in_wind(1);
   c.duration_s = 1.0;
   NanController bad;
-  EXPECT_THROW(sim::simulate(c, sim::ClosedLoop{.controller = &bad}), std::runtime_error);
+  EXPECT_THROW(sim::simulate(c, sim::ClosedLoop{.controller = &bad}), sim::FlightDiverged);
 }
 
 TEST(WindDisturbanceUkf, GivenNonFiniteInputThenTheStepIsRefusedAndTheEstimateKept) {

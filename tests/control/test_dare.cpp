@@ -66,6 +66,7 @@ TEST(Dare, GivenTheHoverModelAtOneKilohertzThenTheResidualVanishesAndTheLoopIsSt
   const Mat<kLqrInputs, kLqrInputs> R = Mat<kLqrInputs, kLqrInputs>::Identity();
   const auto s = solve_dare(m.A, m.B, Q, R);
   ASSERT_EQ(s.status, Status::Accepted);
+  EXPECT_LE(s.iterations, 20);  // measured: 16 doublings (2^16 steps of the recursion)
   const Mat<kLqrStates, kLqrStates> P = s.P;
   const Mat<kLqrStates, kLqrStates> residual =
       m.A.transpose() * P * m.A -

@@ -1,8 +1,8 @@
 #pragma once
 // A closed-loop flight in one call: the simulated vehicle flown by a control law (the cascaded
-// PID, the hover LQR, sliding-mode attitude) on a feedback (the truth, or the INS EKF/UKF in
-// the loop), optionally with the wind UKF's feed-forward and fault-tolerant re-allocation,
-// scored against the reference and the truth: what each estimator costs the controller.
+// PID, the hover LQR, sliding-mode attitude) on a feedback (the truth, the INS EKF/UKF in the
+// loop, or the Kalman AHRS's attitude), optionally with the wind UKF's feed-forward and fault-tolerant
+// re-allocation, scored against the reference and the truth: what each estimator costs the controller.
 #include <functional>
 #include <optional>
 #include <string>
@@ -57,7 +57,7 @@ struct ClosedLoopMetrics {
   double estimate_attitude_rmse_deg = 0.0;
   double wind_rmse_mps = NAN;     ///< of the wind UKF's horizontal estimate (feed-forward only)
   double reallocated_at_s = NAN;  ///< fault-tolerant flight: the re-allocation
-  int scored_samples = 0;
+  int scored_samples = 0;         ///< 0: every figure above NaN
 };
 
 struct ClosedLoopRun {
@@ -69,7 +69,7 @@ struct ClosedLoopRun {
 };
 
 /// Throws std::invalid_argument for an unflyable configuration (sim::simulate's) and
-/// std::runtime_error when the flight diverges (non-finite state).
+/// sim::FlightDiverged when the flight diverges (non-finite state or command).
 ClosedLoopRun fly_closed_loop(const sim::SimulationConfig& config, const ClosedLoopOptions& options,
                               const std::function<void(double)>& progress = {});
 

@@ -12,8 +12,8 @@
 //   A_{k+1} = A_k W⁻¹ A_k,  G_{k+1} = G_k + A_k W⁻¹ G_k A_kᵀ,  H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k,
 //
 // H_k → P quadratically: each step doubles the horizon (2^k steps of the Riccati recursion
-// after k), so a plant sampled at 1 kHz whose closed loop settles in seconds needs some 15
-// steps where the fixed-point iteration needs thousands. (A, B) stabilisable and (A, Q^½)
+// after k), so a plant sampled at 1 kHz whose closed loop settles in seconds needs 16 (the hover LQR's 15
+// states, tested) steps where the fixed-point iteration needs thousands. (A, B) stabilisable and (A, Q^½)
 // detectable give the unique stabilising P. The Kalman filter's predicted covariance solves
 // the same equation with (Fᵀ, Hᵀ, Q, R) — the duality the tests check.
 #include <cmath>

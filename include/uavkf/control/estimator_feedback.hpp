@@ -59,16 +59,11 @@ class InsFeedback final : public sim::StateFeedback {
 /// The attitude estimator alone in the loop: attitude and body rate from the Kalman AHRS (the
 /// MEKF on the IMU and the magnetometer, nav/kalman_ahrs.hpp), position and velocity the
 /// truth's — what the attitude estimate alone costs the controller (the INS feedback adds
-/// the position's cost). Its parameters are the AHRS's own defaults (chosen on BROAD), the
-/// declination the place's (fly_closed_loop passes the INS's, which the scenario sets).
+/// the position's cost). The AHRS's defaults are BROAD's (hand-held motion).
 class AhrsFeedback final : public sim::StateFeedback {
  public:
-  explicit AhrsFeedback(
-      const sim::QuadrotorState& preflight, nav::KalmanAhrsParams p = [] {
-        nav::KalmanAhrsParams a;
-        a.declination_rad = sim::MagParams{}.declination_rad;
-        return a;
-      }());
+  /// `p`: the AHRS's parameters, its declination the place's (fly_closed_loop sets the flight's).
+  explicit AhrsFeedback(const sim::QuadrotorState& preflight, nav::KalmanAhrsParams p = {});
 
   sim::QuadrotorState state(double t_s, const sim::QuadrotorState& truth, const FlightLog& log) override;
 

@@ -8,7 +8,6 @@
 // within half the loss of the others) restores the nominal allocation.
 #include <cmath>
 #include <cstddef>
-#include <optional>
 #include <vector>
 
 #include "uavkf/fdi/rotor_effectiveness.hpp"
@@ -51,7 +50,7 @@ class FaultTolerantController final : public sim::Controller {
   sim::Controller& inner_;
   fdi::RotorEffectivenessEstimator estimator_;
   fdi::RotorFaultIsolator isolator_;
-  std::optional<fdi::RotorSpeedTrack> speeds_;
+  std::size_t speed_index_ = 0;  // where the ESC speeds' track reached (fdi::RotorSpeedTrack)
   std::size_t imu_ = 0;
   bool reallocated_ = false;
   double reallocated_s_ = NAN;

@@ -10,7 +10,8 @@
 // input u = [δT, τ] (thrust above m (g − a_z), body torque). About hover (T = m g, θ = 0):
 //   ė_p = e_v,  ė_v = (−g θ_y, g θ_x, −δT/m),  θ̇ = ω,  ω̇ = J⁻¹ τ,  (d/dt)∫e_p = e_p.
 // A is nilpotent (chains of integrators, A⁵ = 0), so the zero-order-hold discretisation at the
-// physics step is exact with four terms of the series. The gain is the DARE's (dare.hpp);
+// physics step is exact with the series' five terms, I to A⁴dt⁴/4! (Franklin, Powell & Workman,
+// Digital Control of Dynamic Systems, §4.3.3). The gain is the DARE's (dare.hpp);
 // the integral states remove the steady error of wind and of a wrong mass. The applied
 // command adds the gyroscopic torque ω × Jω and goes through the mixer (sim::RotorMixer).
 // The model's mass and inertia are the controller's belief (nominal), not the vehicle's.
@@ -51,7 +52,8 @@ HoverModel hover_model(const sim::QuadrotorParams& model, double dt_s);
 
 class HoverLqrController final : public sim::Controller {
  public:
-  /// Solves the DARE for the model at dt_s (the physics step it will run at). Throws
+  /// Solves the DARE for the model at dt_s (the physics step it will run at: the position
+  /// integral is taken at that step whatever the loop's, the gain being solved for it). Throws
   /// std::invalid_argument when it has no stabilising solution (weights not positive).
   HoverLqrController(const sim::QuadrotorParams& model, double dt_s, HoverLqrWeights weights = {});
 
@@ -63,7 +65,8 @@ class HoverLqrController final : public sim::Controller {
 
  private:
   const sim::QuadrotorParams params_;
-  const HoverLqrWeights weights_;
+  const double max_position_error_m_;
+  const double dt_s_;  // the step the gain was solved for, and the integral's
   HoverModel model_;
   Mat<kLqrInputs, kLqrStates> K_;
   sim::RotorMixer mixer_;

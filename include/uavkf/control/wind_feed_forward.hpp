@@ -55,6 +55,9 @@ struct WindProcess {
 class WindDisturbanceUkf {
  public:
   explicit WindDisturbanceUkf(const sim::QuadrotorParams& model, WindUkfParams p = {});
+  // Its process model points at its own vehicle: not copied or moved.
+  WindDisturbanceUkf(const WindDisturbanceUkf&) = delete;
+  WindDisturbanceUkf& operator=(const WindDisturbanceUkf&) = delete;
 
   /// One IMU sample: predicted over its dt with the attitude and rotor speeds, corrected by its
   /// specific force and, when given, by the velocity fed back. Non-finite input is skipped
@@ -95,7 +98,7 @@ class WindFeedForward final : public sim::Controller {
  private:
   sim::Controller& inner_;
   WindDisturbanceUkf ukf_;
-  std::optional<fdi::RotorSpeedTrack> speeds_;
+  std::size_t speed_index_ = 0;  // where the ESC speeds' track reached (fdi::RotorSpeedTrack)
   std::size_t imu_ = 0;
   std::vector<WindEstimateSample> track_;
 };

@@ -124,17 +124,20 @@ class RotorEffectivenessEstimator {
   AdaptiveFading<4> fading_;
 };
 
-/// The motors' speeds at t, linear between samples (held beyond the ends). The stream may grow
-/// between calls (online use); times asked must not go back.
+/// The motors' speeds at t, linear between samples (held beyond the ends); times asked must
+/// not go back. Online, where the stream grows between calls, a track is made per call from
+/// the index the previous one reached (`start`, index()), so none outlives the stream.
 class RotorSpeedTrack {
  public:
-  explicit RotorSpeedTrack(const std::vector<MotorSample>& motors) : m_(motors) {}
+  explicit RotorSpeedTrack(const std::vector<MotorSample>& motors, std::size_t start = 0)
+      : m_(motors), i_(start) {}
   /// Needs at least one sample.
   Vec<4> at(double t);
+  std::size_t index() const { return i_; }
 
  private:
   const std::vector<MotorSample>& m_;
-  std::size_t i_ = 0;
+  std::size_t i_;
 };
 
 /// The estimator over a log's IMU samples, the rotor speeds interpolated linearly between the

@@ -7,6 +7,7 @@
 // optical flow and UWB can be switched off (`enabled`).
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 
 #include "uavkf/data/flight_log.hpp"
 #include "uavkf/sim/battery.hpp"
@@ -50,6 +51,13 @@ struct SimulationConfig {
   std::uint64_t seed = 1;
 };
 
+/// A flight that stopped being flyable: the vehicle's state or a rotor command went non-finite
+/// (a diverging controller or estimator, an impossible vehicle); what a campaign records as
+/// "diverged" rather than as a failure of the campaign.
+struct FlightDiverged : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 /// The most inertial units one vehicle may carry (SimulationConfig::imu_units).
 inline constexpr int kMaxImuUnits = 16;
 
@@ -58,12 +66,12 @@ inline constexpr long kMaxPhysicsSteps = 100'000'000;
 
 /// Runs the flight; `progress(fraction)` is called about every 1% when given. Throws
 /// std::invalid_argument for a configuration it cannot fly (no step, more than
-/// kMaxPhysicsSteps) and std::runtime_error when the vehicle's state stops being finite.
+/// kMaxPhysicsSteps) and FlightDiverged when the vehicle's state stops being finite.
 FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress = {});
 
 /// The same flight with the loop closed by `loop` (closed_loop.hpp): another controller,
 /// an estimate fed back instead of the truth, the loop recorded. Deterministic for a seed
-/// when the controller and the feedback are. Throws std::runtime_error also when the
+/// when the controller and the feedback are. Throws FlightDiverged also when the
 /// controller commands a non-finite rotor speed.
 FlightLog simulate(const SimulationConfig& config, const ClosedLoop& loop,
                    const std::function<void(double)>& progress = {});
