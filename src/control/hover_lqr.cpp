@@ -80,7 +80,7 @@ Vec4 HoverLqrController::command(const sim::ControlInput& in) {
   const double cos_tilt = std::max(0.5, x.q_nb.toRotationMatrix()(2, 2));
   const double thrust = std::max(0.0, (params_.mass_kg * (g - a_h.z()) + u(0)) / cos_tilt);
   const Vec3 J = params_.inertia_kgm2;
-  const Vec3 torque = u.tail<3>() + x.omega_b.cross(J.cwiseProduct(x.omega_b));
+  const Vec3 torque = u.tail<3>() + sim::gyroscopic_torque(x.omega_b, J);
   return mixer_.speeds(thrust, torque);
 }
 

@@ -18,7 +18,7 @@ Vec3 SlidingModeController::torque(const Eigen::Quaterniond& q_nb, const Vec3& o
   const Vec3 s = omega + g.surface_slope.cwiseProduct(e);
   const Vec3 sat = s.cwiseQuotient(g.boundary_layer).cwiseMax(-1.0).cwiseMin(1.0);
   const Vec3 J = params_.inertia_kgm2;
-  return omega.cross(J.cwiseProduct(omega)) -
+  return sim::gyroscopic_torque(omega, J) -
          J.cwiseProduct(g.surface_slope.cwiseProduct(omega) + g.reaching_gain.cwiseProduct(sat));
 }
 

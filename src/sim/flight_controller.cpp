@@ -79,7 +79,7 @@ Vec4 FlightController::command(const QuadrotorState& x, const Reference& ref, do
   rate_integral_ += rate_err * dt;
   const Vec3 alpha = g.rate_p.cwiseProduct(rate_err) + g.rate_i.cwiseProduct(rate_integral_);
   const Vec3 J = model_.inertia_kgm2;
-  const Vec3 torque = J.cwiseProduct(alpha) + x.omega_b.cross(J.cwiseProduct(x.omega_b));
+  const Vec3 torque = J.cwiseProduct(alpha) + gyroscopic_torque(x.omega_b, J);
   return mixer_.speeds(target.thrust_n, torque);
 }
 

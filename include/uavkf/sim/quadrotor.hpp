@@ -61,6 +61,12 @@ QuadrotorParams quadrotor_450mm();
 /// representative, not identified there.
 QuadrotorParams crazyflie_2_1();
 
+/// ω × Jω for principal moments J: the torque Euler's equations ask of a spinning body to keep
+/// its rate (J ω̇ = τ − ω × Jω); what every attitude law feeds forward.
+inline Vec3 gyroscopic_torque(const Vec3& omega_b, const Vec3& inertia_kgm2) {
+  return omega_b.cross(inertia_kgm2.cwiseProduct(omega_b));
+}
+
 /// The full simulated state (truth).
 struct QuadrotorState {
   Vec3 p_n = Vec3::Zero();  ///< m, NED
