@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <string_view>
@@ -16,6 +17,65 @@ constexpr double kDownwardFacing = 25.0;                    // distance_sensor.R
 constexpr double kWgs84A = 6378137.0;                       // m, semi-major axis (NIMA TR8350.2)
 constexpr double kWgs84F = 1.0 / 298.257223563;
 constexpr double kWgs84E2 = kWgs84F * (2.0 - kWgs84F);  // first eccentricity squared
+// A hostile or corrupt log, screened so the replay gets time-ordered, finite streams:
+// a sample stamped more than this outside the IMU's time span is a corrupt stamp (dropped), not
+// an hour-long gap (the IMU runs at 100 Hz or more from boot to the end of the log)
+constexpr double kTimeMargin_s = 3600.0;
+// |altitude| beyond this is not an altitude (PX4 writes 3e38 for "unset"; the Dead Sea is at
+// −430 m and a stratospheric balloon at 40 km)
+constexpr double kMaxAltitude_m = 1e5;
+constexpr double kMaxDeclination_deg = 180.0;  // EKF2_MAG_DECL is in degrees
+
+// The samples a stream lost to screening, by reason; reported in Px4Log::warnings.
+struct Screened {
+  std::size_t non_finite = 0, implausible = 0, out_of_span = 0, reordered = 0;
+};
+
+// The IMU's time span, which bounds the other streams' timestamps; none without an IMU.
+struct Span {
+  bool known = false;
+  double first_s = 0.0, last_s = 0.0;
+  bool outside(double t_s) const {
+    return known && (t_s < first_s - kTimeMargin_s || t_s > last_s + kTimeMargin_s);
+  }
+};
+
+bool finite(std::initializer_list<double> xs) {
+  return std::all_of(xs.begin(), xs.end(), [](double x) { return std::isfinite(x); });
+}
+
+// Every stream handed over is sorted by t_s. A sample stamped outside the IMU's span (±1 h) is
+// dropped; one stamped before an earlier sample stays and the stream is stable-sorted (a
+// single future stamp must not make every later sample look late, as dropping would; equal
+// stamps, which PX4 logs do have, keep their order).
+template <class S>
+void order(std::vector<S>& v, const Span& span, Screened& screened) {
+  const std::size_t before = v.size();
+  std::erase_if(v, [&](const S& s) {
+    if constexpr (requires { s.t_received_s; })
+      if (span.outside(s.t_received_s)) return true;
+    return span.outside(s.t_s);
+  });
+  screened.out_of_span += before - v.size();
+  double latest = -std::numeric_limits<double>::infinity();
+  for (const S& s : v)
+    if (s.t_s < latest)
+      ++screened.reordered;
+    else
+      latest = s.t_s;
+  if (screened.reordered > 0)
+    std::stable_sort(v.begin(), v.end(), [](const S& a, const S& b) { return a.t_s < b.t_s; });
+}
+
+void report(Px4Log& out, const std::string& stream, const Screened& s, const char* implausible = "") {
+  const auto add = [&](std::size_t n, const std::string& what) {
+    if (n > 0) out.warnings.push_back(stream + ": " + std::to_string(n) + " samples " + what);
+  };
+  add(s.non_finite, "dropped (non-finite values)");
+  add(s.implausible, std::string("dropped (") + implausible + ")");
+  add(s.out_of_span, "dropped (timestamp more than 1 h outside the IMU's time span)");
+  add(s.reordered, "out of time order (stable-sorted by time)");
+}
 
 using Names = std::array<std::string, 3>;
 
@@ -93,12 +153,19 @@ const UlogTopic* first_of(const UlogFile& ulog, std::initializer_list<std::strin
 // Older sensor_combined rows repeat the latest magnetometer and barometer samples with their
 // time relative to the row's: the rows where a new sample appears, and its time in s. Summed
 // in µs, where the doubles are exact integers.
-std::vector<std::pair<std::size_t, double>> relative_samples(const Columns& c, std::string_view relative) {
+// A time outside the IMU's span is skipped (a corrupt relative time must not hide the samples
+// after it).
+std::vector<std::pair<std::size_t, double>> relative_samples(const Columns& c, std::string_view relative,
+                                                             const Span& span, Screened& screened) {
   const std::vector<double> t_us = c.timestamp_us(), rel_us = c.get(relative);
   std::vector<std::pair<std::size_t, double>> rows;
   double last_us = -std::numeric_limits<double>::infinity();
   for (std::size_t k = 0; k < t_us.size(); ++k)
     if (rel_us[k] != kRelativeTimestampInvalid && t_us[k] + rel_us[k] > last_us) {
+      if (span.outside((t_us[k] + rel_us[k]) * 1e-6)) {
+        ++screened.out_of_span;
+        continue;
+      }
       last_us = t_us[k] + rel_us[k];
       rows.emplace_back(k, last_us * 1e-6);
     }
@@ -127,32 +194,70 @@ Mat<3, 3> ned_from_ecef(double lat_deg, double lon_deg) {
   return c;
 }
 
-void imu(const UlogFile& ulog, const std::string& src, Px4Log& out) {
+// The IMU is the time reference: its span bounds the other streams. A sample stamped more
+// than 1 h from both its neighbours (in the file's order) is a corrupt stamp and dropped.
+Span imu(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const UlogTopic* t = first_of(ulog, {"sensor_combined"});
   if (!t) {
     out.missing.push_back("no IMU (sensor_combined)");
-    return;
+    return {};
   }
   const Columns c(*t, src);
   const std::vector<double> t_s = c.time_s(), gyro_dt = c.interval_s("gyro_integral_dt"),
                             accel_dt = c.interval_s("accelerometer_integral_dt");
   const std::vector<Vec<3>> gyro = c.vec3(indexed("gyro_rad")), accel = c.vec3(indexed("accelerometer_m_s2"));
-  out.log.imu.reserve(c.size());
-  for (std::size_t k = 0; k < c.size(); ++k)
-    out.log.imu.push_back({.t_s = t_s[k],
-                           .dt_s = gyro_dt[k],
-                           .gyro_radps = gyro[k],
-                           .accel_mps2 = accel[k],
-                           .delta_angle_rad = gyro[k] * gyro_dt[k],
-                           .delta_velocity_mps = accel[k] * accel_dt[k]});
+  Screened screened;
+  std::vector<ImuSample>& imu = out.log.imu;
+  imu.reserve(c.size());
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (!finite({t_s[k], gyro_dt[k], accel_dt[k]}) || !gyro[k].allFinite() || !accel[k].allFinite()) {
+      ++screened.non_finite;
+      continue;
+    }
+    if (gyro_dt[k] < 0.0 || accel_dt[k] < 0.0) {
+      ++screened.implausible;
+      continue;
+    }
+    imu.push_back({.t_s = t_s[k],
+                   .dt_s = gyro_dt[k],
+                   .gyro_radps = gyro[k],
+                   .accel_mps2 = accel[k],
+                   .delta_angle_rad = gyro[k] * gyro_dt[k],
+                   .delta_velocity_mps = accel[k] * accel_dt[k]});
+  }
+  const auto far = [](double a, double b) { return std::abs(a - b) > kTimeMargin_s; };
+  std::vector<bool> isolated(imu.size(), false);
+  for (std::size_t k = 0; k < imu.size(); ++k)
+    isolated[k] = imu.size() > 1 && (k == 0 || far(imu[k].t_s, imu[k - 1].t_s)) &&
+                  (k + 1 == imu.size() || far(imu[k].t_s, imu[k + 1].t_s));
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < imu.size(); ++k)
+    if (!isolated[k]) imu[kept++] = imu[k];
+  const std::size_t dropped_isolated = imu.size() - kept;
+  imu.resize(kept);
+  order(imu, Span{}, screened);
+  report(out, "imu", screened, "negative integration time");
+  if (dropped_isolated > 0)
+    out.warnings.push_back("imu: " + std::to_string(dropped_isolated) +
+                           " samples dropped (timestamp more than 1 h from both neighbours)");
   out.sources.push_back("imu: sensor_combined");
+  if (imu.empty()) return {};
+  return {.known = true, .first_s = imu.front().t_s, .last_s = imu.back().t_s};
 }
 
-void mag(const UlogFile& ulog, const std::string& src, const Columns* combined, Px4Log& out) {
+void mag(const UlogFile& ulog, const std::string& src, const Columns* combined, const Span& span,
+         Px4Log& out) {
+  Screened screened;
+  const auto push = [&](double t_s, double received_s, const Vec<3>& b) {
+    if (finite({t_s, received_s}) && b.allFinite())
+      out.log.mag.push_back({t_s, received_s, b});
+    else
+      ++screened.non_finite;
+  };
   const auto add = [&](const Columns& c, const Names& field) {
     const std::vector<double> t_s = c.sample_time_s(), received = c.time_s();
     const std::vector<Vec<3>> b = c.vec3(field);
-    for (std::size_t k = 0; k < c.size(); ++k) out.log.mag.push_back({t_s[k], received[k], b[k]});
+    for (std::size_t k = 0; k < c.size(); ++k) push(t_s[k], received[k], b[k]);
     out.sources.push_back("mag: " + c.name());
   };
   if (const UlogTopic* t = first_of(ulog, {"vehicle_magnetometer"})) {
@@ -162,25 +267,41 @@ void mag(const UlogFile& ulog, const std::string& src, const Columns* combined, 
   } else if (combined) {
     const std::vector<Vec<3>> b = combined->vec3(indexed("magnetometer_ga"));
     const std::vector<double> received = combined->time_s();
-    for (const auto& [k, t] : relative_samples(*combined, "magnetometer_timestamp_relative"))
-      out.log.mag.push_back({t, received[k], b[k]});
+    for (const auto& [k, t] : relative_samples(*combined, "magnetometer_timestamp_relative", span, screened))
+      push(t, received[k], b[k]);
     if (!out.log.mag.empty()) out.sources.push_back("mag: sensor_combined.magnetometer_ga");
   }
+  order(out.log.mag, span, screened);
+  report(out, "mag", screened);
   if (out.log.mag.empty()) out.missing.push_back("no magnetometer");
 }
 
-void baro(const UlogFile& ulog, const std::string& src, const Columns* combined, Px4Log& out) {
+// The height reference is the first sample in time once non-finite and implausible altitudes
+// are dropped (PX4 may log 3e38).
+void baro(const UlogFile& ulog, const std::string& src, const Columns* combined, const Span& span,
+          Px4Log& out) {
+  Screened screened;
+  const auto push = [&](double t_s, double received_s, double alt_m) {
+    if (!finite({t_s, received_s, alt_m}))
+      ++screened.non_finite;
+    else if (std::abs(alt_m) >= kMaxAltitude_m)
+      ++screened.implausible;
+    else
+      out.log.baro.push_back({t_s, received_s, alt_m});
+  };
   if (const UlogTopic* t = first_of(ulog, {"vehicle_air_data"})) {
     const Columns c(*t, src);
     const std::vector<double> t_s = c.sample_time_s(), received = c.time_s(), alt = c.get("baro_alt_meter");
-    for (std::size_t k = 0; k < c.size(); ++k) out.log.baro.push_back({t_s[k], received[k], alt[k]});
+    for (std::size_t k = 0; k < c.size(); ++k) push(t_s[k], received[k], alt[k]);
     out.sources.push_back("baro: vehicle_air_data");
   } else if (combined) {
     const std::vector<double> alt = combined->get("baro_alt_meter"), received = combined->time_s();
-    for (const auto& [k, t] : relative_samples(*combined, "baro_timestamp_relative"))
-      out.log.baro.push_back({t, received[k], alt[k]});
+    for (const auto& [k, t] : relative_samples(*combined, "baro_timestamp_relative", span, screened))
+      push(t, received[k], alt[k]);
     if (!out.log.baro.empty()) out.sources.push_back("baro: sensor_combined.baro_alt_meter");
   }
+  order(out.log.baro, span, screened);
+  report(out, "baro", screened, "|altitude| of 1e5 m or more");
   if (out.log.baro.empty()) {
     out.missing.push_back("no barometer");
     return;
@@ -189,7 +310,7 @@ void baro(const UlogFile& ulog, const std::string& src, const Columns* combined,
   for (BaroSample& s : out.log.baro) s.altitude_m -= out.baro_reference_m;
 }
 
-void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
+void gnss(const UlogFile& ulog, const std::string& src, const Span& span, Px4Log& out) {
   const UlogTopic* t = first_of(ulog, {"vehicle_gps_position", "sensor_gps"});
   if (!t) {
     out.missing.push_back("no GNSS");
@@ -206,27 +327,46 @@ void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const std::vector<double> vel_valid =
       c.has("vel_ned_valid") ? c.get("vel_ned_valid") : std::vector<double>(c.size(), 1.0);
   const std::vector<Vec<3>> v_n = c.vec3({"vel_n_m_s", "vel_e_m_s", "vel_d_m_s"});
-  Vec<3> origin = Vec<3>::Zero();
-  Mat<3, 3> c_ne = Mat<3, 3>::Identity();
+  // The kept fixes, screened and ordered in time before the first becomes the origin.
+  struct Fix {
+    double t_s, t_received_s, lat_deg, lon_deg, alt_m;
+    std::size_t row;
+  };
+  std::vector<Fix> fixes;
+  Screened screened;
   for (std::size_t k = 0; k < c.size(); ++k) {
     if (fix[k] < 3.0 || vel_valid[k] == 0.0) continue;
     const double lat_deg = lat[k] * angle_unit, lon_deg = lon[k] * angle_unit;
     // Altitude above MSL stands in for the ellipsoidal height: the geoid's offset between
     // the two is constant over a flight's area, so differences from the origin keep.
     const double alt_m = alt[k] * alt_unit;
+    if (!finite({t_s[k], received[k], lat_deg, lon_deg, alt_m, eph[k], epv[k], s_acc[k]}) ||
+        !v_n[k].allFinite())
+      ++screened.non_finite;
+    else if (std::abs(lat_deg) > 90.0 || std::abs(lon_deg) > 180.0 || std::abs(alt_m) >= kMaxAltitude_m)
+      ++screened.implausible;
+    else
+      fixes.push_back({t_s[k], received[k], lat_deg, lon_deg, alt_m, k});
+  }
+  order(fixes, span, screened);
+  report(out, "gnss", screened,
+         "latitude beyond ±90°, longitude beyond ±180° or |altitude| of 1e5 m or more");
+  Vec<3> origin = Vec<3>::Zero();
+  Mat<3, 3> c_ne = Mat<3, 3>::Identity();
+  for (const Fix& f : fixes) {
     if (out.log.gnss.empty()) {
-      out.gnss_origin_lat_deg = lat_deg, out.gnss_origin_lon_deg = lon_deg;
-      out.gnss_origin_alt_m = alt_m;
-      origin = ecef(lat_deg, lon_deg, alt_m);
-      c_ne = ned_from_ecef(lat_deg, lon_deg);
+      out.gnss_origin_lat_deg = f.lat_deg, out.gnss_origin_lon_deg = f.lon_deg;
+      out.gnss_origin_alt_m = f.alt_m;
+      origin = ecef(f.lat_deg, f.lon_deg, f.alt_m);
+      c_ne = ned_from_ecef(f.lat_deg, f.lon_deg);
     }
-    out.log.gnss.push_back({.t_s = t_s[k],
-                            .t_received_s = received[k],
-                            .p_n = c_ne * (ecef(lat_deg, lon_deg, alt_m) - origin),
-                            .v_n = v_n[k],
-                            .horizontal_accuracy_m = eph[k],
-                            .vertical_accuracy_m = epv[k],
-                            .speed_accuracy_mps = s_acc[k]});
+    out.log.gnss.push_back({.t_s = f.t_s,
+                            .t_received_s = f.t_received_s,
+                            .p_n = c_ne * (ecef(f.lat_deg, f.lon_deg, f.alt_m) - origin),
+                            .v_n = v_n[f.row],
+                            .horizontal_accuracy_m = eph[f.row],
+                            .vertical_accuracy_m = epv[f.row],
+                            .speed_accuracy_mps = s_acc[f.row]});
   }
   if (out.log.gnss.empty()) {
     out.missing.push_back("no GNSS (" + std::to_string(c.size()) + " samples of " + c.name() +
@@ -236,16 +376,23 @@ void gnss(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   out.sources.push_back("gnss: " + c.name());
 }
 
-void range(const UlogFile& ulog, const std::string& src, Px4Log& out) {
+void range(const UlogFile& ulog, const std::string& src, const Span& span, Px4Log& out) {
   for (const UlogTopic* t : instances(ulog, "distance_sensor")) {
     const Columns c(*t, src);
     const std::vector<double> orientation =
         c.has("orientation") ? c.get("orientation") : std::vector<double>(c.size(), kDownwardFacing);
     const std::vector<double> d = c.get("current_distance"), lo = c.get("min_distance"),
                               hi = c.get("max_distance"), t_s = c.sample_time_s(), received = c.time_s();
-    for (std::size_t k = 0; k < c.size(); ++k)
-      if (orientation[k] == kDownwardFacing && d[k] >= lo[k] && d[k] <= hi[k])
+    Screened screened;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      if (orientation[k] != kDownwardFacing) continue;
+      if (!finite({t_s[k], received[k], d[k]}))
+        ++screened.non_finite;
+      else if (d[k] >= lo[k] && d[k] <= hi[k])  // a NaN limit: none in range
         out.log.range.push_back({t_s[k], received[k], d[k]});
+    }
+    order(out.log.range, span, screened);
+    report(out, "range", screened);
     if (!out.log.range.empty()) {
       out.sources.push_back("range: distance_sensor instance " + std::to_string(t->multi_id));
       return;
@@ -254,7 +401,7 @@ void range(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   out.missing.push_back("no range finder (downward distance_sensor)");
 }
 
-void flow(const UlogFile& ulog, const std::string& src, Px4Log& out) {
+void flow(const UlogFile& ulog, const std::string& src, const Span& span, Px4Log& out) {
   const UlogTopic* t = first_of(ulog, {"sensor_optical_flow", "optical_flow"});
   if (!t) {
     out.missing.push_back("no optical flow");
@@ -271,27 +418,42 @@ void flow(const UlogFile& ulog, const std::string& src, Px4Log& out) {
                      : Names{"gyro_x_rate_integral", "gyro_y_rate_integral", "gyro_z_rate_integral"});
   const std::vector<double> gyro_valid =
       c.has("delta_angle_available") ? c.get("delta_angle_available") : std::vector<double>(c.size(), 1.0);
-  for (std::size_t k = 0; k < c.size(); ++k)
-    if (dt[k] > 0.0 && gyro_valid[k] != 0.0)
+  Screened screened;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (gyro_valid[k] == 0.0) continue;
+    if (!finite({t_s[k], received[k], dt[k], fx[k], fy[k], quality[k]}) || !gyro[k].allFinite())
+      ++screened.non_finite;
+    else if (dt[k] > 0.0)
       out.log.flow.push_back({.t_s = t_s[k],
                               .t_received_s = received[k],
                               .dt_s = dt[k],
                               .flow_rad = {fx[k], fy[k]},
                               .gyro_rad = gyro[k],
                               .quality = quality[k] / 255.0});
+  }
+  order(out.log.flow, span, screened);
+  report(out, "flow", screened);
   if (out.log.flow.empty())
     out.missing.push_back("no optical flow (" + c.name() + " has no integrated sample)");
   else
     out.sources.push_back("flow: " + c.name());
 }
 
-void estimate(const UlogFile& ulog, const std::string& src, Px4Log& out) {
+// PX4's estimate, ordered in time like the streams; a non-finite attitude is dropped, a
+// non-finite position or velocity stays NaN (PX4's "not valid").
+void estimate(const UlogFile& ulog, const std::string& src, const Span& span, Px4Log& out) {
   if (const UlogTopic* t = first_of(ulog, {"vehicle_attitude"})) {
     const Columns c(*t, src);
     const std::vector<double> t_s = c.time_s(), w = c.get("q[0]"), x = c.get("q[1]"), y = c.get("q[2]"),
                               z = c.get("q[3]");
+    Screened screened;
     for (std::size_t k = 0; k < c.size(); ++k)
-      out.estimate.attitude.push_back({t_s[k], Eigen::Quaterniond(w[k], x[k], y[k], z[k])});
+      if (finite({t_s[k], w[k], x[k], y[k], z[k]}))
+        out.estimate.attitude.push_back({t_s[k], Eigen::Quaterniond(w[k], x[k], y[k], z[k])});
+      else
+        ++screened.non_finite;
+    order(out.estimate.attitude, span, screened);
+    report(out, "PX4 attitude", screened);
   } else {
     out.missing.push_back("no PX4 attitude estimate (vehicle_attitude)");
   }
@@ -307,12 +469,18 @@ void estimate(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   const std::vector<double> t_s = c.time_s(), xy_ok = flag("xy_valid"), z_ok = flag("z_valid"),
                             vxy_ok = flag("v_xy_valid"), vz_ok = flag("v_z_valid");
   const std::vector<Vec<3>> p = c.vec3({"x", "y", "z"}), v = c.vec3({"vx", "vy", "vz"});
-  const auto valid = [](double ok, double x) { return ok != 0.0 ? x : NAN; };
+  const auto valid = [](double ok, double x) { return ok != 0.0 && std::isfinite(x) ? x : NAN; };
+  Screened screened;
   for (std::size_t k = 0; k < c.size(); ++k)
-    out.estimate.local_position.push_back(
-        {t_s[k],
-         {valid(xy_ok[k], p[k].x()), valid(xy_ok[k], p[k].y()), valid(z_ok[k], p[k].z())},
-         {valid(vxy_ok[k], v[k].x()), valid(vxy_ok[k], v[k].y()), valid(vz_ok[k], v[k].z())}});
+    if (std::isfinite(t_s[k]))
+      out.estimate.local_position.push_back(
+          {t_s[k],
+           {valid(xy_ok[k], p[k].x()), valid(xy_ok[k], p[k].y()), valid(z_ok[k], p[k].z())},
+           {valid(vxy_ok[k], v[k].x()), valid(vxy_ok[k], v[k].y()), valid(vz_ok[k], v[k].z())}});
+    else
+      ++screened.non_finite;
+  order(out.estimate.local_position, span, screened);
+  report(out, "PX4 local position", screened);
 }
 
 }  // namespace
@@ -320,18 +488,22 @@ void estimate(const UlogFile& ulog, const std::string& src, Px4Log& out) {
 Px4Log px4_flight_log(const UlogFile& ulog, const std::string& source) {
   Px4Log out;
   out.log.source = source;
-  imu(ulog, source, out);
+  const Span span = imu(ulog, source, out);
   std::optional<Columns> combined;
   if (const UlogTopic* t = first_of(ulog, {"sensor_combined"})) combined.emplace(*t, source);
-  mag(ulog, source, legacy_combined(combined, "magnetometer_ga[0]"), out);
-  baro(ulog, source, legacy_combined(combined, "baro_alt_meter"), out);
-  gnss(ulog, source, out);
-  range(ulog, source, out);
-  flow(ulog, source, out);
-  estimate(ulog, source, out);
-  if (const auto p = ulog.parameters.find("EKF2_MAG_DECL");
-      p != ulog.parameters.end() && std::isfinite(p->second))
-    out.mag_declination_deg = p->second;
+  mag(ulog, source, legacy_combined(combined, "magnetometer_ga[0]"), span, out);
+  baro(ulog, source, legacy_combined(combined, "baro_alt_meter"), span, out);
+  gnss(ulog, source, span, out);
+  range(ulog, source, span, out);
+  flow(ulog, source, span, out);
+  estimate(ulog, source, span, out);
+  if (const auto p = ulog.parameters.find("EKF2_MAG_DECL"); p != ulog.parameters.end()) {
+    if (std::isfinite(p->second) && std::abs(p->second) <= kMaxDeclination_deg)
+      out.mag_declination_deg = p->second;
+    else
+      out.warnings.push_back("EKF2_MAG_DECL = " + std::to_string(p->second) +
+                             " is not a declination in [-180, 180] deg: treated as absent");
+  }
   return out;
 }
 

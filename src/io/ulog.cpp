@@ -24,6 +24,26 @@ constexpr std::size_t kFlagBitsSize = 40;              // 8 + 8 flag bytes, 3 ui
 constexpr std::size_t kMaxBodySize = 65535;            // the uint16 size field
 constexpr std::size_t kMaxRowSize = kMaxBodySize - 2;  // a data message's body: msg_id, row
 constexpr std::size_t kMaxNesting = 32;
+// Limits against hostile files, each checked before the memory it guards is allocated:
+// a format, field or type name: PX4's longest are under 64 bytes (and the key of an I/P
+// message is at most 255 by its uint8 length)
+constexpr std::size_t kMaxNameLength = 255;
+// a flattened column name ("esc[7].esc_rpm"), nesting joins names: PX4's are under 100 bytes
+constexpr std::size_t kMaxColumnNameLength = 512;
+// scalars of one format laid out (a subscription's columns): PX4's widest topics have a few
+// hundred; each column costs ~48 bytes plus its name, so a 20-byte "uint8_t[65000] x;" would
+// otherwise make 3 MB of columns per subscription
+constexpr std::size_t kMaxColumns = 4096;
+// subscriptions (A messages) in a file: PX4's logger writes a few hundred at most
+constexpr std::size_t kMaxSubscriptions = 1024;
+// The reader's memory for a file (formats, laid-out columns, per-subscription copies, rows,
+// values, texts) is charged before it is allocated and may not exceed
+// kMemoryPerFileByte × the file's size + kMemoryAllowance: the real logs need at most 4.6
+// bytes a byte, 1–1.3 whole (rows are kept without the trailing padding a writer may leave
+// out, so they never outgrow the file); the allowance holds one format of kMaxColumns
+// columns with the longest names and a subscription's copy of it.
+constexpr std::size_t kMemoryPerFileByte = 8;
+constexpr std::size_t kMemoryAllowance = std::size_t{8} << 20;  // 8 MiB
 constexpr std::int32_t kNoSubscription = -1;
 constexpr std::int32_t kUnsubscribed = -2;
 
@@ -136,12 +156,25 @@ std::optional<UlogField> parse_field(std::string_view s) {
 struct Layout {
   std::size_t size = 0;
   std::vector<UlogColumn> columns;
+  std::size_t longest_name = 0;  // of its columns
+  std::size_t bytes = 0;         // the memory of `columns`, charged per copy
 };
+
+// The heap bytes of a std::string of `length` characters (libstdc++ keeps 15 in place).
+std::size_t heap(std::size_t length) { return length > 15 ? length + 1 : 0; }
+
+std::size_t digits(std::size_t n) { return std::to_string(n).size(); }
+
+// The approximate memory of one map entry or list element beside its own payload.
+constexpr std::size_t kEntryBytes = 64;
 
 class Parser {
  public:
   Parser(Body bytes, const std::string& name, const UlogOptions& options)
-      : file_(name), b_(bytes), options_(options) {}
+      : file_(name),
+        b_(bytes),
+        options_(options),
+        limit_(kMemoryPerFileByte * bytes.size() + kMemoryAllowance) {}
 
   UlogFile run() {
     if (b_.size() < kFileHeaderSize)
@@ -169,6 +202,16 @@ class Parser {
  private:
   [[noreturn]] void fail(const std::string& why) const {
     throw FormatError(file_ + ": offset " + std::to_string(at_) + ": " + why);
+  }
+
+  // Counts `bytes` against the file's memory budget, before they are allocated.
+  void charge(std::size_t bytes) {
+    if (bytes > limit_ - used_)
+      fail("reading this file would take more than " + std::to_string(limit_) + " bytes of memory (" +
+           std::to_string(kMemoryPerFileByte) + " per byte of its " + std::to_string(b_.size()) +
+           " bytes + " + std::to_string(kMemoryAllowance >> 20) +
+           " MiB): its formats or subscriptions amplify it");
+    used_ += bytes;
   }
 
   void need(Body b, std::size_t n, const char* what) const {
@@ -241,6 +284,7 @@ class Parser {
         break;
       case 'O':
         need(b, 2, "dropout");
+        charge(sizeof(UlogDropout));
         out_.dropouts.push_back({last_t_us_, load<std::uint16_t>(b.data())});
         break;
       case 'B':
@@ -277,20 +321,34 @@ class Parser {
     const std::string_view s = text(b);
     const std::size_t colon = s.find(':');
     if (colon == std::string_view::npos || colon == 0) fail("format without a 'name:' prefix");
+    if (colon > kMaxNameLength)
+      fail("format name of " + std::to_string(colon) + " bytes, longer than " +
+           std::to_string(kMaxNameLength));
+    const std::string_view body = s.substr(colon + 1);
+    const std::size_t fields = static_cast<std::size_t>(std::count(body.begin(), body.end(), ';')) + 1;
+    charge(kEntryBytes + sizeof(UlogFormat) + 2 * heap(colon) + fields * sizeof(UlogField));
     UlogFormat f{std::string(s.substr(0, colon)), {}};
-    for (std::string_view rest = s.substr(colon + 1); !rest.empty();) {
+    f.fields.reserve(fields);
+    for (std::string_view rest = body; !rest.empty();) {
       const std::size_t semicolon = std::min(rest.find(';'), rest.size());
       if (semicolon > 0) {
         std::optional<UlogField> field = parse_field(rest.substr(0, semicolon));
         if (!field)
           fail("format '" + printable(f.name) + "': malformed field '" +
                printable(rest.substr(0, semicolon)) + "'");
+        if (std::max(field->name.size(), field->type.size()) > kMaxNameLength)
+          fail("format '" + printable(f.name) + "': field '" + printable(rest.substr(0, semicolon)) +
+               "' has a name of " + std::to_string(std::max(field->name.size(), field->type.size())) +
+               " bytes, longer than " + std::to_string(kMaxNameLength));
+        charge(heap(field->name.size()) + heap(field->type.size()));
         f.fields.push_back(std::move(*field));
       }
       rest.remove_prefix(std::min(semicolon + 1, rest.size()));
     }
     if (f.fields.empty()) fail("format '" + printable(f.name) + "' has no fields");
-    layouts_.clear();  // a format may be redefined; laid-out subscriptions keep theirs
+    // A layout depends only on formats defined when it was made: a new name changes none, a
+    // redefinition may change any (laid-out subscriptions keep theirs).
+    if (out_.formats.contains(f.name)) layouts_.clear();
     std::string name = f.name;
     out_.formats.insert_or_assign(std::move(name), std::move(f));
   }
@@ -306,28 +364,54 @@ class Parser {
     return n * layout(f.type, stack).size;
   }
 
-  // Appends the columns of `f`, placed at `offset`, and advances `offset` past it. The size is
-  // checked before any column is made, so a huge array fails without allocating.
+  // Appends the columns of `f`, placed at `offset`, and advances `offset` past it. The size,
+  // the number of columns, their names' length and their memory are checked before any
+  // column is made, so a huge array or a deep nesting fails without allocating.
   void append_field(const UlogField& f, std::size_t& offset, std::vector<UlogColumn>& columns, Stack& stack) {
     const std::size_t size = field_size(f, stack);
+    const std::string_view where = stack.empty() ? std::string_view(f.name) : stack.back();
     if (offset + size > kMaxRowSize)
-      fail("format '" + printable(stack.empty() ? f.name : stack.back()) +
-           "' is larger than a data message can hold (" + std::to_string(kMaxRowSize) + " bytes)");
+      fail("format '" + printable(where) + "' is larger than a data message can hold (" +
+           std::to_string(kMaxRowSize) + " bytes)");
     const std::size_t n = f.array_length.value_or(1);
+    const BasicType* t = basic_type(f.type);
+    if (f.name.starts_with("_padding") || size == 0 || (t && t->type == UlogType::Char)) {
+      offset += size;  // no data, or a string: not a column
+      return;
+    }
+    const Layout* l = t ? nullptr : &layout(f.type, stack);
+    const std::size_t per_element = t ? 1 : l->columns.size();
+    if (per_element == 0) {
+      offset += size;
+      return;
+    }
+    if (per_element > (kMaxColumns - columns.size()) / n)
+      fail("format '" + printable(where) + "' has more than " + std::to_string(kMaxColumns) +
+           " columns (at field '" + printable(f.name) + "')");
+    const auto element_length = [&](std::size_t i) {
+      return f.name.size() + (f.array_length ? 2 + digits(i) : 0);
+    };
+    if (const std::size_t longest = element_length(n - 1) + (l ? 1 + l->longest_name : 0);
+        longest > kMaxColumnNameLength)
+      fail("format '" + printable(where) + "': a column name of " + std::to_string(longest) +
+           " bytes (field '" + printable(f.name) + "'), longer than " + std::to_string(kMaxColumnNameLength));
+    std::size_t bytes = n * per_element * sizeof(UlogColumn);
+    for (std::size_t i = 0; i < n; ++i)
+      if (t)
+        bytes += heap(element_length(i));
+      else
+        for (const UlogColumn& c : l->columns) bytes += heap(element_length(i) + 1 + c.name.size());
+    charge(bytes);
     const auto element = [&](std::size_t i) {
       return f.array_length ? f.name + '[' + std::to_string(i) + ']' : f.name;
     };
-    const BasicType* t = basic_type(f.type);
-    if (f.name.starts_with("_padding") || size == 0 || (t && t->type == UlogType::Char)) {
-      // no data, or a string: not a column
-    } else if (t) {
+    if (t) {
       for (std::size_t i = 0; i < n; ++i) columns.push_back({element(i), t->type, offset + i * t->size});
     } else {
-      const Layout& l = layout(f.type, stack);
       for (std::size_t i = 0; i < n; ++i) {
         const std::string prefix = element(i) + '.';
-        for (const UlogColumn& c : l.columns)
-          columns.push_back({prefix + c.name, c.type, offset + i * l.size + c.offset});
+        for (const UlogColumn& c : l->columns)
+          columns.push_back({prefix + c.name, c.type, offset + i * l->size + c.offset});
       }
     }
     offset += size;
@@ -347,6 +431,12 @@ class Parser {
     Layout l;
     for (const UlogField& field : f->second.fields) append_field(field, l.size, l.columns, stack);
     stack.pop_back();
+    l.bytes = l.columns.size() * sizeof(UlogColumn);
+    for (const UlogColumn& c : l.columns) {
+      l.longest_name = std::max(l.longest_name, c.name.size());
+      l.bytes += heap(c.name.size());
+    }
+    charge(kEntryBytes + heap(f->first.size()));  // the cache's entry
     return layouts_.emplace(f->first, std::move(l)).first->second;
   }
 
@@ -364,18 +454,32 @@ class Parser {
     const std::optional<UlogField> key = parse_field(text(b.subspan(1, key_length)));
     if (!key) fail("malformed key '" + printable(text(b.subspan(1, key_length))) + "'");
     const Body value = b.subspan(1 + key_length);
-    if (key->type == "char") return {key->name, std::string(text(value))};
+    charge(kEntryBytes + sizeof(UlogValue) + 2 * heap(key->name.size()));  // stored, and a copy
+    if (key->type == "char") {
+      charge(heap(value.size()));
+      return {key->name, std::string(text(value))};
+    }
+    // Decoded straight from the value: a nested type through its (cached) layout, no columns
+    // named for it.
     Stack stack;
-    std::size_t size = 0;
-    std::vector<UlogColumn> columns;
-    append_field(*key, size, columns, stack);
+    const std::size_t size = field_size(*key, stack), n = key->array_length.value_or(1);
     if (value.size() != size)
       fail("value of '" + printable(key->name) + "' has " + std::to_string(value.size()) +
            " bytes, its type " + std::to_string(size));
-    if (const BasicType* t = basic_type(key->type); t && !key->array_length)
-      return {key->name, decode(t->type, value.data())};
+    const BasicType* t = basic_type(key->type);
+    if (t && !key->array_length) return {key->name, decode(t->type, value.data())};
     std::vector<double> values;
-    for (const UlogColumn& c : columns) values.push_back(decode(c.type, &value[c.offset]));
+    if (t) {
+      charge(n * sizeof(double));
+      values.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) values.push_back(decode(t->type, &value[i * t->size]));
+    } else if (n > 0) {
+      const Layout& l = layout(key->type, stack);
+      charge(n * l.columns.size() * sizeof(double));  // at most one per byte of the value
+      values.reserve(n * l.columns.size());
+      for (std::size_t i = 0; i < n; ++i)
+        for (const UlogColumn& c : l.columns) values.push_back(decode(c.type, &value[i * l.size + c.offset]));
+    }
     return {key->name, std::move(values)};
   }
 
@@ -398,10 +502,12 @@ class Parser {
   void parameter(Body b) {
     auto [name, value] = key_value(b);
     const double x = number(name, value);
-    if (in_data_)
+    if (in_data_) {
+      charge(sizeof(UlogParameterChange));
       out_.parameter_changes.push_back({last_t_us_, std::move(name), x});
-    else
+    } else {
       out_.parameters.insert_or_assign(std::move(name), x);
+    }
   }
 
   void default_parameter(Body b) {
@@ -415,17 +521,24 @@ class Parser {
   void subscribe(Body b) {
     need(b, 4, "subscription");
     const std::uint16_t msg_id = load<std::uint16_t>(&b[1]);
-    const std::string name(text(b.subspan(3)));
+    const std::string_view name = text(b.subspan(3));
     if (state(msg_id) != kNoSubscription) fail("msg_id " + std::to_string(msg_id) + " subscribed twice");
     const auto f = out_.formats.find(name);
     if (f == out_.formats.end()) fail("subscription to undefined format '" + printable(name) + "'");
+    if (out_.topics.size() >= kMaxSubscriptions)
+      fail("more than " + std::to_string(kMaxSubscriptions) + " subscriptions");
     Stack stack;
     const Layout& l = layout(name, stack);
-    UlogTopic t{.name = name,
+    // The topic's own copy of the columns, its entry and the msg_id table growing to it.
+    charge(
+        l.bytes + sizeof(UlogTopic) + heap(name.size()) + 2 * sizeof(std::size_t) +
+        (msg_id >= subscription_.size() ? (msg_id + 1u - subscription_.size()) * sizeof(std::int32_t) : 0));
+    UlogTopic t{.name = std::string(name),
                 .multi_id = b[0],
                 .msg_id = msg_id,
                 .columns = l.columns,
                 .row_size = l.size,
+                .format_size = l.size,
                 .rows = {},
                 .timestamp_column = 0};
     const auto ts = std::find_if(t.columns.begin(), t.columns.end(),
@@ -435,14 +548,15 @@ class Parser {
       fail("format '" + printable(name) + "' has no unsigned integer timestamp field");
     t.timestamp_column = static_cast<std::size_t>(ts - t.columns.begin());
     // The writer leaves out a trailing padding field (spec: "Padding"): data may be shorter.
+    // Stored without it: a row in memory is never larger than its message in the file.
     std::size_t padding = 0;
     for (auto it = f->second.fields.rbegin();
          it != f->second.fields.rend() && it->name.starts_with("_padding"); ++it)
       padding += field_size(*it, stack);
+    t.row_size = l.size - padding;
     subscription_.resize(std::max<std::size_t>(subscription_.size(), msg_id + 1u), kNoSubscription);
     subscription_[msg_id] = static_cast<std::int32_t>(out_.topics.size());
     out_.topics.push_back(std::move(t));
-    logged_size_.push_back(l.size - padding);
   }
 
   // The topic index of a msg_id, or kNoSubscription, kUnsubscribed.
@@ -466,14 +580,13 @@ class Parser {
            (k == kUnsubscribed ? ", which was unsubscribed" : ", which has no subscription"));
     UlogTopic& t = out_.topics[static_cast<std::size_t>(k)];
     const Body row = b.subspan(2);
-    const std::size_t min = logged_size_[static_cast<std::size_t>(k)];
-    if (row.size() < min || row.size() > t.row_size)
-      fail("data for '" + t.name + "' of " + std::to_string(row.size()) + " bytes, its format " +
-           (min == t.row_size ? std::to_string(min)
-                              : std::to_string(min) + ".." + std::to_string(t.row_size)));
-    const std::size_t end = t.rows.size();
-    t.rows.resize(end + t.row_size);  // the padding left out reads as zeros
-    std::copy(row.begin(), row.end(), t.rows.begin() + static_cast<std::ptrdiff_t>(end));
+    const std::size_t min = t.row_size;
+    if (row.size() < min || row.size() > t.format_size)
+      fail("data for '" + printable(t.name) + "' of " + std::to_string(row.size()) + " bytes, its format " +
+           (min == t.format_size ? std::to_string(min)
+                                 : std::to_string(min) + ".." + std::to_string(t.format_size)));
+    charge(min);  // trailing padding, logged or not, is not kept
+    t.rows.insert(t.rows.end(), row.begin(), row.begin() + static_cast<std::ptrdiff_t>(min));
     const UlogColumn& ts = t.columns[t.timestamp_column];
     if (ts.type == UlogType::UInt64) last_t_us_ = std::max(last_t_us_, load<std::uint64_t>(&row[ts.offset]));
   }
@@ -482,6 +595,7 @@ class Parser {
     const std::size_t head = tagged ? 11 : 9;  // level, [tag,] timestamp
     need(b, head, tagged ? "tagged logged string" : "logged string");
     if (b[0] < '0' || b[0] > '7') fail("log level " + hex(b[0]) + " is not '0'..'7'");
+    charge(sizeof(UlogLogMessage) + heap(b.size() - head));
     out_.messages.push_back(
         {.t_us = load<std::uint64_t>(&b[tagged ? 3 : 1]),
          .level = b[0] - '0',
@@ -498,7 +612,8 @@ class Parser {
   bool in_data_ = false;
   std::uint64_t last_t_us_ = 0;
   std::vector<std::int32_t> subscription_;  // by msg_id: see state()
-  std::vector<std::size_t> logged_size_;    // per topic: its row without trailing padding
+  std::size_t limit_;                       // the memory budget: see kMemoryPerFileByte
+  std::size_t used_ = 0;                    // charged so far
   std::unordered_map<std::string, Layout> layouts_;
 };
 
@@ -543,7 +658,10 @@ UlogFile read_ulog(const fs::path& file, const UlogOptions& options) {
   if (!fs::is_regular_file(file)) throw FormatError(file.string() + ": no such file");
   std::ifstream in(file, std::ios::binary | std::ios::ate);
   if (!in) throw FormatError(file.string() + ": cannot open");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(in.tellg()));
+  // The one allocation the size of the file (its real size, not one it declares inside).
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw FormatError(file.string() + ": cannot tell its size");
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
   in.seekg(0);
   in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   if (!in) throw FormatError(file.string() + ": read failed");

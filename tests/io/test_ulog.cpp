@@ -10,12 +10,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -159,7 +161,8 @@ TEST(Ulog, ReadsEveryMessageType) {
 
   const UlogTopic* outer = u.topic("outer");
   ASSERT_NE(outer, nullptr);
-  EXPECT_EQ(outer->row_size, 46u);
+  EXPECT_EQ(outer->format_size, 46u);
+  EXPECT_EQ(outer->row_size, 41u);  // stored without the trailing padding
   std::vector<std::string> names;
   for (const UlogColumn& c : outer->columns) names.push_back(c.name);
   EXPECT_EQ(names, (std::vector<std::string>{"timestamp", "in[0].v[0]", "in[0].v[1]", "in[1].v[0]",
@@ -308,7 +311,7 @@ TEST(Ulog, BadFormatsFailAtTheirSubscription) {
     chain.push_back("f" + std::to_string(i) + ":f" + std::to_string(i + 1) + " x;");
   chain.push_back("f40:uint8_t y;");
   expect_subscription_error(chain, "formats nested deeper than 32 levels");
-  expect_subscription_error({"top:uint64_t timestamp;uint8_t[40000] a;uint8_t[40000] b;"},
+  expect_subscription_error({"top:uint64_t timestamp;char[40000] a;char[40000] b;"},
                             "'top' is larger than a data message can hold");
   expect_subscription_error({"m0:uint8_t[65535] a;", "m1:m0[65535] x;", "top:uint64_t timestamp;m1 y;"},
                             "larger than a data message can hold");
@@ -360,6 +363,201 @@ TEST(Ulog, ASizeFieldPastTheEndOfTheFile) {
   std::string first = b.bytes;
   first.replace(b.starts[1], 2, raw<std::uint16_t>(0xfff0));
   expect_error(first, b.starts[1], "runs past the end", {.reject_truncated = true});
+}
+
+// ---- hostile files: the limits, each an error at its message before the memory is taken ----
+
+// The growth of this process's peak resident memory while `read` runs, in MiB. ctest runs each
+// test in its own process, so it is the read's own peak (in a process whose peak was already
+// higher it reads low, never high). Under ASan it includes shadow and quarantine: the bounds
+// below are generous for that; the unbounded reader needed gigabytes.
+template <class Read>
+double peak_growth_mib(Read&& read) {
+  const auto peak_kib = [] {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_maxrss);
+  };
+  const double before = peak_kib();
+  read();
+  return (peak_kib() - before) / 1024.0;
+}
+
+// Expects `bytes` to fail at the message starting at `offset`, the error naming the file.
+void expect_limit(const std::string& bytes, std::size_t offset, const std::string& reason) {
+  expect_error(bytes, offset, reason);
+  try {
+    read_bytes(bytes);
+  } catch (const FormatError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("test.ulg: offset ", 0), 0u) << e.what();
+  }
+}
+
+TEST(UlogLimits, NamesOfFormatsFieldsAndTypesAtMost255Bytes) {
+  const std::string n255(255, 'n'), n256(256, 'n');
+  UlogBuilder ok;
+  ok.message('F', n255 + ":uint64_t timestamp;float " + n255 + ";");
+  ok.subscribe(0, 0, n255);
+  EXPECT_EQ(read_bytes(ok.bytes).topics.at(0).columns.at(1).name, n255);
+  for (const std::string& format :
+       {n256 + ":uint64_t timestamp;", "top:uint64_t timestamp;float " + n256 + ";",
+        "top:uint64_t timestamp;" + n256 + " x;"}) {
+    UlogBuilder b;
+    b.message('F', format);
+    expect_limit(b.bytes, b.starts.back(), "of 256 bytes, longer than 255");
+  }
+  // A subscription naming a format longer than any can be: refused before it is copied.
+  UlogBuilder sub;
+  sub.message('F', "top:uint64_t timestamp;");
+  sub.subscribe(0, 0, std::string(60000, 'x'));
+  expect_limit(sub.bytes, sub.starts.back(), "subscription to undefined format 'xxx");
+}
+
+TEST(UlogLimits, AtMost4096ColumnsAFormatAlsoThroughNesting) {
+  const auto subscribed = [](const std::vector<std::string>& formats) {
+    UlogBuilder b;
+    for (const std::string& f : formats) b.message('F', f);
+    b.subscribe(0, 0, "top");
+    return b;
+  };
+  EXPECT_EQ(
+      read_bytes(subscribed({"top:uint64_t timestamp;uint8_t[4095] a;"}).bytes).topics[0].columns.size(),
+      4096u);
+  UlogBuilder flat = subscribed({"top:uint64_t timestamp;uint8_t[4096] a;"});
+  expect_limit(flat.bytes, flat.starts.back(), "format 'top' has more than 4096 columns (at field 'a')");
+  // 64 × 64 scalars from two 30-byte formats: the nesting multiplies, the limit sees it first.
+  UlogBuilder nested = subscribed({"m:uint8_t[64] a;", "top:uint64_t timestamp;m[64] x;"});
+  expect_limit(nested.bytes, nested.starts.back(), "format 'top' has more than 4096 columns (at field 'x')");
+}
+
+TEST(UlogLimits, ColumnNamesAtMost512BytesHoweverNested) {
+  // Three levels of 200-byte names make 605-byte column names (each level copies the prefix).
+  const std::string a(200, 'a'), b(200, 'b'), c(200, 'c');
+  UlogBuilder deep;
+  deep.message('F', "inner:uint8_t[8] " + a + ";");
+  deep.message('F', "middle:inner " + b + ";");
+  deep.message('F', "top:uint64_t timestamp;middle " + c + ";");
+  deep.subscribe(0, 0, "top");
+  expect_limit(deep.bytes, deep.starts.back(),
+               "a column name of 605 bytes (field '" + c.substr(0, 64) + "...')");
+  UlogBuilder two;  // 200 + 1 + 203 = 404: fine
+  two.message('F', "inner:uint8_t[8] " + a + ";");
+  two.message('F', "top:uint64_t timestamp;inner " + b + ";");
+  two.subscribe(0, 0, "top");
+  EXPECT_EQ(read_bytes(two.bytes).topics[0].columns.back().name, b + "." + a + "[7]");
+}
+
+TEST(UlogLimits, AtMost1024Subscriptions) {
+  UlogBuilder b;
+  b.message('F', "t:uint64_t timestamp;");
+  for (int i = 0; i < 1024; ++i)
+    b.subscribe(static_cast<std::uint8_t>(i), static_cast<std::uint16_t>(i), "t");
+  EXPECT_EQ(read_bytes(b.bytes).topics.size(), 1024u);
+  b.subscribe(0, 1024, "t");
+  expect_limit(b.bytes, b.starts.back(), "more than 1024 subscriptions");
+}
+
+// The audit's 7 KB file: 1,000 subscriptions of one wide format with long column names (3.1 GB
+// before). Each subscription copies ~1 MB of columns, so the memory budget (8 bytes a byte of
+// the file + 8 MiB) refuses it at the subscription that would exceed it, having taken little.
+TEST(UlogLimits, ManySubscriptionsOfAWideFormatAreRefusedWithinTheBudget) {
+  UlogBuilder b;
+  b.message('F', "w:uint64_t timestamp;uint8_t[4000] " + std::string(200, 'w') + ";");
+  for (int i = 0; i < 1000; ++i) b.subscribe(0, static_cast<std::uint16_t>(i), "w");
+  ASSERT_LT(b.bytes.size(), 8000u);
+  std::optional<FormatError> error;
+  const double growth = peak_growth_mib([&] {
+    try {
+      read_bytes(b.bytes);
+    } catch (const FormatError& e) {
+      error = e;
+    }
+  });
+  ASSERT_TRUE(error) << "read within the bound?";
+  const std::size_t at = error_offset(*error);
+  EXPECT_NE(std::find(b.starts.begin(), b.starts.end(), at), b.starts.end()) << error->what();
+  EXPECT_EQ(b.bytes[at + 2], 'A') << error->what();
+  EXPECT_NE(std::string(error->what()).find("would take more than"), std::string::npos) << error->what();
+  EXPECT_LT(growth, 100.0);
+  RecordProperty("peak_growth_mib", std::to_string(growth));
+}
+
+// The audit's padded rows: a timestamp and 65,000 bytes of trailing padding, which the writer
+// leaves out: 13-byte messages. Kept without the padding, the rows take 8 bytes each (they
+// took 65,008: 650 MB for this 130 KB file); a row that does carry its padding is cut to the
+// same 8 bytes.
+TEST(UlogLimits, PaddedRowsAreKeptWithoutTheirPadding) {
+  UlogBuilder b;
+  b.message('F', "pad:uint64_t timestamp;uint8_t[65000] _padding0;");
+  b.subscribe(0, 0, "pad");
+  for (std::uint64_t t = 0; t < 10000; ++t) b.data(0, raw(t));
+  b.data(0, raw<std::uint64_t>(10000) + std::string(65000, '\0'));
+  UlogFile u;
+  const double growth = peak_growth_mib([&] { u = read_bytes(b.bytes); });
+  const UlogTopic& t = u.topics.at(0);
+  EXPECT_EQ(t.format_size, 65008u);
+  EXPECT_EQ(t.row_size, 8u);
+  ASSERT_EQ(t.size(), 10001u);
+  EXPECT_LE(t.rows.size(), b.bytes.size());
+  EXPECT_EQ(t.timestamp_us().back(), 10000.0);
+  EXPECT_LT(growth, 100.0);
+  RecordProperty("peak_growth_mib", std::to_string(growth));
+}
+
+// Files built to amplify, of 7–131 KB: long names nested, many formats of long names, many
+// wide subscriptions with few rows, a key-value of a nested type. Each reads or is refused,
+// and the read's peak stays far below the gigabytes the unbounded reader took.
+TEST(UlogLimits, AmplifyingFilesReadWithinTheBoundOrAreRefused) {
+  std::vector<std::pair<std::string, std::string>> files;
+  {
+    UlogBuilder b;  // 20 levels of 255-byte names, 2 elements each
+    for (int i = 0; i < 20; ++i)
+      b.message(
+          'F', "f" + std::to_string(i) + ":f" + std::to_string(i + 1) + "[2] " + std::string(255, 'n') + ";");
+    b.message('F', "f20:uint8_t[8] " + std::string(255, 'm') + ";");
+    b.message('F', "top:uint64_t timestamp;f0 x;");
+    b.subscribe(0, 0, "top");
+    files.emplace_back("nested long names", b.bytes);
+  }
+  {
+    UlogBuilder b;  // 180 formats of 255-byte field names, each subscribed with one row
+    for (int i = 0; i < 180; ++i) {
+      std::string f = "g" + std::to_string(i) + ":uint64_t timestamp;";
+      for (char c = 'a'; c < 'a' + 2; ++c) f += "float[16] " + std::string(254, c) + ";";
+      b.message('F', f);
+    }
+    for (int i = 0; i < 180; ++i) {
+      b.subscribe(0, static_cast<std::uint16_t>(i), "g" + std::to_string(i));
+      b.data(static_cast<std::uint16_t>(i), std::string(8 + 128, '\0'));
+    }
+    files.emplace_back("many long-named formats", b.bytes);
+  }
+  {
+    UlogBuilder b;  // an I message of a nested type: 4,096 values, no column names made
+    b.message('F', "m:uint8_t[64] " + std::string(200, 'v') + ";");
+    b.key_value('I', "m[64] values", std::string(4096, '\1'));
+    files.emplace_back("nested key-value", b.bytes);
+  }
+  for (const auto& [what, bytes] : files) {
+    SCOPED_TRACE(what);
+    ASSERT_LT(bytes.size(), 140u * 1024);
+    std::string outcome = "read";
+    const double growth = peak_growth_mib([&] {
+      try {
+        read_bytes(bytes);
+      } catch (const FormatError& e) {
+        outcome = e.what();
+        error_offset(e);
+      }
+    });
+    EXPECT_LT(growth, 100.0) << outcome;
+    RecordProperty(what, outcome.substr(0, 120) + "; peak growth " + std::to_string(growth) + " MiB");
+  }
+  UlogBuilder b;
+  b.message('F', "m:uint8_t[64] v;");
+  b.key_value('I', "m[64] values", std::string(4096, '\1'));
+  EXPECT_EQ(std::get<std::vector<double>>(read_bytes(b.bytes).info.at("values")),
+            std::vector<double>(4096, 1.0));
 }
 
 // Outcome counts of reading corrupted copies: every one reads or fails with FormatError naming
@@ -540,6 +738,7 @@ TEST(Px4Log, SampleImuRateUnitsAndTheOldSensorCombinedMagnetometer) {
   const fs::path file = data_file("sample.ulg");
   SKIP_WITHOUT(file);
   const Px4Log p = read_px4_log(file);
+  EXPECT_TRUE(p.warnings.empty()) << p.warnings.front();  // nothing screened out of a sound log
   const FlightLog& log = p.log;
   ASSERT_EQ(log.imu.size(), 17070u);
   EXPECT_NEAR((log.imu.size() - 1) / (log.imu.back().t_s - log.imu.front().t_s), 248.0, 1.0);
@@ -568,6 +767,7 @@ TEST(Px4Log, SmallLogGnssInNedFromTheFirstFix) {
   const fs::path file = data_file("sample_log_small.ulg");
   SKIP_WITHOUT(file);
   const Px4Log p = read_px4_log(file);
+  EXPECT_TRUE(p.warnings.empty()) << p.warnings.front();  // nothing screened out of a sound log
   const FlightLog& log = p.log;
   ASSERT_EQ(log.gnss.size(), 32u);
   EXPECT_DOUBLE_EQ(p.gnss_origin_lat_deg, 63.4170622);
@@ -597,6 +797,7 @@ TEST(Px4Log, EventsLogGnssAgreesWithPx4LocalPosition) {
   const fs::path file = data_file("sample_px4_events.ulg");
   SKIP_WITHOUT(file);
   const Px4Log p = read_px4_log(file);
+  EXPECT_TRUE(p.warnings.empty()) << p.warnings.front();  // nothing screened out of a sound log
   const FlightLog& log = p.log;
   EXPECT_EQ(log.gnss.size(), 423u);  // the 3D fixes with a valid velocity
   EXPECT_NEAR((log.imu.size() - 1) / (log.imu.back().t_s - log.imu.front().t_s), 250.0, 0.5);
@@ -666,6 +867,150 @@ TEST(Px4Log, GnssInDegreesAndATopicWithoutAField) {
               std::string::npos)
         << e.what();
   }
+}
+
+// ---- the conversion's screening: sorted, finite streams --------------------------------------
+
+// A PX4 log of current topics: 100 Hz IMU for 2 s, baro, magnetometer and GNSS, each written by
+// `rows` so a test can put a fault in.
+struct Px4Builder {
+  UlogBuilder b;
+  // `mag_decl_deg`: an EKF2_MAG_DECL parameter, in the Definitions section.
+  explicit Px4Builder(std::optional<float> mag_decl_deg = std::nullopt) {
+    if (mag_decl_deg) b.key_value('P', "float EKF2_MAG_DECL", raw(*mag_decl_deg));
+    b.message('F',
+              "sensor_combined:uint64_t timestamp;float[3] gyro_rad;uint32_t gyro_integral_dt;"
+              "float[3] accelerometer_m_s2;uint32_t accelerometer_integral_dt;");
+    b.message('F', "vehicle_air_data:uint64_t timestamp;uint64_t timestamp_sample;float baro_alt_meter;");
+    b.message('F',
+              "vehicle_magnetometer:uint64_t timestamp;uint64_t timestamp_sample;float[3] magnetometer_ga;");
+    b.message('F',
+              "vehicle_gps_position:uint64_t timestamp;uint64_t timestamp_sample;"
+              "double latitude_deg;double longitude_deg;double altitude_msl_m;float eph;"
+              "float epv;float s_variance_m_s;float vel_n_m_s;float vel_e_m_s;float vel_d_m_s;"
+              "uint8_t fix_type;bool vel_ned_valid;uint8_t[6] _padding0;");
+    b.subscribe(0, 0, "sensor_combined");
+    b.subscribe(0, 1, "vehicle_air_data");
+    b.subscribe(0, 2, "vehicle_magnetometer");
+    b.subscribe(0, 3, "vehicle_gps_position");
+  }
+  void imu(std::uint64_t t_us, float gyro_x = 0.01f) {
+    b.data(0, raw(t_us) + raw(gyro_x) + raw(0.0f) + raw(0.0f) + raw<std::uint32_t>(10000) + raw(0.0f) +
+                  raw(0.0f) + raw(-9.81f) + raw<std::uint32_t>(10000));
+  }
+  void baro(std::uint64_t t_us, float alt_m) { b.data(1, raw(t_us) + raw(t_us) + raw(alt_m)); }
+  void mag(std::uint64_t t_us, float x) { b.data(2, raw(t_us) + raw(t_us) + raw(x) + raw(0.0f) + raw(0.4f)); }
+  void gnss(std::uint64_t t_us, double lat_deg) {
+    b.data(3, raw(t_us) + raw(t_us) + raw(lat_deg) + raw(8.0) + raw(500.0) + raw(1.5f) + raw(2.5f) +
+                  raw(0.3f) + raw(0.0f) + raw(0.0f) + raw(0.0f) + char(3) + char(1));
+  }
+  Px4Log convert() const { return px4_flight_log(read_bytes(b.bytes), "px4.ulg"); }
+};
+
+template <class S>
+bool sorted_by_time(const std::vector<S>& v) {
+  return std::is_sorted(v.begin(), v.end(), [](const S& a, const S& b) { return a.t_s < b.t_s; });
+}
+
+bool has_warning(const Px4Log& p, const std::string& text) {
+  return std::any_of(p.warnings.begin(), p.warnings.end(),
+                     [&](const std::string& w) { return w.find(text) != std::string::npos; });
+}
+
+std::string warnings(const Px4Log& p) {
+  std::string all;
+  for (const std::string& w : p.warnings) all += w + "\n";
+  return all;
+}
+
+constexpr float kNanF = std::numeric_limits<float>::quiet_NaN();
+
+// GIVEN a log whose first baro sample is PX4's 3e38 and second NaN, whose first magnetometer
+// sample is NaN, with a NaN IMU row, an IMU row stamped 3 h ahead, an IMU row and a baro row
+// behind earlier ones, a GNSS fix stamped 10 s ahead (inside the span) and one 2 h ahead.
+// THEN every stream is sorted and finite, the baro reference is the first plausible sample,
+// the fixes after the one 10 s ahead all stay (sorted), and the warnings count each case.
+TEST(Px4Screening, StreamsAreSortedFiniteAndCounted) {
+  Px4Builder x(3e38f);
+  const std::uint64_t t0 = 1'000'000;
+  for (int k = 0; k < 200; ++k) {
+    const std::uint64_t t = t0 + 10'000u * static_cast<std::uint64_t>(k);
+    x.imu(t);
+    if (k == 50) x.imu(t + 3ull * 3600 * 1'000'000);  // corrupt stamp
+    if (k == 60) x.imu(t, kNanF);
+    if (k == 70) x.imu(t - 55'000);  // behind the rows before it
+    if (k % 10 == 0) {
+      x.baro(t, k == 0 ? 3e38f : k == 10 ? kNanF : 500.0f + 0.01f * static_cast<float>(k));
+      x.mag(t, k == 0 ? kNanF : 0.2f);
+    }
+    if (k == 95) x.baro(t - 300'000, 499.0f);  // behind
+    if (k % 20 == 0) x.gnss(t + (k == 20 ? 10'000'000u : 0u), 47.0 + 1e-6 * k);
+    if (k == 100) x.gnss(t + 2ull * 3600 * 1'000'000, 10.0);  // beyond the span + 1 h
+  }
+  const Px4Log p = x.convert();
+  const FlightLog& log = p.log;
+  SCOPED_TRACE(warnings(p));
+
+  EXPECT_EQ(log.imu.size(), 201u);  // 200 + the one behind, sorted in; the late and NaN rows out
+  EXPECT_TRUE(sorted_by_time(log.imu));
+  EXPECT_LT(log.imu.back().t_s, 3.0);
+  for (const ImuSample& s : log.imu) ASSERT_TRUE(s.gyro_radps.allFinite() && std::isfinite(s.t_s));
+  EXPECT_TRUE(has_warning(p, "imu: 1 samples dropped (non-finite values)"));
+  EXPECT_TRUE(has_warning(p, "imu: 1 samples dropped (timestamp more than 1 h from both neighbours)"));
+  EXPECT_TRUE(has_warning(p, "imu: 1 samples out of time order"));
+
+  ASSERT_EQ(log.baro.size(), 19u);  // 20 − 3e38 − NaN + the one behind
+  EXPECT_TRUE(sorted_by_time(log.baro));
+  EXPECT_DOUBLE_EQ(p.baro_reference_m, 500.0f + 0.01f * 20.0f);  // the first finite, plausible one
+  EXPECT_EQ(log.baro.front().altitude_m, 0.0);
+  EXPECT_TRUE(has_warning(p, "baro: 1 samples dropped (non-finite values)"));
+  EXPECT_TRUE(has_warning(p, "baro: 1 samples dropped (|altitude| of 1e5 m or more)"));
+  EXPECT_TRUE(has_warning(p, "baro: 1 samples out of time order"));
+
+  EXPECT_EQ(log.mag.size(), 19u);
+  EXPECT_TRUE(log.mag.front().field_b_gauss.allFinite());
+  EXPECT_TRUE(has_warning(p, "mag: 1 samples dropped (non-finite values)"));
+
+  ASSERT_EQ(log.gnss.size(), 10u);  // every fix but the one 2 h ahead
+  EXPECT_TRUE(sorted_by_time(log.gnss));
+  EXPECT_DOUBLE_EQ(log.gnss.back().t_s, 1.2 + 10.0);  // the one 10 s ahead, sorted to the end
+  EXPECT_DOUBLE_EQ(p.gnss_origin_lat_deg, 47.0);
+  EXPECT_TRUE(
+      has_warning(p, "gnss: 1 samples dropped (timestamp more than 1 h outside the IMU's time span)"));
+  EXPECT_TRUE(has_warning(p, "gnss: 8 samples out of time order"));  // those behind the one 10 s ahead
+
+  EXPECT_TRUE(std::isnan(p.mag_declination_deg));
+  EXPECT_TRUE(has_warning(p, "is not a declination in [-180, 180] deg: treated as absent"));
+}
+
+TEST(Px4Screening, DeclinationInDegreesWithin180) {
+  for (const float decl : {5.5f, -180.0f, 180.5f, kNanF, 3e38f}) {
+    Px4Builder x(decl);
+    x.imu(1'000'000);
+    const Px4Log p = x.convert();
+    if (std::abs(decl) <= 180.0f)
+      EXPECT_EQ(p.mag_declination_deg, decl);
+    else
+      EXPECT_TRUE(std::isnan(p.mag_declination_deg) && p.warnings.size() == 1) << decl << warnings(p);
+  }
+}
+
+// A log whose every baro and GNSS sample is implausible has no such stream (and says so),
+// never a reference of 3e38 or a NaN origin handed on.
+TEST(Px4Screening, OnlyImplausibleSamplesMeanNoStream) {
+  Px4Builder x;
+  x.imu(1'000'000);
+  x.baro(1'000'000, 3e38f);
+  x.baro(1'100'000, -2e5f);
+  x.gnss(1'000'000, 91.0);
+  const Px4Log p = x.convert();
+  EXPECT_TRUE(p.log.baro.empty());
+  EXPECT_TRUE(std::isnan(p.baro_reference_m));
+  EXPECT_TRUE(p.log.gnss.empty());
+  EXPECT_TRUE(std::isnan(p.gnss_origin_lat_deg));
+  EXPECT_TRUE(has_warning(p, "baro: 2 samples dropped")) << warnings(p);
+  EXPECT_TRUE(has_warning(p, "gnss: 1 samples dropped (latitude beyond")) << warnings(p);
+  EXPECT_NE(std::find(p.missing.begin(), p.missing.end(), "no barometer"), p.missing.end());
 }
 
 }  // namespace test_ulog

@@ -30,6 +30,16 @@
 // t_received_s = timestamp (publication); without timestamp_sample both are the timestamp.
 // PX4's own latency parameters (EKF2_*_DELAY) are not applied.
 //
+// Screening (hostile or corrupt logs; each change counted in Px4Log::warnings): every stream,
+// the IMU's and PX4's estimate included, is sorted by t_s. A sample stamped before an earlier
+// one stays and the stream is stable-sorted (PX4 logs have equal stamps, kept in order; one
+// future stamp must not make every later sample late). A sample stamped more than 1 h outside
+// the IMU's time span, or an IMU sample more than 1 h from both its neighbours, is dropped, as
+// is one with a non-finite value (NaN/inf), a baro or GNSS altitude of |alt| ≥ 1e5 m (PX4
+// writes 3e38 for unset), a latitude beyond ±90° or longitude beyond ±180°, or an IMU
+// integration time below 0. So the streams hold finite values only; the height and GNSS
+// references are their first samples in time after screening.
+//
 // PX4's onboard estimate goes into Px4Estimate, which the FlightLog has no place for:
 // vehicle_attitude.q (body → NED) and vehicle_local_position x y z vx vy vz (NED from the
 // EKF2 origin, ref_lat/ref_lon/ref_alt: not the GNSS origin above; NaN where its xy_valid,
@@ -68,12 +78,18 @@ struct Px4Log {
   Px4Estimate estimate;
   std::vector<std::string> sources;  ///< where each stream came from: "imu: sensor_combined"
   std::vector<std::string> missing;  ///< "no GNSS", "no barometer", ...
-  double baro_reference_m = std::numeric_limits<double>::quiet_NaN();  ///< first baro_alt_meter
+  /// What screening changed, per stream and reason: "gnss: 2 samples dropped (non-finite
+  /// values)", "baro: 1 samples out of time order (stable-sorted by time)", a declination
+  /// refused. Empty for a sound log.
+  std::vector<std::string> warnings;
+  /// The first baro_alt_meter in time that is finite and plausible (|alt| < 1e5 m).
+  double baro_reference_m = std::numeric_limits<double>::quiet_NaN();
   double gnss_origin_lat_deg = std::numeric_limits<double>::quiet_NaN();
   double gnss_origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
   double gnss_origin_alt_m = std::numeric_limits<double>::quiet_NaN();  ///< AMSL
   /// The magnetic declination PX4 used (parameter EKF2_MAG_DECL, degrees east; PX4 stores
-  /// its World Magnetic Model lookup there); NaN when the log has no such parameter.
+  /// its World Magnetic Model lookup there); NaN when the log has no such parameter or its
+  /// value is not finite within [-180, 180] (then a warning says so).
   double mag_declination_deg = std::numeric_limits<double>::quiet_NaN();
 };
 

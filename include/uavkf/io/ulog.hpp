@@ -14,8 +14,16 @@
 //   S  sync marker, O dropout (lost data, in ms)
 // The Definitions section ends at the first A, L or C; a P after it is a parameter change.
 //
-// read_ulog reads the file in one pass. A topic's samples stay in their binary rows (memory
-// about the file's size); a column is decoded into doubles when asked for.
+// read_ulog reads the file in one pass. A topic's samples stay in their binary rows, without
+// trailing padding (never more bytes than the file holds); a column is decoded into doubles
+// when asked for (8 bytes per sample, a sample at least 6 bytes of the file).
+//
+// Hostile files: the memory the reader allocates is charged before it is allocated and is at
+// most 8 bytes per byte of the file plus 8 MiB (vector growth may hold up to twice that);
+// beyond it, an error at the message that would exceed it. The limits behind it, each an
+// error at its message: a format, field or type name of at most 255 bytes, a flattened column
+// name of at most 512, at most 4096 columns in a format, formats nested at most 32 deep, a
+// row at most 65533 bytes (a data message), at most 1024 subscriptions.
 //
 // Conformance: unknown incompat flag bits are refused, as the spec requires. Its rule for a log
 // that stops abruptly (drop the unfinished last message) is the default, with the offset kept
@@ -81,7 +89,10 @@ struct UlogTopic {
   std::uint8_t multi_id = 0;  ///< instance: 0 for the first sensor of a kind, 1 for the next
   std::uint16_t msg_id = 0;
   std::vector<UlogColumn> columns;
-  std::size_t row_size = 0;        ///< bytes per sample: the format's size
+  /// Bytes kept per sample: the format's size without its trailing padding (which the writer
+  /// may leave out and which holds no column), so the rows never outgrow the file.
+  std::size_t row_size = 0;
+  std::size_t format_size = 0;     ///< the format's size, with trailing padding
   std::vector<std::uint8_t> rows;  ///< the samples' bytes, row_size each
   std::size_t timestamp_column = 0;
 
@@ -152,7 +163,8 @@ struct UlogOptions {
 /// Reads a whole ULog file. Throws FormatError "FILE: offset N: reason" for a file that is not
 /// a ULog or is malformed: a size too small for its message type, a format that is circular,
 /// nested deeper than 32 levels, larger than a message or naming an undefined type, a
-/// subscription without a `timestamp` field, data for an unknown msg_id or of the wrong size.
+/// subscription without a `timestamp` field, data for an unknown msg_id or of the wrong size;
+/// or one beyond the limits above (names, columns, subscriptions, memory).
 UlogFile read_ulog(const std::filesystem::path& file, const UlogOptions& options = {});
 
 /// The same for a log in memory; `name` stands for the file in errors.
