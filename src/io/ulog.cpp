@@ -655,7 +655,12 @@ const UlogTopic* UlogFile::topic(std::string_view name, std::uint8_t multi_id) c
 }
 
 UlogFile read_ulog(const fs::path& file, const UlogOptions& options) {
-  if (!fs::is_regular_file(file)) throw FormatError(file.string() + ": no such file");
+  // Never opened unless a regular file (links followed): a FIFO would block, a device such as
+  // /dev/zero never end.
+  std::error_code ec;
+  const fs::file_status status = fs::status(file, ec);
+  if (!fs::exists(status)) throw FormatError(file.string() + ": no such file");
+  if (!fs::is_regular_file(status)) throw FormatError(file.string() + ": not a regular file");
   std::ifstream in(file, std::ios::binary | std::ios::ate);
   if (!in) throw FormatError(file.string() + ": cannot open");
   // The one allocation the size of the file (its real size, not one it declares inside).

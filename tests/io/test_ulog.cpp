@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -558,6 +559,47 @@ TEST(UlogLimits, AmplifyingFilesReadWithinTheBoundOrAreRefused) {
   b.key_value('I', "m[64] values", std::string(4096, '\1'));
   EXPECT_EQ(std::get<std::vector<double>>(read_bytes(b.bytes).info.at("values")),
             std::vector<double>(4096, 1.0));
+}
+
+// Only a regular file is opened: a FIFO (which would block) and a directory are refused by
+// name, before any read.
+TEST(UlogLimits, OnlyARegularFileIsOpened) {
+  const fs::path dir = fs::temp_directory_path() / ("uavkf_test_" + std::to_string(::getpid()) + "_ulog_dir");
+  fs::create_directories(dir);
+  const fs::path fifo = dir / "fifo.ulg";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const auto message = [](const fs::path& file) {
+    try {
+      read_ulog(file);
+    } catch (const FormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message(fifo), fifo.string() + ": not a regular file");
+  EXPECT_EQ(message(dir), dir.string() + ": not a regular file");
+  EXPECT_EQ(message(dir / "none.ulg"), (dir / "none.ulg").string() + ": no such file");
+  fs::remove_all(dir);
+}
+
+// The conversion's own memory: a log of the smallest IMU rows the conversion accepts (int8
+// values, a uint8 timestamp: 14 bytes a message) becomes 112-byte ImuSamples plus the columns
+// decoded on the way, about 20 bytes a byte of the file at its peak: bounded, and measured here.
+TEST(UlogLimits, TheConversionOfTinyRowsStaysWithinASmallFactor) {
+  UlogBuilder b;
+  b.message('F',
+            "sensor_combined:uint8_t timestamp;int8_t[3] gyro_rad;uint8_t gyro_integral_dt;"
+            "int8_t[3] accelerometer_m_s2;uint8_t accelerometer_integral_dt;");
+  b.subscribe(0, 0, "sensor_combined");
+  for (int k = 0; k < 100'000; ++k) b.data(0, std::string(1, char(k % 200)) + std::string(8, '\1'));
+  Px4Log p;
+  const double growth = peak_growth_mib([&] { p = px4_flight_log(read_bytes(b.bytes), "tiny.ulg"); });
+  EXPECT_EQ(p.log.imu.size(), 100'000u);  // the uint8 timestamp in ms, unwrapped
+  EXPECT_TRUE(p.warnings.empty()) << p.warnings.front();
+  const double file_mib = static_cast<double>(b.bytes.size()) / (1 << 20);
+  EXPECT_LT(growth, 40 * file_mib + 16.0) << file_mib << " MiB file";
+  RecordProperty("file_mib", std::to_string(file_mib));
+  RecordProperty("peak_growth_mib", std::to_string(growth));
 }
 
 // Outcome counts of reading corrupted copies: every one reads or fails with FormatError naming
