@@ -120,6 +120,7 @@ uavkf_layer(sim DEPENDS uavkf_data SOURCES
 uavkf_layer(io DEPENDS uavkf_data SOURCES
   src/io/broad.cpp
   src/io/flight_log_csv.cpp
+  src/io/input_file.cpp
   src/io/px4_log.cpp
   src/io/csv_table.cpp
   src/io/px4_replay_csv.cpp

@@ -95,6 +95,7 @@ uavkf_test_group(nav OPTIMISED SOURCES
 uavkf_test_group(io SOURCES
   io/test_flight_log_csv.cpp
   io/test_ulog.cpp
+  io/test_input_file.cpp
   io/test_px4_replay_csv.cpp
   io/test_broad_reader.cpp)
 target_link_libraries(test_io PRIVATE HDF5::HDF5)  # the BROAD reader's test writes its own small files

@@ -13,6 +13,7 @@
 
 #include "uavkf/eval/attitude_error.hpp"
 #include "uavkf/io/broad.hpp"
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::app {
 namespace {
@@ -26,10 +27,10 @@ struct Rmse {
 // The authors' per-trial numbers (total, heading, inclination) from DIR/baseline_results.
 std::map<std::string, Rmse> published(const fs::path& file) {
   std::map<std::string, Rmse> out;
-  std::ifstream in(file);
-  if (!in) return out;
+  if (!io::path_exists(file)) return out;  // optional; present, it must be a regular file of at most 8 MiB
+  const std::string text = io::read_text_file(file);
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    const nlohmann::json j = nlohmann::json::parse(text);
     for (const auto& [trial, v] : j.at("trials").items()) {
       const auto& p = v.at("tagp_parameters");
       out[trial] = {p.at("total_rmse_deg").get<double>(), p.at("heading_rmse_deg").get<double>(),

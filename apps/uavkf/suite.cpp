@@ -16,18 +16,15 @@
 #include "scenario/scenario.hpp"
 #include "scenario/toml_table.hpp"
 #include "tracking_cases.hpp"
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::app {
 namespace {
 
 using Table = scenario::TomlTable<SuiteError>;
 
-std::string file_text(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+// A regular file (not a directory, FIFO or device) of at most 8 MiB, or io::FormatError.
+std::string file_text(const std::filesystem::path& file) { return io::read_text_file(file); }
 
 // KEY = "FILE" (relative to the suite) or a [scenario.KEY] table: its TOML text, where it came
 // from, and the folder its own relative paths start from.
@@ -45,9 +42,11 @@ Embedded file_or_table(Table& t, const std::string& key, const std::string& what
   }
   if (node && node->is_string()) {
     const std::filesystem::path file = base_dir / *node->value<std::string>();
-    if (!std::filesystem::is_regular_file(file))
-      t.fail(node, key, file.string() + ": cannot open the " + what);
-    return {file_text(file), file.string(), file.parent_path()};
+    try {
+      return {file_text(file), file.string(), file.parent_path()};
+    } catch (const io::FormatError& e) {
+      t.fail(node, key, std::string(e.what()) + "; expected " + what);
+    }
   }
   t.fail(node, key,
          "expected " + what + " (a path, relative to the suite) or a [scenario." + key + "] table");
@@ -183,11 +182,13 @@ Suite parse_suite(const std::string& text, const std::string& source, const std:
 }
 
 Suite load_suite(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw SuiteError(file.string() + ": cannot open the suite file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_suite(ss.str(), file.string(), file.parent_path());
+  std::string text;
+  try {
+    text = file_text(file);
+  } catch (const io::FormatError& e) {
+    throw SuiteError(e.what());
+  }
+  return parse_suite(text, file.string(), file.parent_path());
 }
 
 }  // namespace uavkf::app

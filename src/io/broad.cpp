@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <numbers>
+#include <stdexcept>
 #include <string_view>
 
 #include <hdf5.h>
+
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::io {
 namespace {
@@ -49,9 +53,15 @@ class QuietHdf5Errors {
   void* data_ = nullptr;
 };
 
+// zlib's deflate compresses by at most 1032:1, so the chunks it stores in S bytes hold at most
+// 1032·S bytes (shuffle reorders bytes, fletcher32 adds a checksum: neither changes the bound).
+constexpr hsize_t kDeflateMaxRatio = 1032;
+
 class Reader {
  public:
-  Reader(const fs::path& file, hid_t id) : file_(file.string()), id_(id) {}
+  // `current`: the dataset being read, for the reader's boundary to name on bad_alloc.
+  Reader(const fs::path& file, hid_t id, std::uintmax_t file_bytes, std::string& current)
+      : file_(file.string()), id_(id), file_bytes_(file_bytes), current_(current) {}
 
   [[noreturn]] void fail(std::string_view dataset, const std::string& why) const {
     throw FormatError(file_ + ": dataset " + std::string(dataset) + ": " + why);
@@ -63,6 +73,7 @@ class Reader {
     const Handle type(H5Dget_type(d.get()), H5Tclose);
     if (H5Tget_class(type.get()) != H5T_FLOAT) fail(name, "not floating point");
     rows = extent(d, name, cols);
+    check_size(d, type, name, rows, cols);
     std::vector<double> v(rows * std::max<hsize_t>(cols, 1));
     if (H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       fail(name, "read failed");
@@ -76,6 +87,7 @@ class Reader {
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_ENUM && cls != H5T_INTEGER) fail(name, "not boolean or integer");
     rows = extent(d, name, 0);
+    check_size(d, type, name, rows, 0);
     std::vector<std::uint8_t> v(rows);
     if (cls == H5T_INTEGER) {
       std::vector<long long> raw(rows);
@@ -112,15 +124,70 @@ class Reader {
 
  private:
   Handle open(const char* name) const {
+    current_ = name;
     if (H5Lexists(id_, name, H5P_DEFAULT) <= 0) fail(name, "missing");
     Handle d(H5Oopen(id_, name, H5P_DEFAULT), H5Oclose);
+    if (!d.valid()) fail(name, "cannot open");
     if (H5Iget_type(d.get()) != H5I_DATASET) fail(name, "not a dataset");
     return d;
+  }
+
+  // Before a buffer is sized from the declared extent (a flipped bit can declare billions of
+  // rows): the rows against kBroadMaxRows, and the bytes against what the file can hold. A
+  // contiguous or compact dataset's values are in the file uncompressed; a chunked one's in
+  // its stored chunks, deflated at most kDeflateMaxRatio times (other filters, e.g. szip or
+  // scale-offset, have no such bound: the row limit alone holds for them).
+  void check_size(const Handle& d, const Handle& type, const char* name, hsize_t rows, hsize_t cols) const {
+    if (rows > kBroadMaxRows)
+      fail(name, std::to_string(rows) + " rows declared, more than the reader's limit of " +
+                     std::to_string(kBroadMaxRows));
+    const hsize_t element = H5Tget_size(type.get());
+    if (element == 0 || element > 16)
+      fail(name, "values of " + std::to_string(element) + " bytes, expected at most 16");
+    const hsize_t bytes = rows * std::max<hsize_t>(cols, 1) * element;
+    const std::string declared =
+        (cols > 0 ? std::to_string(rows) + "x" + std::to_string(cols) : std::to_string(rows)) +
+        " values of " + std::to_string(element) + " bytes declared (" + std::to_string(bytes) + " bytes)";
+    const Handle plist(H5Dget_create_plist(d.get()), H5Pclose);
+    if (!plist.valid()) fail(name, "unreadable storage properties");
+    if (H5Pget_external_count(plist.get()) != 0) fail(name, "stored in external files: not supported");
+    switch (H5Pget_layout(plist.get())) {
+      case H5D_CONTIGUOUS:
+      case H5D_COMPACT:
+        if (bytes > file_bytes_)
+          fail(name, declared + ", more than the file's " + std::to_string(file_bytes_) + " bytes");
+        return;
+      case H5D_CHUNKED: {
+        const int filters = H5Pget_nfilters(plist.get());
+        if (filters < 0) fail(name, "unreadable filters");
+        hsize_t ratio = 1;  // no filter: the chunks hold the values as they are
+        for (int i = 0; i < filters; ++i) {
+          unsigned flags = 0;
+          std::size_t n_values = 0;
+          const H5Z_filter_t id = H5Pget_filter2(plist.get(), static_cast<unsigned>(i), &flags, &n_values,
+                                                 nullptr, 0, nullptr, nullptr);
+          if (id == H5Z_FILTER_DEFLATE)
+            ratio = kDeflateMaxRatio;
+          else if (id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_FLETCHER32)
+            return;  // no bound known
+        }
+        const hsize_t stored = H5Dget_storage_size(d.get());
+        if (bytes > ratio * stored)
+          fail(name, declared + ", more than its " + std::to_string(stored) + " stored bytes can hold" +
+                         (ratio > 1 ? " deflated (at most " + std::to_string(kDeflateMaxRatio) + ":1)" : ""));
+        return;
+      }
+      case H5D_VIRTUAL:
+        fail(name, "a virtual dataset (values in other files): not supported");
+      default:
+        fail(name, "unreadable storage layout");
+    }
   }
 
   // Rows of an N×cols matrix (cols > 0) or of an N-vector (cols = 0).
   hsize_t extent(const Handle& d, const char* name, hsize_t cols) const {
     const Handle space(H5Dget_space(d.get()), H5Sclose);
+    if (!space.valid()) fail(name, "unreadable dataspace");
     hsize_t dims[2] = {0, 0};
     const int rank = H5Sget_simple_extent_ndims(space.get());
     if (rank == 1 || rank == 2) H5Sget_simple_extent_dims(space.get(), dims, nullptr);
@@ -133,20 +200,19 @@ class Reader {
 
   std::string file_;
   hid_t id_;
+  std::uintmax_t file_bytes_;
+  std::string& current_;
 };
 
 Vec<3> row3(const std::vector<double>& m, std::size_t k) { return {m[3 * k], m[3 * k + 1], m[3 * k + 2]}; }
 
-}  // namespace
-
-BroadTrial read_broad_trial(const fs::path& file) {
-  const QuietHdf5Errors quiet;
+BroadTrial read_trial(const fs::path& file, std::string& current) {
   const std::string f = file.string();
-  if (!fs::is_regular_file(file)) throw FormatError(f + ": no such file");
+  const std::uintmax_t file_bytes = check_regular_file(file);  // before HDF5 opens it (a FIFO blocks)
   if (H5Fis_hdf5(f.c_str()) <= 0) throw FormatError(f + ": not an HDF5 file");
   const Handle h(H5Fopen(f.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!h.valid()) throw FormatError(f + ": cannot open");
-  const Reader r(file, h.get());
+  const Reader r(file, h.get(), file_bytes, current);
 
   hsize_t n = 0, rows = 0;
   const std::vector<double> gyr = r.floats("imu_gyr", 3, n);
@@ -168,6 +234,7 @@ BroadTrial read_broad_trial(const fs::path& file) {
   trial.movement = r.flags("movement", rows);
   same_length("movement");
   trial.name = file.stem().string();
+  current = "";
   trial.sampling_rate_hz = r.positive_scalar_attribute("sampling_rate");
 
   // ENU -> NED swaps x and y and negates z: a rotation by pi about (1, 1, 0)/sqrt(2).
@@ -204,6 +271,20 @@ BroadTrial read_broad_trial(const fs::path& file) {
          .battery_soc = NAN});
   }
   return trial;
+}
+
+}  // namespace
+
+BroadTrial read_broad_trial(const fs::path& file) {
+  const QuietHdf5Errors quiet;
+  std::string current;  // the dataset being read
+  try {
+    return read_trial(file, current);
+  } catch (const std::bad_alloc&) {
+    throw FormatError(file.string() + (current.empty() ? "" : ": dataset " + current) + ": out of memory");
+  } catch (const std::length_error&) {
+    throw FormatError(file.string() + (current.empty() ? "" : ": dataset " + current) + ": out of memory");
+  }
 }
 
 std::vector<fs::path> list_broad_trials(const fs::path& dir) {

@@ -1,12 +1,16 @@
 #include "uavkf/io/flight_log_csv.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
+#include <string_view>
 #include <vector>
+
+#include "csv_table.hpp"
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::io {
 namespace {
@@ -226,41 +230,36 @@ template <class T>
 std::vector<T> read_stream(const fs::path& dir, const std::string& file_name = Stream<T>::kFile) {
   const fs::path file = dir / file_name;
   std::vector<T> samples;
-  if (!fs::exists(file)) return samples;  // the source lacks this stream
-  std::ifstream in(file);
-  if (!in) throw FormatError(file.string() + ": cannot open");
-  auto fail = [&](long line, const std::string& why) {
-    throw FormatError(file.string() + ":" + std::to_string(line) + ": " + why);
-  };
+  if (!path_exists(file)) return samples;  // the source lacks this stream
+  LineReader in(file);
+  const auto fail = [&](std::size_t line, const std::string& why) { in.fail(line, why); };
   std::string text;
-  if (!std::getline(in, text)) fail(1, "empty file, expected the header line");
-  if (!text.empty() && text.back() == '\r') text.pop_back();
-  if (text != header<T>()) fail(1, "header is '" + text + "', expected '" + header<T>() + "'");
+  if (!in.next(text)) fail(1, "empty file, expected the header line");
+  if (text != header<T>())
+    fail(1, "header is " + quoted_excerpt(text, std::max(kEchoBytes, header<T>().size())) + ", expected '" +
+                header<T>() + "'");
   constexpr std::size_t n = Stream<T>::kColumns.size();
   std::array<double, n> row{};
   double last_t = -INFINITY;
-  for (long line = 2; std::getline(in, text); ++line) {
-    if (!text.empty() && text.back() == '\r') text.pop_back();
+  while (in.next(text)) {
+    const std::size_t line = in.line_number();
     if (text.empty()) continue;
-    const char* p = text.data();
-    const char* end = p + text.size();
+    std::string_view rest = text;
     std::size_t col = 0;
     while (true) {
       if (col == n) fail(line, "more than " + std::to_string(n) + " columns");
-      const auto r = std::from_chars(p, end, row[col]);
+      const std::size_t comma = rest.find(',');
       const bool nan_ok = kNanAllowed<T> && col > 0;
-      if (r.ec != std::errc() || std::isinf(row[col]) || (!nan_ok && std::isnan(row[col])))
+      if (!parse_strtod_form(rest.substr(0, comma), row[col]) || std::isinf(row[col]) ||
+          (!nan_ok && std::isnan(row[col])))
         fail(line, std::string("column '") + Stream<T>::kColumns[col] + "' is not a number" +
                        (nan_ok ? " (finite or nan)" : " (finite)"));
       if (static_cast<int>(col) == kIntegerColumn<T> &&
           (row[col] != std::round(row[col]) || std::abs(row[col]) > 1e9))
         fail(line, std::string("column '") + Stream<T>::kColumns[col] + "' is not an integer");
       ++col;
-      p = r.ptr;
-      if (p == end) break;
-      if (*p != ',')
-        fail(line, "expected ',' after column '" + std::string(Stream<T>::kColumns[col - 1]) + "'");
-      ++p;
+      if (comma == std::string_view::npos) break;
+      rest.remove_prefix(comma + 1);
     }
     if (col != n) fail(line, std::to_string(col) + " columns, expected " + std::to_string(n));
     if (kTimeOrdered<T> && row[0] < last_t)
@@ -290,7 +289,7 @@ void write_units(const fs::path& dir, const std::vector<std::vector<T>>& units) 
 template <class T>
 std::vector<std::vector<T>> read_units(const fs::path& dir) {
   std::vector<std::vector<T>> units;
-  for (std::size_t u = 1; fs::exists(dir / unit_file<T>(u)); ++u)
+  for (std::size_t u = 1; path_exists(dir / unit_file<T>(u)); ++u)
     units.push_back(read_stream<T>(dir, unit_file<T>(u)));
   return units;
 }
@@ -320,7 +319,10 @@ void write_flight_log(const fs::path& dir, const FlightLog& log) {
 FlightLog read_flight_log(const fs::path& dir) {
   if (!fs::is_directory(dir)) throw FormatError(dir.string() + ": not a flight-log directory");
   FlightLog log;
-  if (std::ifstream src(dir / "source.txt"); src) std::getline(src, log.source);
+  if (path_exists(dir / "source.txt")) {
+    LineReader src(dir / "source.txt");
+    src.next(log.source);
+  }
   log.truth = read_stream<TruthSample>(dir);
   log.imu = read_stream<ImuSample>(dir);
   log.gnss = read_stream<GnssSample>(dir);

@@ -1,6 +1,7 @@
 #include "uavkf/io/px4_replay_csv.hpp"
 
 #include "csv_table.hpp"
+#include "uavkf/io/input_file.hpp"
 
 #include <cmath>
 #include <limits>
@@ -41,7 +42,7 @@ void gnss(const CsvTable& t, Px4ReplayLog& out) {
   for (std::size_t i = 0; i < 3; ++i) {
     std::string_view p = parts[i];
     while (p.starts_with(' ')) p.remove_prefix(1);
-    if (!parse_csv_number(p, *ref[i])) t.fail(1, "refLLH: '" + std::string(parts[i]) + "' is not a number");
+    if (!parse_csv_number(p, *ref[i])) t.fail(1, "refLLH: " + quoted_excerpt(parts[i]) + " is not a number");
   }
   for (std::size_t k = 0; k < t.size(); ++k) {
     const double* r = t.row(k);
@@ -77,7 +78,7 @@ Px4ReplayLog read_px4_replay_csv(const fs::path& dir) {
   log.source = dir.string();
   const auto table = [&](const char* name, std::string_view header, bool with_comment = false) {
     const fs::path file = dir / name;
-    if (!fs::exists(file)) return std::optional<CsvTable>();
+    if (!path_exists(file)) return std::optional<CsvTable>();
     out.streams.push_back(name);
     return std::optional<CsvTable>(
         read_csv_table(file, header, {.comment_line = with_comment, .increasing_first_column = true}));

@@ -8,7 +8,6 @@
 namespace uavkf::io {
 
 ThrustStandSweep read_thrust_stand_csv(const std::filesystem::path& file) {
-  if (!std::filesystem::is_regular_file(file)) throw FormatError(file.string() + ": not a regular file");
   const CsvTable t = read_csv_table(file, kThrustStandHeader, {});
   if (t.size() == 0) t.fail(2, "no rows");
   constexpr double kGramForce = 9.80665e-3;  // N

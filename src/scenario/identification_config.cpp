@@ -10,6 +10,7 @@
 #include "scenario/scenario.hpp"
 #include "scenario/simulated_quadrotor.hpp"
 #include "scenario/toml_table.hpp"
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::scenario {
 namespace {
@@ -29,8 +30,11 @@ sim::SimulationConfig flight_of(Table& top, const std::filesystem::path& base_di
     top.fail(node, "scenario", "expected the flight's scenario file (a path relative to this file)");
   name = *node->value<std::string>();
   const std::filesystem::path flight = base_dir / name;
-  if (!std::filesystem::is_regular_file(flight))
-    top.fail(node, "scenario", "'" + flight.string() + "' is not a readable file");
+  try {
+    io::check_regular_file(flight);
+  } catch (const io::FormatError& e) {
+    top.fail(node, "scenario", e.what());  // "PATH: no such file", "PATH: not a regular file (a FIFO)", ...
+  }
   return load_scenario(flight).config;
 }
 
@@ -210,11 +214,13 @@ IdentificationConfig parse_identification_config(const std::string& text, const 
 }
 
 IdentificationConfig load_identification_config(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw ScenarioError(file.string() + ": cannot open identification config");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_identification_config(text.str(), file.string(), file.parent_path());
+  std::string text;
+  try {
+    text = io::read_text_file(file);  // a regular file (not a directory, FIFO or device), at most 8 MiB
+  } catch (const io::FormatError& e) {
+    throw ScenarioError(e.what());
+  }
+  return parse_identification_config(text, file.string(), file.parent_path());
 }
 
 }  // namespace uavkf::scenario

@@ -11,6 +11,7 @@
 #include <toml++/toml.h>
 
 #include "scenario/toml_table.hpp"
+#include "uavkf/io/input_file.hpp"
 
 namespace uavkf::scenario {
 namespace {
@@ -327,11 +328,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source) {
 }
 
 Scenario load_scenario(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw ScenarioError(file.string() + ": cannot open scenario file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), file.string());
+  std::string text;
+  try {
+    text = io::read_text_file(file);  // a regular file (not a directory, FIFO or device), at most 8 MiB
+  } catch (const io::FormatError& e) {
+    throw ScenarioError(e.what());
+  }
+  return parse_scenario(text, file.string());
 }
 
 }  // namespace uavkf::scenario

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,26 @@ struct Fixture {
   bool with_mag = true;
   bool with_rate = true;
   const char* movement_true = "TRUE";  // the enum member name h5py writes for a bool
+  hsize_t gyr_declared_rows = 0;       // > 0: imu_gyr declared this long and never written
+  bool gyr_deflated = false;           // ... in deflated chunks (else contiguous)
 };
+
+// A dataset with an extent and no values written: HDF5 allocates nothing for it, so a file
+// of a few KiB declares any number of rows.
+void declare_matrix(hid_t file, const char* name, hsize_t rows, hsize_t cols, bool deflated) {
+  const hsize_t dims[2] = {rows, cols};
+  const hid_t space = H5Screate_simple(2, dims, nullptr);
+  const hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+  if (deflated) {
+    const hsize_t chunk[2] = {1024, cols};
+    H5Pset_chunk(plist, 2, chunk);
+    H5Pset_deflate(plist, 4);
+  }
+  const hid_t d = H5Dcreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+  H5Dclose(d);
+  H5Pclose(plist);
+  H5Sclose(space);
+}
 
 void write_matrix(hid_t file, const char* name, hsize_t rows, hsize_t cols, double fill) {
   const hsize_t dims[2] = {rows, cols};
@@ -55,7 +75,10 @@ void write_matrix(hid_t file, const char* name, hsize_t rows, hsize_t cols, doub
 
 fs::path write_trial(const fs::path& file, const Fixture& f = {}) {
   const hid_t h = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  write_matrix(h, "imu_gyr", 4, f.gyr_cols, 0.1);
+  if (f.gyr_declared_rows > 0)
+    declare_matrix(h, "imu_gyr", f.gyr_declared_rows, 3, f.gyr_deflated);
+  else
+    write_matrix(h, "imu_gyr", 4, f.gyr_cols, 0.1);
   write_matrix(h, "imu_acc", 4, 3, 9.0);
   if (f.with_mag) write_matrix(h, "imu_mag", 4, 3, 20.0);
   write_matrix(h, "opt_quat", 4, 4, 0.0);
@@ -162,6 +185,56 @@ TEST(BroadReader, EachMalformedPartIsNamed) {
     const auto [file, what] = error_with("odd_enum.hdf5", {.movement_true = "MOVING"});
     EXPECT_EQ(what, file + ": dataset movement: not a FALSE/TRUE enum");
   }
+}
+
+// A dataset's buffer is sized from its declared extent: the extent is checked first, against
+// the row limit and against what the file can hold, so a small file cannot ask for gigabytes.
+TEST(BroadReader, GivenAnAbsurdDeclaredExtentThenTheReaderRefusesItBeforeAllocating) {
+  const fs::path dir = fresh_dir("extent");
+  {
+    const fs::path file = write_trial(dir / "billion.hdf5", {.gyr_declared_rows = 1'000'000'000});
+    EXPECT_LT(fs::file_size(file), 100'000u);
+    EXPECT_EQ(error_of(file),
+              file.string() +
+                  ": dataset imu_gyr: 1000000000 rows declared, more than the reader's limit of 2000000");
+  }
+  {
+    const fs::path file = write_trial(dir / "contiguous.hdf5", {.gyr_declared_rows = 1'000'000});
+    EXPECT_EQ(error_of(file), file.string() +
+                                  ": dataset imu_gyr: 1000000x3 values of 8 bytes declared (24000000 bytes), "
+                                  "more than the file's " +
+                                  std::to_string(fs::file_size(file)) + " bytes");
+  }
+  {
+    const fs::path file =
+        write_trial(dir / "deflated.hdf5", {.gyr_declared_rows = 1'000'000, .gyr_deflated = true});
+    EXPECT_EQ(error_of(file), file.string() +
+                                  ": dataset imu_gyr: 1000000x3 values of 8 bytes declared (24000000 bytes), "
+                                  "more than its 0 stored bytes can hold deflated (at most 1032:1)");
+  }
+  fs::remove_all(dir);
+}
+
+// A flipped bit in a dataset's extent (a 4-row trial's first 4x3 dataspace, imu_gyr's, made to
+// declare 2^40 + 4 rows; before the check: std::bad_alloc): a FormatError naming the file and
+// the dataset, nothing printed.
+TEST(BroadReader, GivenAFlippedBitInAnExtentThenTheErrorNamesTheFileAndDataset) {
+  const fs::path file = write_trial(fresh_dir("bit_flip") / "flipped.hdf5");
+  std::string bytes;
+  {
+    std::ifstream in(file, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string dims_4x3("\x04\0\0\0\0\0\0\0\x03\0\0\0\0\0\0\0", 16);  // two little-endian uint64
+  const std::size_t at = bytes.find(dims_4x3);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 5] = 1;
+  std::ofstream(file, std::ios::binary) << bytes;
+  const std::string what = error_of(file);
+  EXPECT_EQ(what,
+            file.string() +
+                ": dataset imu_gyr: 1099511627780 rows declared, more than the reader's limit of 2000000");
+  fs::remove_all(file.parent_path());
 }
 
 TEST(BroadReader, ListsTrialsInNameOrder) {

@@ -195,5 +195,36 @@ TEST(FlightLogCsv, MalformedFilesNameFileLineAndReason) {
   EXPECT_THROW(read_flight_log(fresh_dir("does_not_exist")), FormatError);
 }
 
+// Numbers in strtod's forms: a leading '+' and hexadecimal read; "inf" does not.
+TEST(FlightLogCsv, GivenStrtodFormsThenTheyRead) {
+  const std::string h = "t_s,t_received_s,altitude_m\n";
+  const fs::path dir = fresh_dir("strtod");
+  fs::create_directories(dir);
+  std::ofstream(dir / "baro.csv") << h << "+0.5,0x1p-1,-0x1.8P1\n";
+  const FlightLog log = read_flight_log(dir);
+  ASSERT_EQ(log.baro.size(), 1u);
+  EXPECT_EQ(log.baro[0].t_s, 0.5);
+  EXPECT_EQ(log.baro[0].t_received_s, 0.5);
+  EXPECT_EQ(log.baro[0].altitude_m, -3.0);
+  EXPECT_NE(error_for(h + "0.1,0.1,+inf\n").find("baro.csv:2: column 'altitude_m' is not a number (finite)"),
+            std::string::npos);
+  EXPECT_NE(error_for(h + "0.1,++0.1,2\n").find("baro.csv:2: column 't_received_s' is not a number"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
+// A long header is quoted cut with its length; a line over 64 KiB is refused by number.
+TEST(FlightLogCsv, GivenLongInputThenTheHeaderIsQuotedCutAndLongLinesRefused) {
+  const std::string h = "t_s,t_received_s,altitude_m\n";
+  EXPECT_NE(error_for(std::string(5000, 'h') + "\n")
+                .find("baro.csv:1: header is '" + std::string(60, 'h') + "…' (5000 bytes), expected '"),
+            std::string::npos);
+  EXPECT_NE(error_for(h + "0.1,0.1,2\n0.2,0.2," + std::string(70'000, '1') + "\n")
+                .find("baro.csv:3: line longer than 65536 bytes"),
+            std::string::npos);
+  EXPECT_NE(error_for(std::string(10'000'000, '1')).find("baro.csv:1: line longer than 65536 bytes"),
+            std::string::npos);
+}
+
 }  // namespace test_flight_log_csv
 }  // namespace uavkf::io

@@ -162,5 +162,40 @@ TEST(Px4ReplayCsv, MalformedFilesNameTheFileAndLine) {
   fs::remove_all(dir);
 }
 
+// Fields in strtod's forms (a '+', hexadecimal) read; what strtod does not take, or takes as
+// infinite or nan, does not.
+TEST(Px4ReplayCsv, GivenStrtodFormsThenTheyReadAndOthersAreRefused) {
+  const fs::path dir = fresh_dir("px4_strtod");
+  std::ofstream(dir / "baro_data.csv") << "time_us,height\n+1,0x1.8p1\n2,-0X10\n3,+.5e1\n";
+  const Px4ReplayLog r = read_px4_replay_csv(dir);
+  ASSERT_EQ(r.log.baro.size(), 3u);
+  EXPECT_EQ(r.log.baro[0].t_s, 1e-6);
+  EXPECT_EQ(r.log.baro[0].altitude_m, 3.0);
+  EXPECT_EQ(r.log.baro[1].altitude_m, -16.0);
+  EXPECT_EQ(r.log.baro[2].altitude_m, 5.0);
+  for (const char* bad : {"++1", "+-1", "0x", "0x-1", "1 ", " 1", "+inf", "-nan", "0xinf", "1,5", "", "1e"}) {
+    std::ofstream(dir / "baro_data.csv") << "time_us,height\n1," << bad << "\n";
+    expect_error(dir, "baro_data.csv:2: ");
+  }
+  fs::remove_all(dir);
+}
+
+// Echoed input is cut to 60 bytes with its length; a line over 64 KiB is refused by number
+// without reading it whole.
+TEST(Px4ReplayCsv, GivenLongInputThenTheErrorQuotesItCutAndRefusesLongLines) {
+  const fs::path dir = fresh_dir("px4_long");
+  const auto put = [&](const std::string& text) { std::ofstream(dir / "baro_data.csv") << text; };
+  put("time_us,height\n1," + std::string(1000, 'y') + "\n");
+  expect_error(dir, "baro_data.csv:2: height: '" + std::string(60, 'y') + "…' (1000 bytes) is not a number");
+  put("time_us,height\n1,2\n1," + std::string(70'000, '9') + "\n");
+  expect_error(dir, "baro_data.csv:3: line longer than 65536 bytes");
+  put(std::string(10'000'000, 'h'));  // no newline at all
+  expect_error(dir, "baro_data.csv:1: line longer than 65536 bytes");
+  put(std::string(5000, 'h') + "\n");
+  expect_error(
+      dir, "baro_data.csv:1: header '" + std::string(60, 'h') + "…' (5000 bytes), expected 'time_us,height'");
+  fs::remove_all(dir);
+}
+
 }  // namespace test_px4_replay_csv
 }  // namespace uavkf::io

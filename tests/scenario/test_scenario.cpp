@@ -4,9 +4,12 @@
 #include <filesystem>
 #include <string>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "scenario/scenario.hpp"
+#include "support/fifo_guard.hpp"
 
 namespace uavkf::scenario {
 namespace test_scenario {
@@ -242,6 +245,32 @@ TEST(Scenario, EveryShippedScenarioLoadsAndFlies) {
   }
   EXPECT_GE(n, 5);
   EXPECT_THROW(load_scenario("no/such/file.toml"), ScenarioError);
+}
+
+// A directory, a FIFO or a device given as the scenario file is refused by name and kind
+// (before opening: a FIFO would block the open), not flown as the default hover.
+TEST(Scenario, GivenADirectoryOrAFifoAsTheFileThenItIsRefused) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("uavkf_test_" + std::to_string(::getpid()) + "_scenario_special");
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "flight.toml");
+  const auto error_of = [](const std::filesystem::path& file) {
+    try {
+      load_scenario(file);
+    } catch (const ScenarioError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of(dir / "flight.toml"),
+            (dir / "flight.toml").string() + ": not a regular file (a directory)");
+  {
+    const test_support::FifoGuard fifo(dir / "fifo.toml");
+    ASSERT_TRUE(fifo.created());
+    EXPECT_EQ(error_of(dir / "fifo.toml"), (dir / "fifo.toml").string() + ": not a regular file (a FIFO)");
+  }
+  EXPECT_EQ(error_of(dir / "none.toml"), (dir / "none.toml").string() + ": no such file");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace test_scenario

@@ -11,6 +11,7 @@
 //          NaN where the markers were lost. BROAD has no v_n, omega_b, specific_force_b or
 //          wind_n: those are NaN in every sample.
 // The body frame b is the IMU's own sensor frame (z up when the IMU lies flat), not FRD.
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -28,8 +29,18 @@ struct BroadTrial {
   std::vector<std::uint8_t> movement;  ///< 1 for the samples the BROAD error metric counts
 };
 
+/// The most rows a trial's dataset may declare: 2·10⁶ rows are 1.9 h at BROAD's 285.7 Hz (the ten
+/// trials in ../shared/data/broad are 48 000 to 59 000 rows, about 3 min) and need about 0.9 GB while read
+/// (the datasets' buffers and the FlightLog). A dataset's buffer is sized from its declared extent, so the
+/// extent is checked first: against this limit, and against what the file can hold (an
+/// uncompressed dataset's bytes against the file's size, a deflated one's against 1032 times
+/// its stored bytes, deflate's largest ratio).
+inline constexpr std::size_t kBroadMaxRows = 2'000'000;
+
 /// Reads one trial. Throws FormatError "FILE: reason" or "FILE: dataset NAME: reason" for a
-/// missing or non-HDF5 file, a missing dataset or attribute, a wrong shape or type.
+/// missing, non-regular (io/input_file.hpp) or non-HDF5 file, a missing dataset or attribute, a
+/// wrong shape or type, an extent over kBroadMaxRows or more than the file can hold, values in
+/// other files (external or virtual storage), a failed read, or memory running out.
 BroadTrial read_broad_trial(const std::filesystem::path& file);
 
 /// The *.hdf5 files in `dir`, in name order (trial number first). FormatError if `dir` is not

@@ -53,9 +53,11 @@ struct Px4ReplayLog {
   double ref_alt_m = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// Reads the CSV files in `dir`; a missing file is a stream the log lacks. Throws FormatError
+/// Reads the CSV files in `dir`; a missing file is a stream the log lacks. Fields are numbers in
+/// strtod's forms (C locale, no spaces: a leading '+', hexadecimal), finite. Throws FormatError
 /// "FILE:LINE: reason" for a wrong header or comment line, a field that is not a finite number,
-/// a row of the wrong length, time going backwards or an IMU interval ≤ 0, and "DIR: reason"
+/// a row of the wrong length, a line over 64 KiB, time going backwards or an IMU interval ≤ 0;
+/// "FILE: reason" for a file that is not a regular one (io/input_file.hpp); and "DIR: reason"
 /// when `dir` is not a directory or holds none of the files.
 Px4ReplayLog read_px4_replay_csv(const std::filesystem::path& dir);
 
