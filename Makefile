@@ -4,7 +4,7 @@ BUILD ?= build
 ASAN  ?= build-asan
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build demo test test-release bench install clean
+.PHONY: all deps configure build demo test test-configure test-release fuzz hostile soak bench install clean
 
 all: build
 
@@ -42,13 +42,38 @@ demo: configure
 # CPU-minutes), and the suite then runs under both compilers: the Release build is GCC's,
 # what `make demo` and `make bench` build; `make test-release` runs the suite on it too.
 SANITIZE_CXX ?= clang++
-test: deps
+# The readers' libFuzzer targets (fuzz/) are built and run, for UAVKF_FUZZ_SECONDS each, by
+# the clang-built suite; `make fuzz` runs them for FUZZ_SECONDS each.
+fuzz_flags = $(if $(findstring clang,$(SANITIZE_CXX)),-DUAVKF_FUZZ=ON)
+test: test-configure
+	@cmake --build $(ASAN) -j $(JOBS) --target uavkf_test_programs
+	@cd $(ASAN) && ctest --output-on-failure -j $(JOBS)
+
+test-configure: deps
 	@cmake $(call generator,$(ASAN)) -S . -B $(ASAN) -DCMAKE_CXX_COMPILER=$(SANITIZE_CXX) -DPython3_EXECUTABLE=$(PYTHON) \
 	  -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O0 -g0" -DUAVKF_SANITIZE=ON \
 	  -DUAVKF_BUILD_BENCHMARKS=OFF -DUAVKF_BUILD_APPS=ON -DUAVKF_BUILD_EXAMPLES=ON \
-	  $(CMAKE_FLAGS) >/dev/null
-	@cmake --build $(ASAN) -j $(JOBS) --target uavkf_test_programs
-	@cd $(ASAN) && ctest --output-on-failure -j $(JOBS)
+	  $(fuzz_flags) $(CMAKE_FLAGS) >/dev/null
+
+# The fuzz targets alone, longer (FUZZ_SECONDS each, one at a time: each uses a core), on the
+# suite's build.
+FUZZ_SECONDS ?= 600
+fuzz: test-configure
+	@cmake --build $(ASAN) -j $(JOBS) --target uavkf_fuzzers
+	@cd $(ASAN) && UAVKF_FUZZ_SECONDS=$(FUZZ_SECONDS) ctest --output-on-failure -L fuzz
+
+# The hostile-input corpus (scripts/hostile/corpus.py, regenerated on each run) on the
+# Release tool, each case under a 4 GB address-space limit and 60 s.
+hostile: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target uavkf_cli uavkf_python
+	@$(PYTHON) scripts/hostile/corpus.py $(BUILD)/hostile --tool $(BUILD)/bin/uavkf --python $(PYTHON) \
+	  --pythonpath $(BUILD)/python --shared ../shared/data
+
+# The soaks at full length on the Release build: 10^7 steps of every filter and policy.
+SOAK_STEPS ?= 10000000
+soak: configure
+	@cmake --build $(BUILD) -j $(JOBS) --target test_integration
+	@UAVKF_SOAK_STEPS=$(SOAK_STEPS) $(BUILD)/bin/test_integration --gtest_filter='Soak.*'
 
 # The same suite on the optimised Release build (what users run).
 test-release: configure

@@ -128,6 +128,7 @@ uavkf_test_group(integration OPTIMISED SOURCES
   filters/test_consistency.cpp
   filters/test_guaranteed_cost_kf.cpp
   filters/test_riccati.cpp
+  filters/test_soak.cpp
   sim/test_imu.cpp
   sim/test_simulator.cpp
   sim/test_faults.cpp
@@ -347,6 +348,14 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests/test_${t}.py)
     set_tests_properties(python_${t} PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 600)
   endforeach()
+  # The hostile-input corpus (scripts/hostile/corpus.py): a few cases of each kind on the
+  # sanitized tool; `make hostile` runs all of it on the Release tool under a 4 GB limit.
+  add_test(NAME hostile_corpus
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/hostile/corpus.py
+                   ${CMAKE_CURRENT_BINARY_DIR}/hostile_corpus --tool $<TARGET_FILE:uavkf_cli>
+                   --python ${Python3_EXECUTABLE} --pythonpath ${UAVKF_PYTHON_BUILD_DIR}
+                   --shared ${PROJECT_SOURCE_DIR}/../shared/data --quick --limit-gb 0 --timeout 120 --jobs 1)
+  set_tests_properties(hostile_corpus PROPERTIES ENVIRONMENT "${UAVKF_PYTEST_ENV}" TIMEOUT 900)
   # The longest of these start first on a fresh clone, which has no timings of an earlier run
   # (ctest orders by COST): otherwise the demo, numbered late, ran alone at the suite's end.
   # Seconds under the sanitizer build, measured.

@@ -1,6 +1,7 @@
 #include "attitude_bench_command.hpp"
 
 #include "attitude_estimators.hpp"
+#include "json_text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -48,7 +49,7 @@ double mean_of(const std::vector<double>& v) {
   return v.empty() ? NAN : s / static_cast<double>(v.size());
 }
 
-std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : "n/a"; }
+std::string rmse_cell(double v) { return std::isfinite(v) ? fmt::format("{:.2f}", v) : "n/a"; }
 
 }  // namespace
 
@@ -124,7 +125,7 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
       j["estimators"][chosen[e]->name] = entry(results[e], true);
     if (!madgwick.empty()) j["published"]["madgwick"] = entry(pub_madgwick, false);
     if (!mahony.empty()) j["published"]["mahony"] = entry(pub_mahony, false);
-    fmt::print("{}\n", j.dump(2));
+    fmt::print("{}\n", json_text(j, 2));
     return;
   }
 
@@ -159,7 +160,8 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
       fmt::print("{:<{}}", t < trials.size() ? trials[t] : "average", width);
       for (const Column& c : columns) {
         if (!shown(c)) continue;
-        fmt::print(" {:>13}", cell(t < trials.size() ? (*c.rows)[t].*m.field : average(*c.rows, m.field)));
+        fmt::print(" {:>13}",
+                   rmse_cell(t < trials.size() ? (*c.rows)[t].*m.field : average(*c.rows, m.field)));
       }
       fmt::print("\n");
     }

@@ -15,6 +15,7 @@
 #include "fdi_cases.hpp"
 #include "flight_cases.hpp"
 #include "identification_cases.hpp"
+#include "json_text.hpp"
 #include "progress_bar.hpp"
 #include "tracking_cases.hpp"
 #include "uavkf/eval/run_aggregates.hpp"
@@ -258,13 +259,13 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
       const Job& job = jobs[todo[t]];
       try {
         RunOutput out = job.estimator->run(*job.spec, seed_of(job.seed_index), job.seed_index == 0);
-        if (out.trace) write_file(job.trace_file, to_json(*out.trace).dump());
+        if (out.trace) write_file(job.trace_file, json_text(to_json(*out.trace)));
         const ordered_json j = {{"scenario", job.spec->name},
                                 {"estimator", job.estimator->name},
                                 {"seed", seed_of(job.seed_index)},
                                 {"fingerprint", fingerprint(*job.spec)},
                                 {"metrics", to_json(out.metrics)}};
-        write_file(job.file, j.dump(1));
+        write_file(job.file, json_text(j, 1));
         metrics[todo[t]] = out.metrics;
       } catch (const std::exception& e) {
         const std::lock_guard lock(error_mutex);
@@ -297,7 +298,7 @@ CampaignResult run_campaign(const Suite& suite, const CampaignOptions& options) 
     result.scenarios.push_back(std::move(s));
   }
 
-  write_file(dir / "results.json", to_json(result).dump(2));
+  write_file(dir / "results.json", json_text(to_json(result), 2));
   std::string csv =
       "scenario,application,condition,estimator,family,seeds,rmse,nees,"
       "nees_inside,nis,ns_per_step,rejected,covariance_failures\n";

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "output_dir.hpp"
 #include "uavkf/eval/verdict.hpp"
 
 namespace uavkf::app {
@@ -151,6 +152,7 @@ void print_comparison(std::FILE* out, const CampaignResult& result) {
 
 void compare_command(const CompareOptions& options) {
   const Suite suite = load_suite(options.suite);
+  check_output_dir(options.campaign.output_dir);
   const CampaignResult result = run_campaign(suite, options.campaign);
   print_comparison(stdout, result);
   fmt::print(

@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "json_text.hpp"
 #include "progress_bar.hpp"
 #include "scenario/identification_run.hpp"
 #include "uavkf/io/thrust_stand_csv.hpp"
@@ -109,11 +110,11 @@ void identify_one(const IdentificationConfig& config, const IdentifyOptions& opt
     file["history"] = history_json(r.id);
     const std::filesystem::path path = options.output_dir / "identification.json";
     std::ofstream out_file(path);
-    out_file << file.dump(1) << "\n";
+    out_file << json_text(file, 1) << "\n";
     if (!out_file) throw std::runtime_error(path.string() + ": cannot write");
   }
   if (options.json) {
-    fmt::print("{}\n", out.dump(2));
+    fmt::print("{}\n", json_text(out, 2));
     return;
   }
   fmt::print("{}: {} by {} ({} samples, {} refused, {:.3f} s of estimation)\n", r.id.model, config.source,
@@ -185,13 +186,15 @@ void identify_monte_carlo(const IdentificationConfig& config, const IdentifyOpti
                  100.0 * sum / n, 100.0 * std::sqrt(sum2 / n), 100.0 * worst, 100.0 * coverage, nees / n);
   }
   if (options.json)
-    fmt::print("{}\n",
-               nlohmann::ordered_json{
-                   {"model", runs.front().id.model},
-                   {"method", runs.front().id.method},
-                   {"source", config.source},
-                   {"monte_carlo", {{"runs", runs.size()}, {"first_seed", first}, {"parameters", params}}}}
-                   .dump(2));
+    fmt::print(
+        "{}\n",
+        json_text(
+            nlohmann::ordered_json{
+                {"model", runs.front().id.model},
+                {"method", runs.front().id.method},
+                {"source", config.source},
+                {"monte_carlo", {{"runs", runs.size()}, {"first_seed", first}, {"parameters", params}}}},
+            2));
 }
 
 void identify_thrust_stand(const IdentifyOptions& options) {
@@ -218,7 +221,7 @@ void identify_thrust_stand(const IdentifyOptions& options) {
                                           {{"samples", falling.samples}, {"parameters", to_json(falling)}}},
                                          {"k_T_relative_difference", spread}}
                 : nlohmann::ordered_json(nullptr)}};
-    fmt::print("{}\n", out.dump(2));
+    fmt::print("{}\n", json_text(out, 2));
     return;
   }
   fmt::print("thrust stand: {} ({} rows, {} with the rotors spinning)\n", sweep.source, fit.samples,

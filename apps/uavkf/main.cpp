@@ -9,6 +9,7 @@
 #include "compare_command.hpp"
 #include "demo_suite.hpp"
 #include "identify_command.hpp"
+#include "output_dir.hpp"
 #include "replay_command.hpp"
 #include "report_command.hpp"
 #include "simulate_command.hpp"
@@ -21,6 +22,7 @@ enum ExitCode : int { kSuccess = 0, kRuntimeError = 1, kUsageError = 2 };
 // printed and its report written.
 void demo(uavkf::app::CampaignOptions options) {
   const uavkf::app::Suite suite = uavkf::app::parse_suite(uavkf::app::kDemoSuite, "suites/demo.toml", ".");
+  uavkf::app::check_output_dir(options.output_dir);
   const uavkf::app::CampaignResult result = uavkf::app::run_campaign(suite, options);
   uavkf::app::print_comparison(stdout, result);
   std::fflush(stdout);

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "output_dir.hpp"
 #include "scenario/scenario.hpp"
 #include "uavkf/control/closed_loop_run.hpp"
 #include "uavkf/io/flight_log_csv.hpp"
@@ -49,13 +50,31 @@ void write_control_csv(const std::filesystem::path& file, const std::vector<sim:
 
 void simulate_command(const SimulateOptions& options) {
   const scenario::Scenario s = scenario::load_scenario(options.scenario);
+  // The simulator's refusals and a diverged flight name the scenario file; a flight it would
+  // refuse is refused before anything is printed or written.
+  const auto named = [&](const std::exception& e) {
+    return std::runtime_error(options.scenario.string() + ": " + e.what());
+  };
+  try {
+    sim::check_flyable(s.config);
+  } catch (const std::invalid_argument& e) {
+    throw named(e);
+  }
+  check_output_dir(options.output);
   const bool bar = options.progress && ::isatty(STDERR_FILENO);
-  fmt::print("simulating {} ({:.0f} s, seed {})\n", s.name, s.config.duration_s, s.config.seed);
+  fmt::print("simulating {} ({:g} s, seed {})\n", s.name, s.config.duration_s, s.config.seed);
   const std::function<void(double)> progress = bar ? print_bar : std::function<void(double)>{};
   const auto start = std::chrono::steady_clock::now();
   std::optional<control::ClosedLoopRun> run;
-  if (s.control) run = control::fly_closed_loop(s.config, *s.control, progress);
-  FlightLog log = run ? std::move(run->log) : sim::simulate(s.config, progress);
+  FlightLog log;
+  try {
+    if (s.control) run = control::fly_closed_loop(s.config, *s.control, progress);
+    log = run ? std::move(run->log) : sim::simulate(s.config, progress);
+  } catch (const std::invalid_argument& e) {
+    throw named(e);
+  } catch (const sim::FlightDiverged& e) {
+    throw named(e);
+  }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   log.source = "simulation: " + options.scenario.string();
   io::write_flight_log(options.output, log);

@@ -118,13 +118,19 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
     const Embedded e = file_or_table(t, "flight", "a scenario file", base_dir, s.name);
     s.flight_text = e.text;
     s.flight_source = e.source;
+    if (t.get("duration_s")) s.duration_s = t.positive("duration_s", 1.0);
+    // A bad flight, or one the simulator would refuse (too long, a log beyond its memory
+    // limit), fails the suite now, not mid-campaign.
     try {
-      scenario::parse_scenario(s.flight_text,
-                               s.flight_source);  // a bad flight fails the suite now, not mid-campaign
+      sim::SimulationConfig flight = scenario::parse_scenario(s.flight_text, s.flight_source).config;
+      if (s.duration_s) flight.duration_s = *s.duration_s;
+      sim::check_flyable(flight);
     } catch (const scenario::ScenarioError& e) {
       throw SuiteError(e.what());
+    } catch (const std::invalid_argument& e) {
+      throw SuiteError(fmt::format("{}: scenario '{}': the flight {}: {}", t.source_name(), s.name,
+                                   s.flight_source, e.what()));
     }
-    if (t.get("duration_s")) s.duration_s = t.positive("duration_s", 1.0);
   }
   std::vector<std::string> names;
   for (const EstimatorInfo& e : info.estimators)

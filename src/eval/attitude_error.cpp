@@ -8,6 +8,12 @@
 #include <string>
 
 namespace uavkf::eval {
+namespace {
+
+// How far from 1 a reference quaternion's norm may be (OptiTrack's are unit to 1e-7).
+constexpr double kReferenceNormTolerance = 1e-3;
+
+}  // namespace
 
 AttitudeError attitude_error(const Eigen::Quaterniond& q_est, const Eigen::Quaterniond& q_ref) {
   const Eigen::Quaterniond e = (q_est.normalized() * q_ref.normalized().conjugate()).normalized();
@@ -28,7 +34,11 @@ AttitudeRmse broad_attitude_rmse(const std::vector<Eigen::Quaterniond>& q_nb_est
   double total = 0.0, heading = 0.0, inclination = 0.0;
   std::size_t n = 0;
   for (std::size_t k = 0; k < truth.size(); ++k) {
-    if (!movement[k] || !truth[k].q_nb.coeffs().allFinite()) continue;
+    // A reference that is not a rotation (lost markers: NaN; a zero or corrupt quaternion) is
+    // no reference: skipped like the authors' NaN rows, not scored as a 180 deg error.
+    const Eigen::Vector4d& q_ref = truth[k].q_nb.coeffs();
+    if (!movement[k] || !q_ref.allFinite() || std::abs(q_ref.norm() - 1.0) > kReferenceNormTolerance)
+      continue;
     const AttitudeError e = attitude_error(q_enu_ned * q_nb_est[k], q_enu_ned * truth[k].q_nb);
     total += e.total_rad * e.total_rad;
     heading += e.heading_rad * e.heading_rad;

@@ -45,6 +45,18 @@ void battery(Table t, sim::BatteryParams& b) {
   t.finish();
 }
 
+// A periodic reference's peak acceleration must be one a multirotor can follow (5 g): a
+// circle of 5 m in a nanosecond would otherwise fly, the controller saturated, and score.
+constexpr double kMaxReferenceAccelMps2 = 50.0;
+
+void flyable(Table& t, const std::string& key, double peak_accel_mps2) {
+  if (!(peak_accel_mps2 <= kMaxReferenceAccelMps2))
+    t.fail(t.get(key), key,
+           (std::ostringstream{} << peak_accel_mps2 << " m/s^2 of reference acceleration, more than the "
+                                 << kMaxReferenceAccelMps2 << " m/s^2 a multirotor can follow")
+               .str());
+}
+
 sim::Trajectory trajectory(Table t) {
   const std::string kind = t.text("kind", "hover", {"hover", "step", "circle", "figure_eight", "waypoints"});
   sim::Trajectory out;
@@ -54,14 +66,19 @@ sim::Trajectory trajectory(Table t) {
     out = sim::Step{t.vec3("from_n", Vec<3>{0, 0, -2}), t.vec3("to_n", Vec<3>{2, 0, -2}),
                     t.number("t_step_s", 1.0, 0.0)};
   } else if (kind == "circle") {
-    out = sim::Circle{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("radius_m", 2.0),
-                      t.positive("period_s", 10.0), t.boolean("face_forward", false)};
+    const sim::Circle c{t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("radius_m", 2.0),
+                        t.positive("period_s", 10.0), t.boolean("face_forward", false)};
+    flyable(t, "period_s", c.radius_m * std::pow(2.0 * std::numbers::pi / c.period_s, 2));
+    out = c;
   } else if (kind == "figure_eight") {
-    out = sim::FigureEight{
+    const sim::FigureEight f{
         t.vec3("center_n", Vec<3>{0, 0, -2}), t.positive("size_m", 3.0),
         t.positive("period_s", 12.0),         t.number("vertical_amplitude_m", 0.0, 0.0),
         t.positive("vertical_period_s", 7.0), t.number("yaw_amplitude_deg", 0.0, 0.0, 180.0) * kDeg,
         t.positive("yaw_period_s", 5.0)};
+    // Its lateral lobe runs at twice the along-track frequency.
+    flyable(t, "period_s", f.size_m * std::pow(4.0 * std::numbers::pi / f.period_s, 2));
+    out = f;
   } else {
     sim::Waypoints w;
     const toml::node* n = t.get("points_n");
@@ -106,10 +123,10 @@ sim::SensorFault sensor_fault(Table t, int imu_units) {
   if (const toml::node* n = t.get("magnitude")) {
     if (n->is_array()) {
       f.magnitude = t.vec3_of(n, "magnitude");
-    } else if (auto d = n->value<double>()) {
+    } else if (auto d = n->value<double>(); d && std::isfinite(*d)) {
       f.magnitude = Vec<3>::Constant(*d);
     } else {
-      t.fail(n, "magnitude", "expected a number or an array of 3 numbers");
+      t.fail(n, "magnitude", "expected a finite number or an array of 3 finite numbers");
     }
   }
   f.probability = t.number("probability", 1.0, 0.0, 1.0);

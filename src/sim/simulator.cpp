@@ -46,19 +46,44 @@ FlightLog simulate(const SimulationConfig& config, const std::function<void(doub
   return simulate(config, ClosedLoop{}, progress);
 }
 
-FlightLog simulate(const SimulationConfig& c, const ClosedLoop& loop,
-                   const std::function<void(double)>& progress) {
+double flight_log_bytes(const SimulationConfig& c) {
+  const auto stream = [&](double rate_hz, std::size_t bytes, bool on = true) {
+    return on && rate_hz > 0.0 ? c.duration_s * rate_hz * static_cast<double>(bytes) : 0.0;
+  };
+  const double units = c.imu_units;
+  return stream(c.truth_rate_hz, sizeof(TruthSample) + sizeof(MotorSample)) +
+         units * (stream(c.imu.rate_hz, sizeof(ImuSample)) + stream(c.mag.rate_hz, sizeof(MagSample))) +
+         stream(c.gnss.rate_hz, sizeof(GnssSample)) + stream(c.baro.rate_hz, sizeof(BaroSample)) +
+         stream(c.range.rate_hz, sizeof(RangeSample), c.range.enabled) +
+         stream(c.flow.rate_hz, sizeof(FlowSample), c.flow.enabled) +
+         stream(c.uwb.rate_hz, sizeof(UwbSample), c.uwb.enabled) +
+         stream(c.battery.monitor.rate_hz, sizeof(BatterySample));
+}
+
+void check_flyable(const SimulationConfig& c) {
   if (!(c.physics_rate_hz > 0.0) || !(c.duration_s > 0.0) || !std::isfinite(c.physics_rate_hz) ||
       !std::isfinite(c.duration_s))
     throw std::invalid_argument("simulation: physics_rate_hz and duration_s must be finite and > 0");
   // Checked before anything is allocated: at least one physics step, at most kMaxPhysicsSteps
-  // (27.8 h at 1 kHz; the log's memory grows with the steps).
-  const double steps_d = std::round(c.duration_s * c.physics_rate_hz);
-  if (!(steps_d >= 1.0) || steps_d > static_cast<double>(kMaxPhysicsSteps))
+  // (27.8 h at 1 kHz), and a log that fits in kMaxFlightLogBytes.
+  const double steps = std::round(c.duration_s * c.physics_rate_hz);
+  if (!(steps >= 1.0) || steps > static_cast<double>(kMaxPhysicsSteps))
     throw std::invalid_argument((std::ostringstream{} << "simulation: duration_s x physics_rate_hz = "
                                                       << c.duration_s * c.physics_rate_hz
                                                       << " steps, must be between 1 and " << kMaxPhysicsSteps)
                                     .str());
+  if (const double bytes = flight_log_bytes(c); !(bytes <= kMaxFlightLogBytes))
+    throw std::invalid_argument((std::ostringstream{} << "simulation: the flight's log would take "
+                                                      << bytes / 1e9 << " GB (more than "
+                                                      << kMaxFlightLogBytes / 1e9
+                                                      << " GB): shorten duration_s or lower the rates")
+                                    .str());
+}
+
+FlightLog simulate(const SimulationConfig& c, const ClosedLoop& loop,
+                   const std::function<void(double)>& progress) {
+  check_flyable(c);
+  const double steps_d = std::round(c.duration_s * c.physics_rate_hz);
   const Schedule truth_due("truth", c.truth_rate_hz, c.physics_rate_hz),
       imu_due("IMU", c.imu.rate_hz, c.physics_rate_hz), gnss_due("GNSS", c.gnss.rate_hz, c.physics_rate_hz),
       baro_due("barometer", c.baro.rate_hz, c.physics_rate_hz),

@@ -1,6 +1,8 @@
 // Bad input never crashes and never corrupts: NaN/Inf or wrong-sized measurements, invalid
-// time steps and a non-positive-definite S give a status and leave the belief bit-identical.
+// time steps, a belief or process noise that is no covariance and a non-positive-definite S
+// give a status and leave the belief bit-identical.
 #include <limits>
+#include <tuple>
 
 #include "filters/filter_cases.hpp"
 
@@ -76,6 +78,44 @@ TYPED_TEST(BadInput, CorruptBeliefIsRejectedNotPropagated) {
   EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status, Status::InvalidInput);
   EXPECT_TRUE(covariance_storage(this->belief).hasNaN());
   EXPECT_EQ(this->belief.mean, corrupt.mean);
+}
+
+TYPED_TEST(BadInput, NonPositiveDefiniteBeliefIsRejected) {
+  if constexpr (requires { this->belief.sqrt_cov; }) {
+    GTEST_SKIP() << "a square-root belief's factor is any finite matrix";
+  } else {
+    // A negative variance, and a correlation above 1 (|P01| > sqrt(P00 P11)).
+    for (const auto& [i, j, v] : {std::tuple{2, 2, -1.0}, std::tuple{0, 1, 50.0}}) {
+      auto corrupt = this->original;
+      corrupt.cov(i, j) = corrupt.cov(j, i) = v;
+      this->belief = corrupt;
+      EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
+      EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status, Status::InvalidInput);
+      EXPECT_EQ(this->belief.cov, corrupt.cov);
+    }
+  }
+}
+
+// A process model whose Q(dt) is not a covariance (here negative definite: -Q of the model).
+struct NegativeNoiseCv : ConstantVelocity<2> {
+  Mat<4, 4> Q(double dt) const { return -ConstantVelocity<2>::Q(dt); }
+};
+
+template <class Filter>
+void expect_negative_noise_refused() {
+  const Filter filter{NegativeNoiseCv{}};
+  auto belief = test::make_belief<typename Filter::Belief>(Vec<4>(1.0, -2.0, 0.5, 0.3), MatX::Identity(4, 4));
+  const auto original = belief;
+  EXPECT_EQ(filter.predict(belief, 0.1), Status::InvalidInput);
+  EXPECT_EQ(belief.mean, original.mean);
+  EXPECT_EQ(covariance_storage(belief), covariance_storage(original));
+}
+
+TEST(BadInputModel, NegativeDefiniteProcessNoiseIsInvalidInput) {
+  expect_negative_noise_refused<Kf<NegativeNoiseCv>>();
+  expect_negative_noise_refused<Ekf<NegativeNoiseCv>>();
+  expect_negative_noise_refused<Ukf<NegativeNoiseCv>>();
+  expect_negative_noise_refused<SrUkf<NegativeNoiseCv>>();
 }
 
 // Wrong sizes can only be expressed with Dynamic-size measurements.

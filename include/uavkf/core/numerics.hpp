@@ -23,6 +23,23 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) {
   return (m.array() * 0.0).sum() == 0.0;
 }
 
+// A necessary condition for a covariance, in O(n²) and without a factorisation: finite, a
+// non-negative diagonal and every 2×2 principal minor non-negative (a_ij² <= a_ii a_jj). It
+// refuses a negative-definite matrix or a variance of the wrong sign on every filter step at
+// the cost of a comparison per entry; a matrix indefinite only over three or more dimensions
+// passes (is_symmetric_psd decides fully, at an eigen-decomposition's cost).
+template <class Derived>
+bool may_be_covariance(const Eigen::MatrixBase<Derived>& A) {
+  if (A.rows() != A.cols() || !all_finite(A)) return false;
+  const auto d = A.diagonal();
+  if ((d.array() < 0.0).any()) return false;
+  // |a_ij| <= sqrt(a_ii a_jj) with a relative margin for rounding (a correlation of 1 + 1e-9).
+  for (Eigen::Index j = 0; j < A.cols(); ++j)
+    for (Eigen::Index i = 0; i < j; ++i)
+      if (A(i, j) * A(i, j) > d(i) * d(j) * (1.0 + 1e-9) + 1e-300) return false;
+  return true;
+}
+
 // Checked LLT: true only when A is finite, numerically positive definite and the factor is
 // finite. Eigen's LLT alone may report success on a matrix holding NaN.
 template <class M>

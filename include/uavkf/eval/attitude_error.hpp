@@ -38,9 +38,9 @@ struct AttitudeRmse {
 
 /// The BROAD per-trial RMSE of estimates q_nb (NED, one per truth sample; a trial's
 /// `log.truth` and `movement`, io/broad.hpp), computed as documented: both rotated into ENU,
-/// q_err = q_est ⊗ q_opt⁻¹, RMSE over the movement samples whose reference is not NaN (the
-/// authors' nanmean). NaN RMSEs when no sample counts; std::invalid_argument when the sizes
-/// differ.
+/// q_err = q_est ⊗ q_opt⁻¹, RMSE over the movement samples whose reference is a rotation (not
+/// NaN: the authors' nanmean; nor of a norm other than 1). NaN RMSEs when no sample counts;
+/// std::invalid_argument when the sizes differ.
 AttitudeRmse broad_attitude_rmse(const std::vector<Eigen::Quaterniond>& q_nb_est,
                                  const std::vector<TruthSample>& truth,
                                  const std::vector<std::uint8_t>& movement);

@@ -26,11 +26,18 @@ bool state_is_finite(const X& x) {
   return all_finite(boxminus(x, x));
 }
 
+// A square-root belief's factor is only checked finite (its entries need not satisfy a
+// covariance's minors); a covariance must pass may_be_covariance.
 template <class Belief>
 bool belief_is_valid(const Belief& b) {
   const auto& P = covariance_storage(b);
   const int n = dof(b.mean);
-  return P.rows() == n && P.cols() == n && all_finite(P) && state_is_finite(b.mean);
+  if (P.rows() != n || P.cols() != n || !state_is_finite(b.mean)) return false;
+  if constexpr (requires { b.sqrt_cov; }) {
+    return all_finite(P);
+  } else {
+    return may_be_covariance(P);
+  }
 }
 
 // The policy of row i: a std::span holds one per row (per-axis gates), any other policy is

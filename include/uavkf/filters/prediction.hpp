@@ -1,6 +1,7 @@
 #pragma once
 // Shared checks for every filter's predict(): the time step must be finite and non-negative,
-// the belief well formed, and the result finite, or the belief stays as it was.
+// the belief well formed, the process noise a possible covariance (may_be_covariance), and
+// the result finite, or the belief stays as it was.
 #include <cmath>
 #include <concepts>
 
@@ -60,6 +61,7 @@ void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
 template <int kDynamicRows = Dynamic, ManifoldState X, class FMat, class QMat>
 [[nodiscard]] Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F, const QMat& Q,
                                                 CovOf<X>* C_prev_next) {
+  if (!may_be_covariance(Q)) return Status::InvalidInput;  // the model's Q(dt): a negative variance
   auto commit = [&](CovOf<X>& P, const CovOf<X>& PFt) {
     symmetrize(P);
     if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;

@@ -32,8 +32,10 @@ class SrUkf : public MeasurementUpdates<SrUkf<Fm, Sigma>, SqrtGaussian<typename 
     if (!(w.wi > 0.0)) return Status::NumericalFailure;
     UnscentedPropagation<State> up;
     if (!unscented_propagate(model, b.mean, b.sqrt_cov, dt, w, up)) return Status::NumericalFailure;
+    const CovOf<State> Q = model.Q(dt);
+    if (!may_be_covariance(Q)) return Status::InvalidInput;
     CovOf<State> sqrt_Q(n, n);
-    if (!psd_sqrt(CovOf<State>(model.Q(dt)), sqrt_Q)) return Status::NumericalFailure;
+    if (!psd_sqrt(Q, sqrt_Q)) return Status::NumericalFailure;
 
     constexpr int kCols = dim_sum(dim_scale(2, N), N);
     Mat<N, kCols> At(n, 3 * n);  // the compound matrix of eq. 20, before transposition

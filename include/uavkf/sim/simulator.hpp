@@ -64,9 +64,21 @@ inline constexpr int kMaxImuUnits = 16;
 /// The most physics steps one flight may take (duration_s × physics_rate_hz): 27.8 h at 1 kHz.
 inline constexpr long kMaxPhysicsSteps = 100'000'000;
 
+/// The most memory one flight's log may take (flight_log_bytes): 2 GB, half of a 4 GB machine.
+inline constexpr double kMaxFlightLogBytes = 2e9;
+
+/// The bytes the flight's log will hold: every stream's samples at its rate over duration_s.
+double flight_log_bytes(const SimulationConfig& config);
+
+/// Throws std::invalid_argument when simulate() would refuse the flight before its first step
+/// (non-finite or non-positive duration or rate, no step, more than kMaxPhysicsSteps, a log
+/// beyond kMaxFlightLogBytes): a campaign checks its flights with it before it starts.
+void check_flyable(const SimulationConfig& config);
+
 /// Runs the flight; `progress(fraction)` is called about every 1% when given. Throws
-/// std::invalid_argument for a configuration it cannot fly (no step, more than
-/// kMaxPhysicsSteps) and FlightDiverged when the vehicle's state stops being finite.
+/// std::invalid_argument for a configuration it cannot fly (check_flyable, and a rate that
+/// does not divide the physics rate) and FlightDiverged when the vehicle's state stops being
+/// finite.
 FlightLog simulate(const SimulationConfig& config, const std::function<void(double)>& progress = {});
 
 /// The same flight with the loop closed by `loop` (closed_loop.hpp): another controller,

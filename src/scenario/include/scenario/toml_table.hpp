@@ -33,9 +33,14 @@ class TomlTable {
   TomlTable(const toml::table& t, std::string path, const std::string& source)
       : t_(t), path_(std::move(path)), source_(source) {}
 
+  /// The key as the message shows it: at most 80 characters of a key (a hostile file's key
+  /// can be megabytes long), with its length when cut.
   [[noreturn]] void fail(const toml::node* node, const std::string& key, const std::string& why) const {
     const auto line = node ? node->source().begin.line : t_.source().begin.line;
-    throw Error(source_ + ":" + std::to_string(line) + ": " + qualified(key) + ": " + why);
+    std::string shown = qualified(key);
+    if (shown.size() > 80)
+      shown = shown.substr(0, 80) + "... (" + std::to_string(shown.size()) + " characters)";
+    throw Error(source_ + ":" + std::to_string(line) + ": " + shown + ": " + why);
   }
   std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
 
