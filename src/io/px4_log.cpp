@@ -240,8 +240,11 @@ Span imu(const UlogFile& ulog, const std::string& src, Px4Log& out) {
   if (dropped_isolated > 0)
     out.warnings.push_back("imu: " + std::to_string(dropped_isolated) +
                            " samples dropped (timestamp more than 1 h from both neighbours)");
+  if (imu.empty()) {
+    out.missing.push_back("no IMU (every sensor_combined sample screened out)");
+    return {};
+  }
   out.sources.push_back("imu: sensor_combined");
-  if (imu.empty()) return {};
   return {.known = true, .first_s = imu.front().t_s, .last_s = imu.back().t_s};
 }
 

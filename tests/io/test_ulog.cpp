@@ -1037,11 +1037,11 @@ TEST(Px4Screening, DeclinationInDegreesWithin180) {
   }
 }
 
-// A log whose every baro and GNSS sample is implausible has no such stream (and says so),
-// never a reference of 3e38 or a NaN origin handed on.
+// A log whose every IMU, baro and GNSS sample is non-finite or implausible has no such stream
+// (and says so), never a reference of 3e38 or a NaN sample handed on.
 TEST(Px4Screening, OnlyImplausibleSamplesMeanNoStream) {
   Px4Builder x;
-  x.imu(1'000'000);
+  x.imu(1'000'000, kNanF);
   x.baro(1'000'000, 3e38f);
   x.baro(1'100'000, -2e5f);
   x.gnss(1'000'000, 91.0);
@@ -1053,6 +1053,10 @@ TEST(Px4Screening, OnlyImplausibleSamplesMeanNoStream) {
   EXPECT_TRUE(has_warning(p, "baro: 2 samples dropped")) << warnings(p);
   EXPECT_TRUE(has_warning(p, "gnss: 1 samples dropped (latitude beyond")) << warnings(p);
   EXPECT_NE(std::find(p.missing.begin(), p.missing.end(), "no barometer"), p.missing.end());
+  EXPECT_TRUE(p.log.imu.empty());
+  EXPECT_NE(
+      std::find(p.missing.begin(), p.missing.end(), "no IMU (every sensor_combined sample screened out)"),
+      p.missing.end());
 }
 
 }  // namespace test_ulog
