@@ -291,6 +291,14 @@ py::dict replay(const FlightLog& log, bool mag_wind, bool use_flow, bool use_ran
   if (smooth) out["smoothed_track"] = track_dict(r.smoothed_track);
   out["sensors"] = sensors;
   out["first_gnss_fix_s"] = r.first_gnss_fix_s;
+  out["gnss_position_reset_s"] = r.gnss_position_reset_s;
+  out["imu_gaps"] =
+      py::dict(py::arg("count") = r.imu_gaps.count, py::arg("seconds") = r.imu_gaps.seconds,
+               py::arg("longest_s") = r.imu_gaps.longest_s, py::arg("first_s") = r.imu_gaps.first_s);
+  const nav::NonFiniteSamples& nf = r.non_finite;
+  out["non_finite_samples"] = py::dict(
+      py::arg("imu") = nf.imu, py::arg("gnss") = nf.gnss, py::arg("baro") = nf.baro, py::arg("mag") = nf.mag,
+      py::arg("range") = nf.range, py::arg("flow") = nf.flow, py::arg("uwb") = nf.uwb);
   py::list outages;
   for (const nav::OutageReturn& o : r.outage_returns) outages.append(o.horizontal_innovation_m);
   out["outage_return_m"] = outages;

@@ -52,7 +52,7 @@ RunOutput exclusion_run(const Row& row, const ScenarioSpec& spec, std::uint64_t 
     alarm_channel.push_back(e.channel);
     faulty_s += (std::isnan(e.end_s) ? end_s : e.end_s) - e.start_s;
   }
-  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kFdiAlignmentS;
+  const double from_s = r.gnss_position_reset_s < 0.0 ? end_s : r.gnss_position_reset_s + kFdiAlignmentS;
   record_score(score_channel_alarms(alarm_s, alarm_channel, faults, from_s, first_fault_s(config, end_s)), m);
   m.extra["faulty_s"] = faulty_s;  // every channel's time excluded (or R-scaled), summed
   m.steps = static_cast<int>(log.imu.size());
@@ -80,7 +80,8 @@ bool is_fault_tolerant_ins_estimator(const std::string& name) {
 
 RunOutput fdi_ins_output(const FlightLog& log, const nav::InsReplayResult& r,
                          std::chrono::nanoseconds elapsed, const FaultWindow& first_fault) {
-  RunOutput out = score_ins_track(log, r.track, r.first_gnss_fix_s, r.find("gnss position"), elapsed, false);
+  RunOutput out = score_ins_track(log, r.track, r.track_cov_pva, r.gnss_position_reset_s,
+                                  r.find("gnss position"), elapsed, false);
   RunMetrics& m = out.metrics;
   m.extra = {{"position_rmse_m", m.rmse}};
   m.rmse = NAN;

@@ -59,7 +59,7 @@ RunOutput fdi_run(fdi::ResidualTest test, const ScenarioSpec& spec, std::uint64_
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
   RunOutput out = fdi_ins_output(log, r, elapsed, faults.front().window);
   RunMetrics& m = out.metrics;
-  const double from_s = r.first_gnss_fix_s < 0.0 ? end_s : r.first_gnss_fix_s + kFdiAlignmentS;
+  const double from_s = r.gnss_position_reset_s < 0.0 ? end_s : r.gnss_position_reset_s + kFdiAlignmentS;
   std::size_t updates = 0, channels = 0;
   for (const nav::InnovationStats& s : r.sensors) {
     updates += s.series.size();

@@ -140,8 +140,9 @@ const std::vector<InsVariant>& ins_variants() {
 }  // namespace
 
 RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track,
-                          double first_gnss_fix_s, const nav::InnovationStats* gnss,
-                          std::chrono::nanoseconds elapsed, bool with_trace) {
+                          const std::vector<Mat<9, 9>>& cov_pva, double first_gnss_fix_s,
+                          const nav::InnovationStats* gnss, std::chrono::nanoseconds elapsed,
+                          bool with_trace) {
   RunOutput out;
   std::optional<Trace> trace;
   if (with_trace) trace = empty_trace({"north (m)", "east (m)", "down (m)"});
@@ -158,20 +159,21 @@ RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackP
     const auto k = cursor.at(truth.t_s);
     if (!k || truth.t_s < from_s) continue;
     const nav::InsTrackPoint& p = track[*k];
+    const Mat<9, 9> P = cov_pva.empty() ? Mat<9, 9>::Constant(NAN) : cov_pva.at(*k);
     Vec<9> e;
     const Vec<3> p_true = truth.p_n - datum;
     e << p_true - p.p_n, truth.v_n - p.v_n, boxminus(truth.q_nb, p.q_nb);
     position.add(e.head<3>());
     velocity.add(e.segment<3>(3));
     attitude.add(e.tail<3>());
-    const double nees_k = eval::nees(e, p.cov_pva);
+    const double nees_k = eval::nees(e, P);
     consistency.add_nees(nees_k);
     if (trace && i % kTraceEvery == 0) {
       trace->t_s.push_back(truth.t_s);
       for (int c = 0; c < 3; ++c) {
         trace->truth[c].push_back(p_true(c));
         trace->estimate[c].push_back(p.p_n(c));
-        trace->sigma[c].push_back(std::sqrt(p.cov_pva(c, c)));
+        trace->sigma[c].push_back(std::sqrt(P(c, c)));
       }
       trace->nees.push_back(nees_k);
       trace->nis.push_back(NAN);
@@ -211,8 +213,9 @@ RunOutput ins_run(const InsVariant& variant, const ScenarioSpec& spec, std::uint
   const nav::InsReplayResult r = nav::replay_ins(log, options);
   const auto elapsed =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
-  RunOutput out = score_ins_track(log, options.smooth ? r.smoothed_track : r.track, r.first_gnss_fix_s,
-                                  r.find("gnss position"), elapsed, with_trace);
+  RunOutput out = score_ins_track(log, options.smooth ? r.smoothed_track : r.track,
+                                  options.smooth ? r.smoothed_cov_pva : r.track_cov_pva,
+                                  r.gnss_position_reset_s, r.find("gnss position"), elapsed, with_trace);
   for (const nav::InnovationStats& s : r.sensors) out.metrics.rejected += s.rejected;
   return out;
 }
@@ -234,7 +237,9 @@ RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bo
   if (!level || bank.initialise(*level, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted)
     throw std::invalid_argument(spec.flight_source + ": the first IMU sample cannot level the filter");
   std::vector<nav::InsTrackPoint> track;
+  std::vector<Mat<9, 9>> cov_pva;
   track.reserve(log.imu.size());
+  cov_pva.reserve(log.imu.size());
   double first_fix_s = -1.0;
   std::size_t g = 0, b = 0;
   for (std::size_t k = 1; k < log.imu.size(); ++k) {
@@ -247,11 +252,11 @@ RunOutput heading_alignment_run(const ScenarioSpec& spec, std::uint64_t seed, bo
     for (; b < log.baro.size() && log.baro[b].t_s <= s.t_s + 1e-9; ++b) bank.fuse(log.baro[b]);
     const nav::InsEkf::Belief& x = bank.best().belief();
     track.push_back({s.t_s, x.mean.get<nav::kPos>(), x.mean.get<nav::kVel>(), x.mean.get<nav::kAtt>()});
-    track.back().cov_pva = x.cov.topLeftCorner<9, 9>();
+    cov_pva.push_back(x.cov.topLeftCorner<9, 9>());
   }
   const auto elapsed =
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - start);
-  return score_ins_track(log, track, first_fix_s, nullptr, elapsed, with_trace);
+  return score_ins_track(log, track, cov_pva, first_fix_s, nullptr, elapsed, with_trace);
 }
 
 // The altitude KF (nav/altitude_kf.hpp) on the range finder, with or without the barometer,

@@ -51,12 +51,14 @@ FlightLog fly(const ScenarioSpec& spec, std::uint64_t seed, sim::SimulationConfi
 /// declination, the drag coefficient), with the track's covariance kept for the NEES.
 nav::InsReplayOptions ins_options(const sim::SimulationConfig& config);
 
-/// An INS track (with cov_pva) against the flight's truth, from 1 s after the first GNSS fix:
+/// An INS track with its covariances (cov_pva, one per track point; empty: NEES NaN) against
+/// the flight's truth, from 1 s after the first GNSS fix (the one that placed the position):
 /// RMSE of position (rmse), velocity and attitude, NEES of the nine, NIS of the GNSS position
 /// rows, the time per IMU sample; the trace of north, east, down.
 RunOutput score_ins_track(const FlightLog& log, const std::vector<nav::InsTrackPoint>& track,
-                          double first_gnss_fix_s, const nav::InnovationStats* gnss,
-                          std::chrono::nanoseconds elapsed, bool with_trace);
+                          const std::vector<Mat<9, 9>>& cov_pva, double first_gnss_fix_s,
+                          const nav::InnovationStats* gnss, std::chrono::nanoseconds elapsed,
+                          bool with_trace);
 
 std::vector<EstimatorInfo> attitude_flight_estimators();
 std::vector<EstimatorInfo> ins_flight_estimators();

@@ -116,10 +116,10 @@ struct GnssResiduals {
 GnssResiduals gnss_residuals(const std::vector<nav::InsTrackPoint>& track, const FlightLog& log,
                              const nav::InsReplayResult& r, const nav::InsReplayOptions& o) {
   GnssResiduals g;
-  if (r.first_gnss_fix_s < 0.0) return g;
+  if (r.gnss_position_reset_s < 0.0) return g;
   double sp = 0.0, sv = 0.0, sn = 0.0;
   for (const GnssSample& fix : log.gnss) {
-    if (fix.t_s <= r.first_gnss_fix_s || !(fix.horizontal_accuracy_m > 0.0) ||
+    if (fix.t_s <= r.gnss_position_reset_s || !(fix.horizontal_accuracy_m > 0.0) ||
         !(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite() ||
         !fix.v_n.allFinite())
       continue;
@@ -194,11 +194,12 @@ double learned_declination_deg(const nav::InsReplayResult& r) {
 nlohmann::json wind_summary(const nav::InsReplayResult& r) {
   Vec<2> sum = Vec<2>::Zero(), last = Vec<2>::Constant(NAN);
   int n = 0;
-  for (const nav::InsTrackPoint& p : r.track) {
-    if (!p.wind_ne.allFinite()) continue;
-    last = p.wind_ne;
-    if (r.first_gnss_fix_s >= 0.0 && p.t_s >= r.first_gnss_fix_s) {
-      sum += p.wind_ne;
+  for (std::size_t k = 0; k < r.track_wind_ne.size(); ++k) {
+    const Vec<2>& wind_ne = r.track_wind_ne[k];
+    if (!wind_ne.allFinite()) continue;
+    last = wind_ne;
+    if (r.gnss_position_reset_s >= 0.0 && r.track[k].t_s >= r.gnss_position_reset_s) {
+      sum += wind_ne;
       ++n;
     }
   }
@@ -326,6 +327,14 @@ void replay_command(const ReplayOptions& options) {
     j["imu_samples"] = l.log.imu.size();
     j["missing"] = l.missing;
     j["first_gnss_fix_s"] = r.first_gnss_fix_s < 0 ? NAN : r.first_gnss_fix_s;
+    j["gnss_position_reset_s"] = r.gnss_position_reset_s < 0 ? NAN : r.gnss_position_reset_s;
+    j["imu_gaps"] = {{"count", r.imu_gaps.count},
+                     {"seconds", r.imu_gaps.seconds},
+                     {"longest_s", r.imu_gaps.longest_s},
+                     {"first_s", r.imu_gaps.first_s}};
+    const nav::NonFiniteSamples& nf = r.non_finite;
+    j["non_finite_samples"] = {{"imu", nf.imu},     {"gnss", nf.gnss}, {"baro", nf.baro}, {"mag", nf.mag},
+                               {"range", nf.range}, {"flow", nf.flow}, {"uwb", nf.uwb}};
     j["log_start_s"] = l.log.imu.front().t_s;
     for (const nav::InnovationStats& s : r.sensors) {
       j["sensors"][s.sensor] = {{"samples", s.samples},
@@ -373,9 +382,19 @@ void replay_command(const ReplayOptions& options) {
   fmt::print("  missing: {}\n",
              l.missing.empty() ? std::string("nothing") : fmt::format("{}", fmt::join(l.missing, ", ")));
   // Log time (some logs, e.g. PX4 SITL's, count from the Unix epoch) and time into the log.
-  if (r.first_gnss_fix_s >= 0)
-    fmt::print("  first GNSS fix used at {:.1f} s ({:.1f} s into the log)\n", r.first_gnss_fix_s,
-               r.first_gnss_fix_s - l.log.imu.front().t_s);
+  if (r.gnss_position_reset_s >= 0)
+    fmt::print(
+        "  GNSS position placed by the fix at {:.1f} s ({:.1f} s into the log); first fix fused {}\n",
+        r.gnss_position_reset_s, r.gnss_position_reset_s - l.log.imu.front().t_s,
+        r.first_gnss_fix_s >= 0 ? fmt::format("at {:.1f} s", r.first_gnss_fix_s) : std::string("none"));
+  if (r.imu_gaps.count)
+    fmt::print(
+        "  IMU gaps not integrated (interval not in (0, {:g}] s): {}, {:.3f} s of log time, the first at "
+        "{:.3f} s\n",
+        ro.max_imu_interval_s, r.imu_gaps.count, r.imu_gaps.seconds, r.imu_gaps.first_s);
+  if (const nav::NonFiniteSamples& nf = r.non_finite; nf.total())
+    fmt::print("  non-finite samples skipped: imu {}, gnss {}, baro {}, mag {}, range {}, flow {}, uwb {}\n",
+               nf.imu, nf.gnss, nf.baro, nf.mag, nf.range, nf.flow, nf.uwb);
   fmt::print("\n  {:<14} {:>8} {:>8} {:>8} {:>14} {:>12} {:>12} {:>10}\n", "sensor", "samples", "accepted",
              "rejected", "innov. RMS", "norm. RMS", "ratio med.", "ratio < 1");
   auto num = [](double v, const char* format) {

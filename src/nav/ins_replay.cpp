@@ -155,28 +155,91 @@ bool in_outage(const std::vector<TimeWindow>& outages, double t) {
                      [&](const TimeWindow& w) { return t >= w.start_s && t < w.end_s; });
 }
 
+// The smoothed track into result.smoothed_*: the covariances with `covariance` (the smoother
+// kept them), the wind with the 24-state INS.
 template <InsStateLayout S>
-std::vector<InsTrackPoint> smoothed_track(const InsRtsSmoother<S>& smoother) {
+void smoothed_track(const InsRtsSmoother<S>& smoother, bool covariance, InsReplayResult& result) {
   std::vector<SmoothedEpoch<S>> epochs;
   if (smoother.smooth(epochs) != Status::Accepted)
     throw std::runtime_error(
         "replay: the RTS smoother failed (a predicted covariance not positive definite)");
-  std::vector<InsTrackPoint> track;
-  track.reserve(epochs.size());
+  result.smoothed_track.reserve(epochs.size());
+  if (covariance) result.smoothed_cov_pva.reserve(epochs.size());
+  if constexpr (kHasMagWind<S>) result.smoothed_wind_ne.reserve(epochs.size());
   for (const SmoothedEpoch<S>& e : epochs) {
     const S& x = e.belief.mean;
-    track.push_back({e.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
-    if constexpr (kHasMagWind<S>) track.back().wind_ne = x.template get<kWind>();
-    track.back().cov_pva = e.belief.cov.template topLeftCorner<9, 9>();  // NaN unless kept
+    result.smoothed_track.push_back(
+        {e.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
+    if (covariance) result.smoothed_cov_pva.push_back(e.belief.cov.template topLeftCorner<9, 9>());
+    if constexpr (kHasMagWind<S>) result.smoothed_wind_ne.push_back(x.template get<kWind>());
   }
-  return track;
 }
 
-// Fuses every sample of `stream` valid up to t through `fuse`, in order.
+// Fuses every sample of `stream` valid up to t through `fuse`, in order; a sample whose time
+// is not finite goes to `fuse` too (which skips it), not left to stop the stream.
 template <class Sample, class Fuse>
 void fuse_until(const std::vector<Sample>& stream, std::size_t& next, double t, Fuse&& fuse) {
-  for (; next < stream.size() && stream[next].t_s <= t + 1e-9; ++next) fuse(stream[next]);
+  for (; next < stream.size() && !(stream[next].t_s > t + 1e-9); ++next) fuse(stream[next]);
 }
+
+// Whether every value of a sample the replay reads is finite (NonFiniteSamples says which);
+// the count of its stream's non-finite samples.
+bool finite(const ImuSample& s) {
+  return std::isfinite(s.t_s) && s.delta_angle_rad.allFinite() && s.delta_velocity_mps.allFinite();
+}
+bool finite(const GnssSample& s) {  // the vertical accuracy only where the height is fused: see replay_with
+  return std::isfinite(s.t_s) && s.p_n.allFinite() && s.v_n.allFinite() &&
+         std::isfinite(s.horizontal_accuracy_m) && std::isfinite(s.speed_accuracy_mps);
+}
+bool finite(const BaroSample& s) { return std::isfinite(s.t_s) && std::isfinite(s.altitude_m); }
+bool finite(const MagSample& s) { return std::isfinite(s.t_s) && s.field_b_gauss.allFinite(); }
+bool finite(const RangeSample& s) { return std::isfinite(s.t_s) && std::isfinite(s.range_m); }
+bool finite(const FlowSample& s) {
+  return std::isfinite(s.t_s) && std::isfinite(s.dt_s) && s.flow_rad.allFinite() && std::isfinite(s.quality);
+}
+bool finite(const UwbSample& s) { return std::isfinite(s.t_s) && std::isfinite(s.range_m); }
+
+int& non_finite_count(NonFiniteSamples& n, const GnssSample&) { return n.gnss; }
+int& non_finite_count(NonFiniteSamples& n, const BaroSample&) { return n.baro; }
+int& non_finite_count(NonFiniteSamples& n, const MagSample&) { return n.mag; }
+int& non_finite_count(NonFiniteSamples& n, const RangeSample&) { return n.range; }
+int& non_finite_count(NonFiniteSamples& n, const FlowSample&) { return n.flow; }
+int& non_finite_count(NonFiniteSamples& n, const UwbSample&) { return n.uwb; }
+
+// The first sample of a stream with finite values; nullptr: none.
+template <class Sample>
+const Sample* first_finite(const std::vector<Sample>& stream) {
+  const auto it = std::find_if(stream.begin(), stream.end(), [](const Sample& s) { return finite(s); });
+  return it == stream.end() ? nullptr : &*it;
+}
+
+// The IMU's intervals (InsReplayOptions::max_imu_interval_s): a finite sample is integrated
+// when its own interval dt_s and its step from the finite sample before it (integrated or
+// not) are both in (0, max]; else it is a gap, counted.
+class ImuIntervals {
+ public:
+  ImuIntervals(double max_s, ImuGaps& gaps) : max_s_(max_s), gaps_(gaps) {}
+
+  bool integrable(const ImuSample& s) {
+    const double step = s.t_s - previous_s_;  // NaN for the first sample: no step to check
+    const bool first = std::isnan(previous_s_);
+    previous_s_ = s.t_s;
+    if (valid(s.dt_s) && (first || valid(step))) return true;
+    ++gaps_.count;
+    if (step > 0.0) gaps_.seconds += step;
+    for (const double refused : {s.dt_s, step})
+      if (std::isfinite(refused) && refused > max_s_) gaps_.longest_s = std::max(gaps_.longest_s, refused);
+    if (std::isnan(gaps_.first_s)) gaps_.first_s = s.t_s;
+    return false;
+  }
+
+ private:
+  bool valid(double interval_s) const { return interval_s > 0.0 && interval_s <= max_s_; }
+
+  double max_s_;
+  ImuGaps& gaps_;
+  double previous_s_ = NAN;
+};
 
 }  // namespace
 
@@ -241,18 +304,51 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
   };
   for (const TimeWindow& w : o.gnss_outages) result.outage_returns.push_back({w});
   Ins ins(o.ins, o.aids);
-  const Vec<3>* mag0 = log.mag.empty() || !o.use_mag ? nullptr : &log.mag.front().field_b_gauss;
-  // Unknown position until a fix: the origin with a wide σ; the barometer's first reading is
-  // its bias (its height is relative to wherever it was zeroed).
-  const double baro0 = log.baro.empty() ? 0.0 : log.baro.front().altitude_m;
-  if (ins.initialise(log.imu.front(), mag0, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted)
-    throw std::invalid_argument("replay: the first IMU sample cannot level the filter");
+  ImuIntervals intervals(o.max_imu_interval_s, result.imu_gaps);
+  // The filter starts on the first IMU sample with finite values and a valid interval.
+  std::size_t k0 = 0;
+  for (; k0 < log.imu.size(); ++k0) {
+    if (!finite(log.imu[k0]))
+      ++result.non_finite.imu;
+    else if (intervals.integrable(log.imu[k0]))
+      break;
+  }
+  if (k0 == log.imu.size())
+    throw std::invalid_argument("replay: no IMU sample to start the filter on: of the log's " +
+                                std::to_string(log.imu.size()) + ", " +
+                                std::to_string(result.non_finite.imu) + " have non-finite values and " +
+                                std::to_string(result.imu_gaps.count) +
+                                " an interval (dt_s, or the step from the sample before) not in (0, " +
+                                std::to_string(o.max_imu_interval_s) + "] s");
+  const ImuSample& imu0 = log.imu[k0];
+  // Heading from the first finite magnetometer reading. Unknown position until a fix: the
+  // origin with a wide σ; the barometer's first finite reading is its bias (its height is
+  // relative to wherever it was zeroed). The non-finite readings skipped are counted when the
+  // replay reaches them.
+  const MagSample* m0 = o.use_mag ? first_finite(log.mag) : nullptr;
+  const Vec<3>* mag0 = m0 ? &m0->field_b_gauss : nullptr;
+  const BaroSample* b0 = first_finite(log.baro);
+  const double baro0 = b0 ? b0->altitude_m : 0.0;
+  if (ins.initialise(imu0, mag0, Vec<3>::Zero(), 1000.0, baro0) != Status::Accepted) {
+    const Vec<3> f_b = imu0.delta_velocity_mps / imu0.dt_s;
+    if (!(f_b.norm() > 1e-9))
+      throw std::invalid_argument("replay: the first usable IMU sample (t = " + std::to_string(imu0.t_s) +
+                                  " s) reads no specific force: it cannot level the filter");
+    if (mag0)
+      throw std::invalid_argument("replay: the first finite magnetometer reading (t = " +
+                                  std::to_string(m0->t_s) + " s, |m| = " + std::to_string(mag0->norm()) +
+                                  " gauss) is zero or parallel to the specific force of the first usable "
+                                  "IMU sample (t = " +
+                                  std::to_string(imu0.t_s) + " s): it cannot head the filter");
+    throw std::invalid_argument("replay: the filter refused its initial belief at the IMU sample at t = " +
+                                std::to_string(imu0.t_s) + " s");
+  }
   std::optional<InsRtsSmoother<typename Ins::State>> smoother;
   if (o.smooth) {
     smoother.emplace(o.ins.gravity_mps2, o.track_covariance);
-    smoother->start(ins.belief(), log.imu.front().t_s);
+    smoother->start(ins.belief(), imu0.t_s);
   }
-  double imu_t_s = log.imu.front().t_s;  // the IMU sample being processed
+  double imu_t_s = imu0.t_s;  // the IMU sample being processed
   const Mat<2, 2> R_unaided =
       Mat<2, 2>::Identity() * o.unaided_velocity_sigma_mps * o.unaided_velocity_sigma_mps;
   RestDetector rest(o.rest);
@@ -271,12 +367,12 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
     if (!(fix.horizontal_accuracy_m <= o.gnss_max_horizontal_accuracy_m) || !fix.p_n.allFinite())
       return false;
     if (in_outage(o.gnss_outages, fix.t_s)) return false;
-    if (result.first_gnss_fix_s < 0.0) {
+    if (result.gnss_position_reset_s < 0.0) {
       // A fix whose accuracy cannot place the position (σ = 0) waits for the next one.
       if (ins.reset_position(fix.p_n, 3.0 * fix.horizontal_accuracy_m,
                              ins.template source<GnssAid>().params.height) != Status::Accepted)
         return false;
-      result.first_gnss_fix_s = fix.t_s;
+      result.gnss_position_reset_s = fix.t_s;
       if (smoother) smoother->restart(ins.belief(), imu_t_s);
       return false;
     }
@@ -288,10 +384,16 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
       }
     return true;
   };
-  result.track.reserve(log.imu.size());
-  for (std::size_t k = 1; k < log.imu.size(); ++k) {
+  result.track.reserve(log.imu.size() - k0 - 1);
+  if (o.track_covariance) result.track_cov_pva.reserve(log.imu.size() - k0 - 1);
+  if constexpr (kMagWind) result.track_wind_ne.reserve(log.imu.size() - k0 - 1);
+  for (std::size_t k = k0 + 1; k < log.imu.size(); ++k) {
     const ImuSample& s = log.imu[k];
-    if (ins.predict(s) != Status::Accepted) continue;
+    if (!finite(s)) {
+      ++result.non_finite.imu;
+      continue;
+    }
+    if (!intervals.integrable(s) || ins.predict(s) != Status::Accepted) continue;
     imu_t_s = s.t_s;
     if (smoother) smoother->predicted(s, ins.belief());
     // Every source that reads a stream of the log, in the filter's order.
@@ -304,6 +406,13 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
         const auto first_channel = static_cast<std::size_t>(stats - result.sensors.data());
         fuse_until(log.*A::kStream, cursor, s.t_s, [&](const auto& x) {
           using Sample = std::remove_cvref_t<decltype(x)>;
+          bool usable = finite(x);
+          if constexpr (std::is_same_v<Sample, GnssSample>)
+            usable = usable && (!aid.params.height || std::isfinite(x.vertical_accuracy_m));
+          if (!usable) {
+            ++non_finite_count(result.non_finite, x);
+            return;
+          }
           if constexpr (std::is_same_v<Sample, GnssSample>)
             if (!gnss_fix_to_fuse(x)) return;
           if constexpr (std::is_same_v<Sample, RangeSample>) last_range = x;
@@ -317,6 +426,9 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
           if (guards) guards->apply(aid, first_channel);
           const auto r = ins.fuse(*input);
           record_channels(stats, r, x.t_s, o.record_innovations);
+          if constexpr (std::is_same_v<Sample, GnssSample>)
+            if (result.first_gnss_fix_s < 0.0 && r.position.status == Status::Accepted)
+              result.first_gnss_fix_s = x.t_s;
           if (guards) {
             guards->add(r, first_channel, mean_rate_hz(log.*A::kStream), x.t_s, result.sensors,
                         result.fault_intervals);
@@ -359,12 +471,12 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
     if (smoother) smoother->filtered(ins.belief(), s.t_s);
     const auto& x = ins.belief().mean;
     result.track.push_back({s.t_s, x.template get<kPos>(), x.template get<kVel>(), x.template get<kAtt>()});
-    if (o.track_covariance) result.track.back().cov_pva = ins.belief().cov.template topLeftCorner<9, 9>();
-    if constexpr (kMagWind) result.track.back().wind_ne = x.template get<kWind>();
+    if (o.track_covariance) result.track_cov_pva.push_back(ins.belief().cov.template topLeftCorner<9, 9>());
+    if constexpr (kMagWind) result.track_wind_ne.push_back(x.template get<kWind>());
   }
   if constexpr (kMagWind) result.earth_field_n = ins.belief().mean.template get<kEarthField>();
   if (smoother) {
-    result.smoothed_track = smoothed_track(*smoother);
+    smoothed_track(*smoother, o.track_covariance, result);
     result.smoothing_segments = smoother->segments();
   }
   return result;

@@ -65,8 +65,18 @@ struct InsReplayOptions {
   RestDetectorParams rest{.gyro_radps = 0.03, .accel_mps2 = 0.5, .time_s = 1.0};
   double on_ground_range_m = 0.3;
   std::vector<TimeWindow> gnss_outages;
-  /// Keep the covariance of position, velocity and attitude at every track point (648 bytes
-  /// per IMU sample: for scoring against a simulated flight's truth).
+  /// The longest IMU interval integrated, s. A sample whose own interval (dt_s) or whose step
+  /// from the sample before it (t_s) is not finite, ≤ 0 or longer is a gap: not integrated (nor
+  /// any aiding fused at it), counted in InsReplayResult::imu_gaps. 1 s is a hundred times the
+  /// interval of a 100 Hz IMU, the slowest a UAV's is logged at, and longer than a logger's
+  /// dropouts (tens to hundreds of ms), while a wrapped 32-bit microsecond counter or a garbage
+  /// time gives thousands of seconds (2³² µs = 4,295 s); over it one strapdown step (a single
+  /// rotation vector and velocity increment) and the covariance's first-order discretisation no
+  /// longer describe the motion.
+  double max_imu_interval_s = 1.0;
+  /// Keep the covariance of position, velocity and attitude at every track point, in
+  /// InsReplayResult::track_cov_pva (648 bytes per IMU sample: for scoring against a simulated
+  /// flight's truth).
   bool track_covariance = false;
   /// Also smooth the track (nav/ins_smoother.hpp): InsReplayResult::smoothed_track.
   bool smooth = false;
@@ -115,14 +125,34 @@ struct InnovationStats {
   double innovation_rms() const;             ///< √mean(ν²), the sensor's unit
 };
 
+/// The estimate at one IMU sample: 96 bytes (the quaternion 16-byte aligned). Its covariance
+/// and the 24-state INS's wind are beside the track (InsReplayResult::track_cov_pva,
+/// track_wind_ne), kept only when asked for.
 struct InsTrackPoint {
   double t_s;
   Vec<3> p_n, v_n;
   Eigen::Quaterniond q_nb;
-  Vec<2> wind_ne = Vec<2>::Constant(NAN);  ///< m/s, with the 24-state INS only
-  /// The covariance of position, velocity and attitude (the first nine tangent dofs: δp, δv,
-  /// δθ with q = q̂ ⊞ δθ), with InsReplayOptions::track_covariance; NaN without.
-  Mat<9, 9> cov_pva = Mat<9, 9>::Constant(NAN);
+};
+
+/// The IMU samples the replay did not integrate for their interval
+/// (InsReplayOptions::max_imu_interval_s).
+struct ImuGaps {
+  int count = 0;
+  /// The log time they span, each from the sample before it (a garbage time counts its jump).
+  double seconds = 0.0;
+  double longest_s = 0.0;  ///< the longest finite interval refused (a dt_s or a step)
+  double first_s = NAN;    ///< the first one's time; NaN: none
+};
+
+/// Per stream the replay reads, the samples it skipped because a value it reads is NaN or
+/// infinite: neither fused nor integrated, nor used to start the filter. The values: the IMU's
+/// t_s, delta_angle_rad, delta_velocity_mps (its dt_s is an interval: ImuGaps); GNSS t_s, p_n,
+/// v_n, the horizontal and speed accuracies (and the vertical one when its height is fused);
+/// flow t_s, dt_s, flow_rad, quality (not its own gyro: the IMU's rate stands in); the others'
+/// t_s and their reading.
+struct NonFiniteSamples {
+  int imu = 0, gnss = 0, baro = 0, mag = 0, range = 0, flow = 0, uwb = 0;
+  int total() const { return imu + gnss + baro + mag + range + flow + uwb; }
 };
 
 /// The first fix after a cut-out GNSS outage: how far the dead-reckoned estimate was.
@@ -137,21 +167,40 @@ struct InsReplayResult {
   /// "gnss velocity", "baro", "mag" (heading), "mag field" (three-axis), "drag", "range",
   /// "flow", "uwb", "zero velocity"
   std::vector<InnovationStats> sensors;
-  std::vector<InsTrackPoint> track;  ///< one per IMU sample
+  std::vector<InsTrackPoint> track;  ///< one per IMU sample integrated
+  /// With options.track_covariance, one per track point: the covariance of position, velocity
+  /// and attitude (the first nine tangent dofs: δp, δv, δθ with q = q̂ ⊞ δθ); empty without.
+  std::vector<Mat<9, 9>> track_cov_pva;
+  /// With the 24-state INS (options.mag_wind_states), one per track point: the wind, north and
+  /// east, m/s; empty with the 16-state INS.
+  std::vector<Vec<2>> track_wind_ne;
   /// With options.smooth: the RTS-smoothed track at the smoother's epochs (the IMU samples
   /// whose updates changed the belief; their times are those of track points), in
-  /// `smoothing_segments` segments (a position reset starts one); cov_pva as for `track`.
+  /// `smoothing_segments` segments (a position reset starts one); its covariances and wind
+  /// beside it as for `track`.
   std::vector<InsTrackPoint> smoothed_track;
+  std::vector<Mat<9, 9>> smoothed_cov_pva;
+  std::vector<Vec<2>> smoothed_wind_ne;
   int smoothing_segments = 0;
-  double first_gnss_fix_s = -1.0;                ///< -1: none used
+  /// The fix that placed the position (reset to it, not fused: the INS had none); -1: none.
+  double gnss_position_reset_s = -1.0;
+  /// The first fix fused after it (its position rows accepted by the filter); -1: none.
+  double first_gnss_fix_s = -1.0;
+  ImuGaps imu_gaps;
+  NonFiniteSamples non_finite;
   std::vector<OutageReturn> outage_returns;      ///< one per options.gnss_outages
   Vec<3> earth_field_n = Vec<3>::Constant(NAN);  ///< gauss, at the end; with the 24-state INS only
   std::vector<FaultInterval> fault_intervals;    ///< with options.fault_exclusion, in order of start
   const InnovationStats* find(const std::string& sensor) const;
 };
 
-/// Throws std::invalid_argument when the log has no IMU samples, or with fault_exclusion for
-/// a channel's rate no threshold can be set for at its false-alarm rate (the channel named).
+/// The filter starts (levelled, headed by the first finite magnetometer reading, its baro bias
+/// from the first finite barometer reading) on the first IMU sample that is finite with an
+/// interval in (0, max_imu_interval_s]. Throws std::invalid_argument when the log has no IMU
+/// sample to start on (saying how many were non-finite or had a bad interval), when that
+/// sample or the magnetometer reading cannot level or head the filter (saying which and why),
+/// or with fault_exclusion for a channel's rate no threshold can be set for at its
+/// false-alarm rate (the channel named).
 InsReplayResult replay_ins(const FlightLog& log, const InsReplayOptions& options = {});
 
 }  // namespace uavkf::nav
