@@ -202,6 +202,18 @@ if(TARGET uavkf_cli)
                    -DEXPECTED=1 "-DERROR_MATCH=bad_suite.toml:7: scenario\\[0\\]\\.estimators: 'Kalman' is not one of"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   uavkf_cli_test(cli_compare_missing_suite 2 "" compare ${CMAKE_CURRENT_BINARY_DIR}/no_such_suite.toml)
+  # An output folder that exists as a file, and an unflyable flight, are refused before any run.
+  add_test(NAME cli_compare_output_is_a_file
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml;-o;${CMAKE_CURRENT_SOURCE_DIR}/cli/small_suite.toml"
+                   -DEXPECTED=1 "-DERROR_MATCH=small_suite.toml: exists and is not a folder"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
+  add_test(NAME cli_compare_unflyable_flight
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
+                   "-DARGS=compare;${CMAKE_CURRENT_SOURCE_DIR}/cli/unflyable_suite.toml;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_unflyable"
+                   -DEXPECTED=1
+                   "-DERROR_MATCH=unflyable_suite.toml:10: scenario\\[0\\]\\.flight: simulation: duration_s x physics_rate_hz = 1e\\+12 steps"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
   # The identification application: a config by file and one inline, the filters against the
   # batch fit, parameter errors in percent; a method the model does not have is refused.
   uavkf_cli_test(cli_compare_identification 0

@@ -21,6 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The least specific force a sample of a trial in Earth's gravity has (a free fall reads 0).
+constexpr double kMinSpecificForceMps2 = 1.0;
+
 struct Rmse {
   double total = NAN, heading = NAN, inclination = NAN, inclination_6d = NAN;
 };
@@ -80,6 +83,18 @@ void attitude_bench_command(const AttitudeBenchOptions& options) {
     const io::BroadTrial trial = io::read_broad_trial(f);
     if (trial.log.imu.empty() || trial.log.mag.size() != trial.log.imu.size())
       throw io::FormatError(f.string() + ": expected one magnetometer sample per IMU sample");
+    // An estimator scored on IMU data without gravity in it (zeros, NaN) would print an RMSE
+    // of 90-180 deg as if it had been measured: such a trial is refused instead.
+    const auto usable = std::count_if(trial.log.imu.begin(), trial.log.imu.end(), [](const ImuSample& s) {
+      return s.gyro_radps.allFinite() && s.accel_mps2.allFinite() &&
+             s.accel_mps2.norm() > kMinSpecificForceMps2;
+    });
+    if (2 * static_cast<std::size_t>(usable) < trial.log.imu.size())
+      throw io::FormatError(
+          fmt::format("{}: the IMU data cannot be used: {} of {} samples have a finite gyro and an "
+                      "accelerometer above {} "
+                      "m/s^2 (gravity to level on)",
+                      f.string(), usable, trial.log.imu.size(), kMinSpecificForceMps2));
     trials.push_back(trial.name);
     if (!options.json) fmt::print(stderr, "  {} ...\n", trial.name);
     for (std::size_t e = 0; e < chosen.size(); ++e) {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ins_residual_tests.hpp"
+#include "json_text.hpp"
 #include "uavkf/io/px4_log.hpp"
 #include "uavkf/io/px4_replay_csv.hpp"
 #include "uavkf/nav/ins_replay.hpp"
@@ -298,13 +299,21 @@ void replay_command(const ReplayOptions& options) {
           fmt::format("--gnss-outage {} {}: the duration must be > 0 s", start, duration));
     ro.gnss_outages.push_back({start, start + duration});
   }
-  const nav::InsReplayResult r = nav::replay_ins(l.log, ro);
+  // What the replay cannot work with (no IMU samples, nothing to level on) names the log.
+  const auto replay = [&](const nav::InsReplayOptions& with) {
+    try {
+      return nav::replay_ins(l.log, with);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(options.log.string() + ": " + e.what());
+    }
+  };
+  const nav::InsReplayResult r = replay(ro);
   std::vector<OutageDrift> drift;
   if (!ro.gnss_outages.empty()) {
     nav::InsReplayOptions full = ro;
     full.gnss_outages.clear();
     full.smooth = false;  // only its track is compared
-    drift = outage_drift(r, nav::replay_ins(l.log, full));
+    drift = outage_drift(r, replay(full));
   }
   const Agreement a = agreement(r.track, l.estimate);
   // The smoothed track and the filtered one at the same epochs, against the same references.
@@ -375,7 +384,7 @@ void replay_command(const ReplayOptions& options) {
         j["fault_intervals"].push_back(
             {{"channel", f.channel}, {"start_s", f.start_s}, {"end_s", f.end_s}, {"alarms", f.alarms}});
     }
-    fmt::print("{}\n", j.dump(2));
+    fmt::print("{}\n", json_text(j, 2));
     return;
   }
   fmt::print("replay of {}: {:.1f} s, {} IMU samples\n", options.log.string(), duration, l.log.imu.size());

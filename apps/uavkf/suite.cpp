@@ -128,8 +128,7 @@ ScenarioSpec scenario_spec(Table t, const std::filesystem::path& base_dir) {
     } catch (const scenario::ScenarioError& e) {
       throw SuiteError(e.what());
     } catch (const std::invalid_argument& e) {
-      throw SuiteError(fmt::format("{}: scenario '{}': the flight {}: {}", t.source_name(), s.name,
-                                   s.flight_source, e.what()));
+      t.fail(t.get("flight"), "flight", e.what());
     }
   }
   std::vector<std::string> names;

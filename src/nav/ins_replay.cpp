@@ -407,8 +407,11 @@ InsReplayResult replay_with(const FlightLog& log, const InsReplayOptions& o) {
         fuse_until(log.*A::kStream, cursor, s.t_s, [&](const auto& x) {
           using Sample = std::remove_cvref_t<decltype(x)>;
           bool usable = finite(x);
-          if constexpr (std::is_same_v<Sample, GnssSample>)
-            usable = usable && (!aid.params.height || std::isfinite(x.vertical_accuracy_m));
+          // The source's test outside the sample's: a condition still dependent on the sample
+          // keeps aid.params.height in every source's instantiation (clang rejects it).
+          if constexpr (std::is_same_v<A, GnssAid>)
+            if constexpr (std::is_same_v<Sample, GnssSample>)
+              usable = usable && (!aid.params.height || std::isfinite(x.vertical_accuracy_m));
           if (!usable) {
             ++non_finite_count(result.non_finite, x);
             return;

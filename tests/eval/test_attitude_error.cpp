@@ -110,6 +110,20 @@ TEST(BroadAttitudeRmse, RmsOfUnequalErrors) {
   EXPECT_NEAR(r.heading_rmse_deg, 0.0, 1e-9);
 }
 
+TEST(BroadAttitudeRmse, AReferenceThatIsNoRotationIsSkippedNotScored) {
+  io::BroadTrial t = small_trial();
+  // GIVEN a zero quaternion and one of norm 2 as references while moving
+  t.log.truth[1].q_nb = Q(0.0, 0.0, 0.0, 0.0);
+  t.log.truth[3].q_nb = Q(2.0, 0.0, 0.0, 0.0);
+  std::vector<Q> est;
+  for (std::size_t k = 0; k < 6; ++k)
+    est.push_back(Q(AngleAxisd(10 * kDeg, Vector3d::UnitZ())) * t.log.truth[k].q_nb.normalized());
+  // WHEN scored THEN only sample 5 counts (not 180 deg for the zero one)
+  const AttitudeRmse r = broad_attitude_rmse(est, t.log.truth, t.movement);
+  EXPECT_EQ(r.samples, 1u);
+  EXPECT_NEAR(r.total_rmse_deg, 10.0, 1e-9);
+}
+
 TEST(BroadAttitudeRmse, NoCountedSampleIsNaNAndWrongSizeThrows) {
   io::BroadTrial t = small_trial();
   std::vector<Q> est(6, Q::Identity());

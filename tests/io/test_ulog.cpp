@@ -539,11 +539,13 @@ TEST(UlogLimits, AmplifyingFilesReadWithinTheBoundOrAreRefused) {
     b.key_value('I', "m[64] values", std::string(4096, '\1'));
     files.emplace_back("nested key-value", b.bytes);
   }
-  for (const auto& [what, bytes] : files) {
+  for (const auto& file : files) {
+    const auto& [what, bytes] = file;  // clang 14's lambdas cannot capture a structured binding
     SCOPED_TRACE(what);
     ASSERT_LT(bytes.size(), 140u * 1024);
     std::string outcome = "read";
-    const double growth = peak_growth_mib([&] {
+    const double growth = peak_growth_mib([&outcome, &file] {
+      const std::string& bytes = file.second;
       try {
         read_bytes(bytes);
       } catch (const FormatError& e) {

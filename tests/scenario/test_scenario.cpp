@@ -148,6 +148,16 @@ TEST(Scenario, MistakesNameFileLineAndKey) {
             "bad.toml:6: faults[0].unit: value 2 is outside [0, 1]");
   EXPECT_EQ(error_for("[imu]\nunits = 2\n[[faults]]\nsensor = \"baro\"\nkind = \"stuck\"\nunit = 1\n"),
             "bad.toml:6: faults[0].unit: only a gyro, accel or mag fault hits one inertial unit");
+  // What once flew silently wrong: a NaN fault magnitude, a 5 m circle in a nanosecond.
+  EXPECT_EQ(error_for("[[faults]]\nsensor = \"gnss\"\nkind = \"bias_step\"\nmagnitude = nan\n"),
+            "bad.toml:4: faults[0].magnitude: expected a finite number or an array of 3 finite numbers");
+  EXPECT_EQ(error_for("[trajectory]\nkind = \"circle\"\nradius_m = 5\nperiod_s = 1e-9\n"),
+            "bad.toml:4: trajectory.period_s: 1.97392e+20 m/s^2 of reference acceleration, more than the 50 "
+            "m/s^2 a multirotor can follow");
+  // A hostile key is cut in the message.
+  const std::string long_key = error_for(std::string(100'000, 'k') + " = 1\n");
+  EXPECT_LT(long_key.size(), 200u) << long_key.substr(0, 200);
+  EXPECT_NE(long_key.find("(100000 characters): unknown key"), std::string::npos) << long_key.substr(0, 200);
 }
 
 TEST(Scenario, GivenRedundantUnitsThenTheCountAndEachFaultsUnitReachTheConfiguration) {

@@ -148,6 +148,30 @@ TEST(Simulator, RefusesFlightsOfNoStepOrTooManySteps) {
   EXPECT_EQ(simulate(hover_config(1e-2)).truth.size(), 1u);
 }
 
+// GIVEN a flight within kMaxPhysicsSteps whose log would not fit in kMaxFlightLogBytes (a day
+// at 1 kHz: 8.64e7 steps, ~5 GB of samples) WHEN checked THEN it is refused before it starts,
+// with the log's size; an hour is accepted, and flight_log_bytes counts every stream.
+TEST(Simulator, RefusesAFlightWhoseLogWouldExceedItsMemoryLimit) {
+  const SimulationConfig day = hover_config(86'400.0);
+  EXPECT_GT(flight_log_bytes(day), kMaxFlightLogBytes);
+  try {
+    check_flyable(day);
+    ADD_FAILURE() << "a day-long flight at the default rates was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the flight's log would take"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(check_flyable(hover_config(3600.0)));
+  const SimulationConfig second = hover_config(1.0);
+  const FlightLog log = simulate(second);
+  const double bytes =
+      static_cast<double>(log.truth.size() * sizeof(TruthSample) + log.motors.size() * sizeof(MotorSample) +
+                          log.imu.size() * sizeof(ImuSample) + log.gnss.size() * sizeof(GnssSample) +
+                          log.baro.size() * sizeof(BaroSample) + log.mag.size() * sizeof(MagSample) +
+                          log.range.size() * sizeof(RangeSample) + log.flow.size() * sizeof(FlowSample) +
+                          log.uwb.size() * sizeof(UwbSample) + log.battery.size() * sizeof(BatterySample));
+  EXPECT_NEAR(flight_log_bytes(second), bytes, 0.05 * bytes);  // the first samples of each stream
+}
+
 // GIVEN a vehicle whose state goes non-finite (a mass of 1e-300 kg; a 1e300 m/s mean wind)
 // WHEN simulated THEN the simulator stops with an error naming the time instead of flying
 // NaNs (the turbulence's series never ended on a NaN airspeed).

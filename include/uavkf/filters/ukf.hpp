@@ -23,14 +23,15 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
   /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
-    const CovOf<State> Q = model.Q(dt);
-    if (!may_be_covariance(Q)) return Status::InvalidInput;
     Eigen::LLT<CovOf<State>> llt(dof(b.mean));
     if (!factor_llt(b.cov, llt)) return Status::NumericalFailure;
     const SigmaWeights w = sigma.weights(dof(b.mean));
     UnscentedPropagation<State> up;
     if (!unscented_propagate(model, b.mean, CovOf<State>(llt.matrixL()), dt, w, up))
       return Status::NumericalFailure;
+    // Q(dt) after the points: a model may size it from the state it propagated (Python's).
+    const CovOf<State> Q = model.Q(dt);
+    if (!may_be_covariance(Q)) return Status::InvalidInput;
     CovOf<State> P = weighted_outer(up.deviations, up.deviations, w) + Q;
     symmetrize(P);
     if (!all_finite(P)) return Status::NumericalFailure;
