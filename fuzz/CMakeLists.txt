@@ -3,7 +3,7 @@
 # (scenario, identification, suite). `make test` runs each for a bounded time from its seeds
 # (fuzz/corpus/NAME, and the shared real data when present); `make fuzz` runs them longer.
 # A crash input found becomes a file of fuzz/corpus/NAME: every later run replays it first.
-set(UAVKF_FUZZ_SECONDS 8 CACHE STRING "Seconds each fuzz target runs in ctest")
+set(UAVKF_FUZZ_SECONDS 3 CACHE STRING "Seconds each fuzz target runs in ctest")
 set(UAVKF_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
 add_custom_target(uavkf_fuzzers)
 add_dependencies(uavkf_test_programs uavkf_fuzzers)

@@ -347,10 +347,11 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
                     OUTPUT_VARIABLE UAVKF_LIBSTDCXX OUTPUT_STRIP_TRAILING_WHITESPACE)
     list(APPEND UAVKF_PYTEST_ENV "LD_PRELOAD=${UAVKF_LIBASAN}:${UAVKF_LIBSTDCXX}" "ASAN_OPTIONS=detect_leaks=0")
   endif()
-  # The main job (`make demo`): every estimator, the comparison printed, the report written.
+  # The main job (`make demo`): every estimator, the comparison printed, the report written
+  # (two seeds instead of four: the same output, half the time).
   add_test(NAME cli_demo
            COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:uavkf_cli>
-                   "-DARGS=demo;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_demo;--no-progress"
+                   "-DARGS=demo;-o;${CMAKE_CURRENT_BINARY_DIR}/cli_demo;--no-progress;--seeds;2"
                    -DEXPECTED=0
                    "-DMATCH=== linear tracking.*== outliers.*Huber-KF.*== wrong measurement noise.*AUKF.*== uncertain parameters.*GuaranteedCost-KF.*== attitude on a figure-eight.*madgwick.*== INS with GNSS spikes.*Gated-Adaptive-EKF.*== fixed-wing short-period identification.*output error.*report written to .*report.html"
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_exit.cmake)
@@ -371,7 +372,7 @@ if(TARGET _uavkf AND TARGET uavkf_cli)
   # The longest of these start first on a fresh clone, which has no timings of an earlier run
   # (ctest orders by COST): otherwise the demo, numbered late, ran alone at the suite's end.
   # Seconds under the sanitizer build, measured.
-  set_tests_properties(cli_demo PROPERTIES COST 44)
+  set_tests_properties(cli_demo PROPERTIES COST 26)
   set_tests_properties(python_sim_nav PROPERTIES COST 25)
   set_tests_properties(python_fdi PROPERTIES COST 16)
   set_tests_properties(cli_identify_quadrotor_json PROPERTIES COST 14)

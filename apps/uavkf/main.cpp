@@ -20,8 +20,9 @@ enum ExitCode : int { kSuccess = 0, kRuntimeError = 1, kUsageError = 2 };
 
 // The main job: the built-in demo suite (suites/demo.toml, compiled in), its comparison
 // printed and its report written.
-void demo(uavkf::app::CampaignOptions options) {
-  const uavkf::app::Suite suite = uavkf::app::parse_suite(uavkf::app::kDemoSuite, "suites/demo.toml", ".");
+void demo(uavkf::app::CampaignOptions options, int seeds) {
+  uavkf::app::Suite suite = uavkf::app::parse_suite(uavkf::app::kDemoSuite, "suites/demo.toml", ".");
+  if (seeds > 0) suite.seeds = seeds;
   uavkf::app::check_output_dir(options.output_dir);
   const uavkf::app::CampaignResult result = uavkf::app::run_campaign(suite, options);
   uavkf::app::print_comparison(stdout, result);
@@ -47,6 +48,9 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--threads", demo_options.threads, "Worker threads (default: all cores)")
       ->check(CLI::Range(1, 256));
   demo_cmd->add_flag("--no-progress", no_progress, "No progress bar");
+  int demo_seeds = 0;
+  demo_cmd->add_option("--seeds", demo_seeds, "Seeds per estimator instead of the suite's 4 (fewer: quicker)")
+      ->check(CLI::Range(1, 100));
 
   uavkf::app::CompareOptions compare_options;
   compare_options.campaign.output_dir = "uavkf-compare";
@@ -163,7 +167,7 @@ int main(int argc, char** argv) {
   try {
     if (*demo_cmd) {
       demo_options.progress = !no_progress;
-      demo(demo_options);
+      demo(demo_options, demo_seeds);
       return kSuccess;
     }
     if (*compare_cmd) {

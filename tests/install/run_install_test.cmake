@@ -2,7 +2,8 @@
 # downstream projects against it: core_consumer (find_package(uavkf COMPONENTS core),
 # uavkf::core, <uavkf/core.hpp>: must neither find nor link HDF5) and full_consumer
 # (find_package(uavkf), uavkf::uavkf, <uavkf/uavkf.hpp>), with the compiler and the sanitizer
-# flags the library was built with.
+# flags the library was built with (unoptimised: they are compiled to be linked and run once,
+# and at -O3 the two took 20 s to compile under the sanitizer flags against 14 s at -O0).
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
 
@@ -22,7 +23,7 @@ endforeach()
 foreach(consumer core_consumer full_consumer)
   set(build ${WORK_DIR}/${consumer}-build)
   run(${CMAKE_COMMAND} -S ${CONSUMER_DIR}/${consumer} -B ${build} -G Ninja
-      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
+      -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=
       -DCMAKE_CXX_COMPILER=${CONSUMER_CXX} "-DCMAKE_CXX_FLAGS=${CONSUMER_FLAGS}")
   run(${CMAKE_COMMAND} --build ${build} -v)
   run(${build}/consumer ${build}/log)

@@ -29,14 +29,20 @@ bool all_finite(const Eigen::MatrixBase<Derived>& m) {
 // the cost of a comparison per entry; a matrix indefinite only over three or more dimensions
 // passes (is_symmetric_psd decides fully, at an eigen-decomposition's cost).
 template <class Derived>
-bool may_be_covariance(const Eigen::MatrixBase<Derived>& A) {
-  if (A.rows() != A.cols() || !all_finite(A)) return false;
-  const auto d = A.diagonal();
-  if ((d.array() < 0.0).any()) return false;
-  // |a_ij| <= sqrt(a_ii a_jj) with a relative margin for rounding (a correlation of 1 + 1e-9).
-  for (Eigen::Index j = 0; j < A.cols(); ++j)
+bool may_be_covariance(const Eigen::MatrixBase<Derived>& A_in) {
+  if (A_in.rows() != A_in.cols() || !all_finite(A_in)) return false;
+  // Over the storage (a plain matrix is not copied by eval()): every filter step runs this,
+  // and Eigen's element access with its assertions on is what the sanitized tests would time.
+  const auto& A = A_in.derived().eval();
+  const double* a = A.data();
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double ajj = a[j * n + j];
+    if (ajj < 0.0) return false;
+    // |a_ij| <= sqrt(a_ii a_jj), with a relative margin for rounding (a correlation of 1 + 1e-9).
     for (Eigen::Index i = 0; i < j; ++i)
-      if (A(i, j) * A(i, j) > d(i) * d(j) * (1.0 + 1e-9) + 1e-300) return false;
+      if (a[j * n + i] * a[j * n + i] > a[i * n + i] * ajj * (1.0 + 1e-9) + 1e-300) return false;
+  }
   return true;
 }
 
