@@ -34,8 +34,9 @@ SCENARIO = 'duration_s = 2\nseed = 1\n[vehicle]\npreset = "quad450"\n'
 
 
 class Case:
-    """One run: argv (with {tool}, {python}, {dir}), what it may end in, and the output folder
-    that must not exist when it refuses."""
+    """One run: argv (with {tool}, {python}), what it must end in ("error": exit 1 with the
+    message, "ok": exit 0, "any": either), and the output folder that must not exist when it
+    refuses."""
 
     def __init__(self, name, argv, expect="error", match=None, absent=None, python=False):
         self.name, self.argv, self.expect, self.match, self.absent, self.python = (
@@ -150,6 +151,10 @@ def ulog_cases(c, shared):
     for name, data in c.pick(list(amp.items()), 3):
         f = c.file(f"ulog/{name}.ulg", data)
         c.add(f"ulog/{name}", ["{tool}", "replay", str(f)], expect="any", match=f.name)
+    # A file name that is not UTF-8 in the JSON output (bytes kept through surrogateescape).
+    odd = c.root / os.fsdecode(b"ulog/name_\xff\xfe.ulg")
+    odd.write_bytes(ulog.sensor_combined_log())
+    c.add("ulog/non_utf8_name_json", ["{tool}", "replay", str(odd), "--json"], expect="ok")
     logs = sorted((shared / "px4_ulog").glob("*.ulg")) if shared else []
     for log in c.pick(logs[:2], 1):
         data = log.read_bytes()
@@ -301,6 +306,8 @@ def run(case, args, env):
             return f"refused, but {case.absent} was written"
     elif case.expect == "error":
         return "exit 0, an error was expected"
+    if case.expect == "ok" and proc.returncode != 0:
+        return f"exit {proc.returncode}, a result was expected: {err[-300:]}"
     return None
 
 

@@ -53,8 +53,8 @@ class Track {
 };
 
 // What is checked of the NIS: each window's mean against the run's (no drift, for every
-// policy: an adaptive policy's R̂ wanders, which moves its NIS mean off 2) and, for a filter
-// with the true R and no re-weighting, against chi2(2) itself.
+// policy: a gate, a re-weighting or an adaptive policy's R̂ moves the NIS mean off 2 by a
+// constant) and, for a filter with the true R and no policy, against chi2(2) itself.
 enum class Nis { DoesNotDrift, ChiSquare };
 
 template <class Filter, class MakePolicy>
@@ -109,8 +109,10 @@ TEST(Soak, EveryFilterStaysSymmetricPsdAndItsNisDoesNotDrift) {
 
 TEST(Soak, EveryPolicyStaysSymmetricPsdAndItsNisDoesNotDrift) {
   const Kf kf{kModel};
+  // The gate's NIS mean sits 0.2% above 2 (10^7 steps: 2.0046; a skipped fix leaves the
+  // filter slightly off the optimal one), beyond the interval of a 10^6-step window.
   soak(
-      kf, [] { return ChiSquareGate{}; }, "KF gate");
+      kf, [] { return ChiSquareGate{}; }, "KF gate", Nis::DoesNotDrift);
   soak(
       kf, [] { return HuberWeighting{}; }, "Huber-KF", Nis::DoesNotDrift);
   soak(
