@@ -80,20 +80,35 @@ TYPED_TEST(BadInput, CorruptBeliefIsRejectedNotPropagated) {
   EXPECT_EQ(this->belief.mean, corrupt.mean);
 }
 
-TYPED_TEST(BadInput, NonPositiveDefiniteBeliefIsRejected) {
-  if constexpr (requires { this->belief.sqrt_cov; }) {
-    GTEST_SKIP() << "a square-root belief's factor is any finite matrix";
-  } else {
-    // A negative variance, and a correlation above 1 (|P01| > sqrt(P00 P11)).
-    for (const auto& [i, j, v] : {std::tuple{2, 2, -1.0}, std::tuple{0, 1, 50.0}}) {
-      auto corrupt = this->original;
-      corrupt.cov(i, j) = corrupt.cov(j, i) = v;
-      this->belief = corrupt;
-      EXPECT_EQ(this->filter.predict(this->belief, 0.1), Status::InvalidInput);
-      EXPECT_EQ(this->filter.update(this->belief, this->h, this->z, this->r).status, Status::InvalidInput);
-      EXPECT_EQ(this->belief.cov, corrupt.cov);
-    }
+// A covariance belief (a square-root one holds a factor, which is any finite matrix) with a
+// negative variance, or a correlation above 1 (|P01| > sqrt(P00 P11)), is refused untouched.
+template <class C>
+void expect_non_covariance_belief_refused() {
+  const auto filter = C::make();
+  const typename C::Measurement h{};
+  const auto z = MeasVec<typename C::Measurement, typename C::State>(Vec<2>(1.2, -1.8));
+  const auto r = MeasCov<typename C::Measurement, typename C::State>(Mat<2, 2>::Identity());
+  for (const auto& [i, j, v] : {std::tuple{2, 2, -1.0}, std::tuple{0, 1, 50.0}}) {
+    auto belief = test::make_belief<typename C::Belief>(C::state(Vec<4>(1.0, -2.0, 0.5, 0.3)),
+                                                        MatX(test::random_spd<4>(4, 2.0)));
+    belief.cov(i, j) = belief.cov(j, i) = v;
+    const auto corrupt = belief;
+    EXPECT_EQ(filter.predict(belief, 0.1), Status::InvalidInput);
+    EXPECT_EQ(filter.update(belief, h, z, r).status, Status::InvalidInput);
+    EXPECT_EQ(belief.cov, corrupt.cov);
+    EXPECT_EQ(belief.mean, corrupt.mean);
   }
+}
+
+TEST(BadInputBelief, ACovarianceThatCannotBeOneIsInvalidInput) {
+  using test::CV, test::Pos;
+  expect_non_covariance_belief_refused<test::Case<Kf<CV>, Pos>>();
+  expect_non_covariance_belief_refused<test::Case<Ekf<CV>, Pos>>();
+  expect_non_covariance_belief_refused<test::Case<Ukf<CV>, Pos>>();
+  expect_non_covariance_belief_refused<
+      test::Case<Kf<test::DynamicConstantVelocity>, test::DynamicPosition>>();
+  expect_non_covariance_belief_refused<
+      test::Case<Ukf<test::DynamicConstantVelocity>, test::DynamicPosition>>();
 }
 
 // A process model whose Q(dt) is not a covariance (here negative definite: -Q of the model).
