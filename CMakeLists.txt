@@ -19,9 +19,11 @@ if(UAVKF_TOP_LEVEL)
   if(NOT CMAKE_BUILD_TYPE)
     set(CMAKE_BUILD_TYPE Release)
   endif()
-  # -O2 rather than CMake's default -O3: Eigen's fixed-size kernels inline fully at -O2, and
-  # the Eigen-heavy build compiles faster on the 2-core CI machine.
-  set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+  # -O3 (CMake's default), chosen by measurement: GCC 12 at -O2 leaves Eigen's small fixed-size
+  # product loops as calls inside a filter step; -O3 inlines them, 15–35% faster per KF step
+  # at n = 4..6 (../shared/perf side by side: 272 against 232 ns at n = 6). -march=native is
+  # left to the user (CMAKE_CXX_FLAGS), for a binary that runs on the machine it was built on.
+  set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
   add_compile_options(-Wall -Wextra -Wpedantic)
   if(UAVKF_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -1,11 +1,14 @@
-// The hand-written baseline: a competent, straightforward Kalman filter written directly in
-// Eigen without the library, on the same matrices and measurements as KF/fixed/n6_m3.
-//   predict:  x = F x;  P = F P Fᵀ + Q
-//   update:   S = H P Hᵀ + R;  K = P Hᵀ S⁻¹ (LLT solve);  x += K (z − H x);
-//             P = (I − K H) P (I − K H)ᵀ + K R Kᵀ (Joseph), then symmetrised.
-// Before timing, each benchmark checks that the baseline and uavkf::Kf agree on the problem,
-// so both sides compute the same thing. The same code with Eigen::Dynamic matrices is the
-// dynamic baseline.
+// The hand-written baseline: the Kalman filter an engineer tunes by hand for one problem,
+// written directly in Eigen without the library, on the same matrices and measurements as
+// KF/fixed/<size>. It is the form of ../shared/perf/hand_kf.hpp's KFTuned (the practical
+// limit the project is measured against), so its times match that one's:
+//   predict:  x = F x;  P = (F P) Fᵀ + Q
+//   update:   C = P Hᵀ once;  S = H C + R;  K = C S⁻¹ (closed-form inverse for m <= 4, an
+//             LLT solve above);  x += K (z − H x);  P −= K Cᵀ
+// No input checks, no symmetrisation, no report: what the library's guarantees cost is the
+// difference. Before timing, each benchmark checks that the baseline and uavkf::Kf agree on
+// the problem, so both sides compute the same thing. The same code with Eigen::Dynamic
+// matrices is the dynamic baseline.
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -23,19 +26,27 @@ struct HandwrittenKf {
 
   void predict(Vec<N>& x, Mat<N, N>& P) const {
     x = F * x;
-    P = F * P * F.transpose() + Q;
+    const Mat<N, N> FP = F * P;
+    P.noalias() = FP * F.transpose();
+    P += Q;
   }
 
   bool update(Vec<N>& x, Mat<N, N>& P, const Vec<M>& z) const {
-    const Mat<N, M> PHt = P * H.transpose();
-    const Mat<M, M> S = H * PHt + R;
-    const Eigen::LLT<Mat<M, M>> llt(S);
-    if (llt.info() != Eigen::Success) return false;
-    const Mat<N, M> K = llt.solve(PHt.transpose()).transpose();
-    x += K * (z - H * x);
-    const Mat<N, N> IKH = Mat<N, N>::Identity(P.rows(), P.cols()) - K * H;
-    const Mat<N, N> Pj = IKH * P * IKH.transpose() + K * R * K.transpose();
-    P = 0.5 * (Pj + Pj.transpose());
+    Mat<N, M> PHt;
+    PHt.noalias() = P * H.transpose();
+    Mat<M, M> S;
+    S.noalias() = H * PHt;
+    S += R;
+    Mat<N, M> K;
+    if constexpr (M != uavkf::Dynamic && M <= 4) {
+      K.noalias() = PHt * S.inverse();
+    } else {
+      const Eigen::LLT<Mat<M, M>> llt(S);
+      if (llt.info() != Eigen::Success) return false;
+      K = llt.solve(PHt.transpose()).transpose();
+    }
+    x.noalias() += K * (z - H * x);
+    P.noalias() -= K * PHt.transpose();
     return true;
   }
 };

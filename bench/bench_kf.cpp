@@ -1,6 +1,8 @@
 // Linear Kalman filter (uavkf::Kf): one predict+update step at three sizes, fixed-size against
 // Eigen::Dynamic on the very same matrices, predict-only and update-only at n=6/m=3, and the
-// sequential update against the batch one.
+// sequential update against the batch one. The UKF on the same problems twice: given the
+// models (it takes their matrices: the unscented transform of a linear map is exact) and with
+// the models' matrices hidden (sigma points through them), the cost of the sigma points.
 #include <memory>
 #include <string>
 
@@ -25,6 +27,37 @@ void kf_fixed(benchmark::State& state) {
   const Kf<LinearProcess<N>> kf(LinearProcess<N>{p.F, p.Q});
   const LinearObservation<M, N> h{p.H};
   run_filter<op>(state, kf, Gaussian<Vec<N>>{p.x0, p.P0}, h, p.z, p.R);
+}
+
+/// The linear models with their matrices hidden (no F(), no H()), so that the UKF propagates
+/// its sigma points through them.
+template <int N>
+struct SigmaPointProcess {
+  using State = Vec<N>;
+  LinearProcess<N> linear;
+  State operator()(const State& x, double dt) const { return linear(x, dt); }
+  const Mat<N, N>& Q(double dt) const { return linear.Q(dt); }
+};
+template <int M, int N>
+struct SigmaPointObservation {
+  static constexpr int kDim = M;
+  LinearObservation<M, N> linear;
+  Vec<M> operator()(const Vec<N>& x) const { return linear(x); }
+};
+
+template <int N, int M>
+void ukf_linear(benchmark::State& state) {
+  const auto& p = linear_problem<N, M>();
+  const uavkf::Ukf<LinearProcess<N>> ukf(LinearProcess<N>{p.F, p.Q});
+  run_filter<Op::Step>(state, ukf, Gaussian<Vec<N>>{p.x0, p.P0}, LinearObservation<M, N>{p.H}, p.z, p.R);
+}
+
+template <int N, int M>
+void ukf_sigma_points(benchmark::State& state) {
+  const auto& p = linear_problem<N, M>();
+  const uavkf::Ukf<SigmaPointProcess<N>> ukf(SigmaPointProcess<N>{LinearProcess<N>{p.F, p.Q}});
+  run_filter<Op::Step>(state, ukf, Gaussian<Vec<N>>{p.x0, p.P0},
+                       SigmaPointObservation<M, N>{LinearObservation<M, N>{p.H}}, p.z, p.R);
 }
 
 template <int N, int M, Op op>
@@ -70,6 +103,8 @@ void register_sizes() {
   const std::string tag = size_tag(N, M);
   add("KF/fixed/" + tag, kf_fixed<N, M, Op::Step>);
   add("KF/dynamic/" + tag, kf_dynamic<N, M, Op::Step>);
+  add("UKF/linear/" + tag, ukf_linear<N, M>);
+  add("UKF/sigma_points/" + tag, ukf_sigma_points<N, M>);
 }
 
 template <int N, int M>

@@ -4,12 +4,16 @@
 Reads build/bench/results.json (as written by `make bench`, i.e. with
 --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 --benchmark_out_format=json) and prints the median ns/step of every benchmark, then the two
-ratios the project tracks:
+targets the project tracks (issue 20), each as measured / target:
 
-  * ours against the hand-written baseline: KF/fixed/n6_m3 / Baseline/handwritten_kf/n6_m3
-    (target <= 1.25),
-  * dynamic against fixed size: KF/dynamic/<size> / KF/fixed/<size> for each size
-    (target <= 4).
+  * KF/fixed/<size> / Baseline/handwritten_kf/<size> <= 1.25 at n4_m2 and n6_m3 (the
+    baseline is ../shared/perf/hand_kf.hpp's tuned form),
+  * Attitude/MEKF/9D / Attitude/Madgwick/9D <= 3, Attitude/UKF/9D / Attitude/MEKF/9D <= 2,
+  * KF/dynamic/n6_m3 / KF/fixed/n6_m3 <= 2,
+  * INS/gnss_update and INS/mag_heading_update <= 1 us each.
+
+The ratios against mherb/kalman are measured by ../shared/perf/bench_side_by_side.cpp, not
+here (mherb/kalman is not a dependency of the project).
 
 Usage: /usr/bin/python3 bench/summarize.py [results.json] [--real]
 Times are CPU time by default (robust when the machine is shared); --real uses wall time.
@@ -20,8 +24,16 @@ import json
 import re
 import sys
 
-BASELINE_TARGET = 1.25
-DYNAMIC_TARGET = 4.0
+# (numerator, denominator, target ratio): both from the same run.
+RATIO_TARGETS = [
+    ("KF/fixed/n4_m2", "Baseline/handwritten_kf/n4_m2", 1.25),
+    ("KF/fixed/n6_m3", "Baseline/handwritten_kf/n6_m3", 1.25),
+    ("Attitude/MEKF/9D", "Attitude/Madgwick/9D", 3.0),
+    ("Attitude/UKF/9D", "Attitude/MEKF/9D", 2.0),
+    ("KF/dynamic/n6_m3", "KF/fixed/n6_m3", 2.0),
+]
+# (benchmark, target ns per step).
+ABSOLUTE_TARGETS = [("INS/gnss_update", 1000.0), ("INS/mag_heading_update", 1000.0)]
 TO_NS = {"ns": 1.0, "us": 1e3, "ms": 1e6, "s": 1e9}
 
 
@@ -90,31 +102,32 @@ def main(argv):
         print(f"| `{name}` | {fmt(ns)} |")
     print()
 
-    print("| ratio | value | target |")
-    print("|---|---:|---:|")
-    ours, base = times.get("KF/fixed/n6_m3"), times.get("Baseline/handwritten_kf/n6_m3")
-    if ours and base:
-        r = ours / base
-        print(f"| KF/fixed/n6_m3 vs Baseline/handwritten_kf/n6_m3 | {r:.2f}x | "
-              f"<= {BASELINE_TARGET}x ({verdict(r, BASELINE_TARGET)}) |")
+    print("| target | measured | target | verdict |")
+    print("|---|---:|---:|---|")
+    for num, den, target in RATIO_TARGETS:
+        a, b = times.get(num), times.get(den)
+        if a and b:
+            r = a / b
+            print(f"| {num} / {den} | {r:.2f}x | <= {target:g}x | {verdict(r, target)} |")
+        else:
+            print(f"| {num} / {den} | not run | <= {target:g}x | — |")
+    for name, target in ABSOLUTE_TARGETS:
+        t = times.get(name)
+        cell = f"{fmt(t)} ns" if t else "not run"
+        print(f"| {name} | {cell} | <= {fmt(target)} ns | {verdict(t, target) if t else '—'} |")
+    # Context, no target: the dynamic and hand-written ratios at every size.
     sizes = sorted({m.group(1) for n in times if (m := re.fullmatch(r"KF/fixed/(n\d+_m\d+)", n))},
                    key=lambda s: [int(v) for v in re.findall(r"\d+", s)])
     for size in sizes:
-        fixed, dyn = times.get(f"KF/fixed/{size}"), times.get(f"KF/dynamic/{size}")
-        if fixed and dyn:
-            r = dyn / fixed
-            print(f"| KF/dynamic/{size} vs KF/fixed/{size} | {r:.2f}x | "
-                  f"<= {DYNAMIC_TARGET:g}x ({verdict(r, DYNAMIC_TARGET)}) |")
-    # Context, no target: the same ratios for the hand-written filter, at every size.
-    for size in sizes:
         ours, base = times.get(f"KF/fixed/{size}"), times.get(f"Baseline/handwritten_kf/{size}")
-        dyn = times.get(f"Baseline/handwritten_kf_dynamic/{size}")
-        if ours and base and size != "n6_m3":  # n6_m3 is the ratio above
-            print(f"| (context) KF/fixed/{size} vs Baseline/handwritten_kf/{size} | "
-                  f"{ours / base:.2f}x | |")
-        if dyn and base:
-            print(f"| (context) Baseline/handwritten_kf_dynamic/{size} vs "
-                  f"Baseline/handwritten_kf/{size} | {dyn / base:.2f}x | |")
+        dyn, bdyn = times.get(f"KF/dynamic/{size}"), times.get(f"Baseline/handwritten_kf_dynamic/{size}")
+        if ours and base and size not in ("n4_m2", "n6_m3"):
+            print(f"| (context) KF/fixed/{size} / Baseline/handwritten_kf/{size} | {ours / base:.2f}x | | |")
+        if ours and dyn and size != "n6_m3":
+            print(f"| (context) KF/dynamic/{size} / KF/fixed/{size} | {dyn / ours:.2f}x | | |")
+        if bdyn and base:
+            print(f"| (context) Baseline/handwritten_kf_dynamic/{size} / Baseline/handwritten_kf/{size} | "
+                  f"{bdyn / base:.2f}x | | |")
 
     # Each correction policy's cost over the standard update with the same filter, same run.
     policies = sorted(n for n in times if re.fullmatch(r"Policy/\w+/\w+", n))

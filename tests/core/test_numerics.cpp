@@ -74,6 +74,39 @@ TEST(Numerics, CholeskyDowndateThatWouldLosePositivityFailsAndLeavesFactor) {
 }
 
 // Reference values: NIST/SEMATECH e-Handbook, table 1.3.6.7.4 (critical values of chi-square).
+// The hand-written fixed-size LDLᵀ against Eigen's LLT: S⁻¹ B and the whitening agree to
+// rounding (1e-12 on O(1) entries of a well-conditioned SPD matrix), fixed and Dynamic.
+template <int M>
+void expect_ldlt_matches_eigen(int m) {
+  const Mat<M, M> S = test::random_spd<M>(m);
+  const Mat<M, 3> B = test::randn_mat<M, 3>(m, 3);
+  LdltFactor<M> f;
+  ASSERT_TRUE(ldlt_factor(S, f));
+  const Eigen::LLT<Mat<M, M>> llt(S);
+  EXPECT_LT(test::max_abs_diff(Mat<M, 3>(ldlt_solve(f, B)), Mat<M, 3>(llt.solve(B))), 1e-12);
+  Mat<M, 3> Wb = B;
+  whiten(f, Wb);  // ‖D^-½ L⁻¹ b‖² = bᵀ S⁻¹ b column by column
+  for (int j = 0; j < 3; ++j)
+    EXPECT_NEAR(Wb.col(j).squaredNorm(), B.col(j).dot(llt.solve(Vec<M>(B.col(j)))), 1e-12);
+}
+
+TEST(Numerics, LdltFactorMatchesEigenAndRefusesWhatIsNotPositiveDefinite) {
+  expect_ldlt_matches_eigen<1>(1);
+  expect_ldlt_matches_eigen<2>(2);
+  expect_ldlt_matches_eigen<3>(3);
+  expect_ldlt_matches_eigen<6>(6);
+  expect_ldlt_matches_eigen<Dynamic>(4);
+  LdltFactor<2> f;
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 2.0}, {2.0, 1.0}}, f));  // indefinite
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 0.0}, {0.0, 0.0}}, f));  // singular
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{nan, 0.0}, {0.0, 1.0}}, f));
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 0.0}, {nan, 1.0}}, f));  // NaN below the diagonal
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{inf, 0.0}, {0.0, 1.0}}, f));
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 0.0}, {inf, 1.0}}, f));
+}
+
 TEST(ChiSquare, QuantilesMatchTabulatedValues) {
   struct Row {
     double p, dof, value;

@@ -1,8 +1,9 @@
 // Independent formulations must agree: on a linear model the EKF equals the KF to 1e-12 (the
 // same algebra, rounding only), the UKF equals the KF to 1e-9 (sigma-point moments are exact
 // for linear maps; the tolerance covers cancellation in the weighted sums, which grows as
-// 1/α² for small α), the SR-UKF equals the UKF to 1e-9 on a nonlinear model, the IEKF on a
-// linear model equals the KF, and the measurement size may change from call to call.
+// 1/α² for small α; the models are wrapped so that the UKF cannot see their matrices), a UKF
+// given the matrices equals the KF to rounding, the SR-UKF equals the UKF to 1e-9 on a nonlinear model, the
+// IEKF on a linear model equals the KF, and the measurement size may change from call to call.
 #include <Eigen/Eigenvalues>
 
 #include "test_support.hpp"
@@ -40,12 +41,33 @@ LinearProblem make_linear_problem(int steps) {
   return p;
 }
 
-template <class Filter, class Belief>
-std::vector<Gaussian<Vec<N>>> run(const Filter& f, Belief b, const LinearProblem& p) {
+// The problem's linear models without their matrices (no F(), no H()): the UKF propagates
+// sigma points through them instead of taking the matrices' exact moments.
+struct SigmaPointProcess {
+  using State = Vec<N>;
+  LinearProcess<N> linear;
+  State operator()(const State& x, double dt) const { return linear(x, dt); }
+  Mat<N, N> Q(double dt) const { return linear.Q(dt); }
+};
+struct SigmaPointObservation {
+  static constexpr int kDim = M;
+  LinearObservation<M, N> linear;
+  Vec<M> operator()(const Vec<N>& x) const { return linear(x); }
+};
+
+template <class Filter, class Belief, class Observation = LinearObservation<M, N>>
+std::vector<Gaussian<Vec<N>>> run(const Filter& f, Belief b, const LinearProblem& p,
+                                  const Observation* h = nullptr) {
   std::vector<Gaussian<Vec<N>>> out;
   for (const Vec<M>& z : p.z) {
     EXPECT_EQ(f.predict(b, 1.0), Status::Accepted);
-    EXPECT_EQ(f.update(b, p.observation, z, p.R).status, Status::Accepted);
+    Status status;
+    if constexpr (std::is_same_v<Observation, LinearObservation<M, N>>) {
+      status = f.update(b, p.observation, z, p.R).status;
+    } else {
+      status = f.update(b, *h, z, p.R).status;
+    }
+    EXPECT_EQ(status, Status::Accepted);
     out.push_back({b.mean, b.covariance()});
   }
   return out;
@@ -73,9 +95,21 @@ TEST(Equivalence, IteratedEkfEqualsKfOnLinearModel) {
 TEST(Equivalence, UkfEqualsKfOnLinearModelForEverySigmaScheme) {
   const LinearProblem p = make_linear_problem(100);
   const auto kf = run(Kf{p.process}, p.prior, p);
-  expect_same(run(Ukf{p.process}, p.prior, p), kf, 1e-9);
-  expect_same(run(Ukf{p.process, MerweScaledSigmaPoints{.alpha = 1e-3}}, p.prior, p), kf, 1e-9);
-  expect_same(run(Ukf{p.process, JulierSigmaPoints{}}, p.prior, p), kf, 1e-9);
+  const SigmaPointProcess f{p.process};
+  const SigmaPointObservation h{p.observation};
+  expect_same(run(Ukf{f}, p.prior, p, &h), kf, 1e-9);
+  expect_same(run(Ukf{f, JulierSigmaPoints{}}, p.prior, p, &h), kf, 1e-9);
+  // α = 1e-3 weighs the central point by 1 − 1/α² = −1e6 against the others' +5e5: each
+  // moment cancels six digits, so rounding (1e-16) reaches ~1e-10 a step; 1e-8 over 100 steps.
+  expect_same(run(Ukf{f, MerweScaledSigmaPoints{.alpha = 1e-3}}, p.prior, p, &h), kf, 1e-8);
+}
+
+// Given the matrices, the UKF takes the linear moments: the KF's to rounding, for any scheme.
+TEST(Equivalence, UkfOfADeclaredLinearModelTakesItsMatrices) {
+  const LinearProblem p = make_linear_problem(100);
+  const auto kf = run(Kf{p.process}, p.prior, p);
+  expect_same(run(Ukf{p.process}, p.prior, p), kf, 1e-12);
+  expect_same(run(Ukf{p.process, MerweScaledSigmaPoints{.alpha = 1e-3}}, p.prior, p), kf, 1e-12);
 }
 
 TEST(Equivalence, SrUkfEqualsKfOnLinearModel) {
@@ -189,29 +223,44 @@ TEST(Equivalence, MomentCorrectionEqualsJosephForm) {
   const Mat<4, 4> I = Mat<4, 4>::Identity();
   const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
   Mat<4, 4> corrected = P;
-  ASSERT_TRUE((correct_covariance<4, 2>(corrected, K, S, C, /*kalman_gain=*/false)));
+  ASSERT_TRUE((correct_covariance_joseph<4, 2>(corrected, K, S, C)));
   EXPECT_LT(test::max_abs_diff(joseph, corrected), 1e-12);
 }
 
-TEST(Equivalence, ScalarKalmanGainTakesTheRankOneJosephForm) {
-  // For one row and K = c/s the in-place P − u uᵀ (u = c/√s) is the Joseph form, exactly
-  // symmetric.
+// For the Kalman gain, the in-place P − Wᵀ W with W = D^-½ L⁻¹ Cᵀ (S = L D Lᵀ) is the Joseph
+// form, exactly symmetric, for one row (W = cᵀ/√s, the rank-one P − u uᵀ) and for several.
+template <int M>
+void expect_whitened_correction_is_joseph() {
   const Mat<4, 4> P = test::random_spd<4>();
-  const Mat<1, 4> H = test::randn_mat<1, 4>();
-  const Mat<1, 1> R{0.3};
-  const Mat<4, 1> C = P * H.transpose();
-  const Mat<1, 1> S = H * C + R;
-  const Mat<4, 1> K = C / S(0, 0);
+  const Mat<M, 4> H = test::randn_mat<M, 4>();
+  const Mat<M, M> R = test::random_spd<M>();
+  const Mat<4, M> C = P * H.transpose();
+  const Mat<M, M> S = H * C + R;
+  const Mat<4, M> K = C * S.inverse();
   const Mat<4, 4> I = Mat<4, 4>::Identity();
   const Mat<4, 4> joseph = (I - K * H) * P * (I - K * H).transpose() + K * R * K.transpose();
+  const auto whitened = [&](const Mat<M, M>& S_used) {
+    LdltFactor<M> f;
+    EXPECT_TRUE(ldlt_factor(S_used, f));
+    Mat<M, 4> W = C.transpose();
+    whiten(f, W);
+    return W;
+  };
   Mat<4, 4> corrected = P;
-  ASSERT_TRUE((correct_covariance<4, 1>(corrected, K, S, C, /*kalman_gain=*/true)));
+  ASSERT_TRUE((correct_covariance_whitened<4, M>(corrected, whitened(S))));
+  // 1e-12: P's entries are O(1) and the two forms differ by rounding in O(10) operations.
   EXPECT_LT(test::max_abs_diff(joseph, corrected), 1e-12);
   EXPECT_EQ(corrected, corrected.transpose());
-  // A row that would make a variance negative is refused and P left as it was.
+  // A correction that would make a variance negative is refused and P left as it was.
   Mat<4, 4> refused = P;
-  EXPECT_FALSE((correct_covariance<4, 1>(refused, K, Mat<1, 1>(1e-6 * S), C, true)));
+  EXPECT_FALSE((correct_covariance_whitened<4, M>(refused, whitened(Mat<M, M>(1e-6 * S)))));
   EXPECT_EQ(refused, P);
+}
+
+TEST(Equivalence, KalmanGainTakesTheWhitenedJosephForm) {
+  expect_whitened_correction_is_joseph<1>();
+  expect_whitened_correction_is_joseph<2>();
+  expect_whitened_correction_is_joseph<3>();
 }
 
 // Schmidt's consider update (Simon 2006, sec. 7.4) on x = (a, c) with c considered: the gain

@@ -6,14 +6,21 @@
 //
 // With C = PHᵀ and Pzz = HPHᵀ the covariance line is exactly the Joseph form
 // (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968), expanded so it needs no H and holds for
-// the UKF too. Like Joseph, it holds for any gain and is first-order insensitive to errors in
-// K: an error δK changes P⁺ only by δK S δKᵀ. For the Kalman gain it is P − C S⁻¹ Cᵀ, which
-// for one row is the rank-one P − u uᵀ, u = c/√s: applied in place, exactly symmetric, it is
-// the path of every sequential row (the INS fuses ~10 per GNSS fix). A policy that projects
-// the gain (consider states, filters/consider_states.hpp) makes K no longer the Kalman gain,
-// so its covariance takes the general expansion. A square-root belief is corrected by
-// Cholesky downdates of its factor with the columns of K·chol(S) (the update step of Van der
-// Merwe & Wan 2001) instead; that needs the Kalman gain.
+// the UKF too. For the Kalman gain it is P − C S⁻¹ Cᵀ, and with S = L Lᵀ and the whitened
+// cross-covariance W = L⁻¹ Cᵀ (M×N) both lines need neither K nor S⁻¹:
+//
+//   K ν = Wᵀ (L⁻¹ ν),   P⁺ = P − Wᵀ W,
+//
+// the rank-M generalisation of the rank-one P − u uᵀ, u = c/√s, of one row (the INS fuses ~10
+// per GNSS fix). Each entry of Wᵀ W is a dot product of two columns of W, so P⁺ is exactly
+// symmetric without a symmetrisation, and it is applied in place after its new diagonal
+// P_jj − ‖W_:j‖² was checked non-negative (false for NaN too): no copy of P. This is the
+// path of every policy that keeps the Kalman gain, in n²m + nm² flops where the expansion
+// takes ~3n²m. A policy that projects the gain (consider states, filters/consider_states.hpp)
+// makes K no longer the Kalman gain, so its covariance takes the general expansion, which
+// like Joseph holds for any gain. A square-root belief is corrected by Cholesky downdates of
+// its factor with the columns of K·chol(S) (the update step of Van der Merwe & Wan 2001)
+// instead; that needs the Kalman gain.
 //
 // Iteration: the moments come from a callable evaluated at a linearisation point, so the
 // iterated EKF (Bell & Cathey 1993) re-evaluates them at the latest posterior mean. The
@@ -33,17 +40,18 @@
 
 namespace uavkf {
 
-// P⁺ of a full covariance, in place; false (P untouched) on numerical failure.
+// P⁺ = P − Wᵀ W for the Kalman gain (W = L⁻¹ Cᵀ), in place; false (P untouched) when a new
+// variance would be negative or NaN.
 template <int N, int M>
-bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff, const Mat<N, M>& C,
-                        bool kalman_gain) {
-  if (kalman_gain && K.cols() == 1) {
-    const Vec<N> u = C.col(0) / std::sqrt(S_eff(0, 0));
-    // The new diagonal P_jj − u_j² is checked before the write (false for NaN too).
-    if (!((P.diagonal() - u.cwiseAbs2()).array() >= 0.0).all()) return false;
-    P.noalias() -= u * u.transpose();
-    return true;
-  }
+UAVKF_INLINE bool correct_covariance_whitened(Mat<N, N>& P, const Mat<M, N>& W) {
+  if (!((P.diagonal() - W.colwise().squaredNorm().transpose()).array() >= 0.0).all()) return false;
+  P.noalias() -= W.transpose() * W;
+  return true;
+}
+
+// P⁺ = P − K Cᵀ − C Kᵀ + K S Kᵀ for any gain, in place; false (P untouched) on numerical failure.
+template <int N, int M>
+bool correct_covariance_joseph(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff, const Mat<N, M>& C) {
   const Mat<N, N> KCt = K * C.transpose();
   Mat<N, N> P_new = P - KCt - KCt.transpose() + K * S_eff * K.transpose();
   symmetrize(P_new);
@@ -52,14 +60,13 @@ bool correct_covariance(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>& S_eff
   return true;
 }
 
-// The Cholesky factor L of P⁺ = L Lᵀ − (K L_S)(K L_S)ᵀ (Kalman gain only); false (L untouched)
-// when a downdate fails.
+// The Cholesky factor L of P⁺ = L Lᵀ − Wᵀ W (Kalman gain only: K G = C G⁻ᵀ = Wᵀ for S = G Gᵀ), by a
+// downdate per row of W; false (L untouched) when a downdate fails.
 template <int N, int M>
-bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<N, M>& K, const Eigen::LLT<Mat<M, M>>& S_llt) {
-  const Mat<N, M> U = K * S_llt.matrixL();
+bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<M, N>& W) {
   Mat<N, N> L = L_out;
-  for (Eigen::Index j = 0; j < U.cols(); ++j) {
-    if (!cholupdate(L, Vec<N>(U.col(j)), -1.0)) return false;
+  for (Eigen::Index j = 0; j < W.rows(); ++j) {
+    if (!cholupdate(L, Vec<N>(W.row(j).transpose()), -1.0)) return false;
   }
   L_out = L;
   return true;
@@ -79,9 +86,10 @@ auto& covariance_storage(Belief& b) {
 // receives the S the gain was computed with (after the policy's re-weighting) on success:
 // update_sequential conditions the remaining rows on it.
 template <class Belief, int M, class MomentsAt, class Residual, class Policy>
-[[nodiscard]] UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
-                                      double tolerance, const Vec<M>& z, const Mat<M, M>& R,
-                                      Residual&& residual, Policy&& policy, Mat<M, M>* S_used = nullptr) {
+[[nodiscard]] UAVKF_INLINE UpdateReport<M> correct(Belief& belief, MomentsAt&& moments_at, int max_iterations,
+                                                   double tolerance, const Vec<M>& z, const Mat<M, M>& R,
+                                                   Residual&& residual, Policy&& policy,
+                                                   Mat<M, M>* S_used = nullptr) {
   using X = typename Belief::State;
   constexpr int N = kDof<X>;
   constexpr bool kSqrt = requires { belief.sqrt_cov; };
@@ -108,11 +116,16 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
   }
   const Mat<M, M>& R_nom = kEstimatesNoise ? R_estimate : R;
 
-  // Zero-initialised: the commit after the loop reads the last iteration's values.
-  auto mo = MeasurementMoments<N, M>::zero(n, m);
-  Mat<M, M> S(m, m), R_eff(m, m), S_eff = Mat<M, M>::Zero(m, m);
-  Eigen::LLT<Mat<M, M>> S_llt(m);
-  Mat<N, M> K = Mat<N, M>::Zero(n, m);
+  // Sized, not initialised: every iteration writes them before any read, and the commit
+  // after the loop reads the last iteration's (a fixed-size zero fill is a `rep stos`, a
+  // fifth of a small update's time).
+  auto mo = MeasurementMoments<N, M>::sized(n, m);
+  Mat<M, M> R_eff, S_reweighted;
+  LdltFactor<M> S_factor;  // of S_eff
+  const Mat<M, M>* S_eff = &report.S;
+  Mat<M, N> W;  // L_S⁻¹ Cᵀ
+  Mat<N, M> K;  // the projected gain
+  Vec<M> nu_white;
   X point = belief.mean;
   X posterior = belief.mean;
   Decision decision;
@@ -124,19 +137,16 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
       return report;
     }
     report.innovation = residual(z, mo.z_hat);
-    S = mo.Pzz + R_nom;
-    symmetrize(S);
-    report.S = S;
-    if (!factor_llt(S, S_llt)) {
+    report.S = mo.Pzz + R_nom;
+    symmetrize(report.S);
+    S_eff = &report.S;
+    if (!ldlt_factor(report.S, S_factor)) {
       report.status = Status::NumericalFailure;
       return report;
     }
-    // A scalar S is its own Cholesky solve: the sequential rows' hot path divides.
-    if constexpr (M == 1) {
-      report.nis = report.innovation(0) * report.innovation(0) / S(0, 0);
-    } else {
-      report.nis = S_llt.matrixL().solve(report.innovation).squaredNorm();  // ‖L⁻¹ν‖²
-    }
+    nu_white = report.innovation;
+    whiten(S_factor, nu_white);
+    report.nis = nu_white.squaredNorm();  // νᵀ S⁻¹ ν = ‖L⁻¹ν‖²
 
     R_eff = R_nom;
     decision = decide<M>(policy, Innovation<M>{report.innovation, mo.Pzz, R_nom, report.nis, it}, R_eff);
@@ -146,22 +156,27 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
       report.status = Status::GatedOut;
       return report;
     }
-    S_eff = S;
     if (R_eff != R_nom) {  // the policy re-weighted: factor the new S
-      S_eff = mo.Pzz + R_eff;
-      symmetrize(S_eff);
-      if (!factor_llt(S_eff, S_llt)) {
+      S_reweighted = mo.Pzz + R_eff;
+      symmetrize(S_reweighted);
+      S_eff = &S_reweighted;
+      if (!ldlt_factor(S_reweighted, S_factor)) {
         report.status = Status::NumericalFailure;
         return report;
       }
+      nu_white = report.innovation;
+      whiten(S_factor, nu_white);
     }
-    if constexpr (M == 1) {
-      K = mo.C / S_eff(0, 0);
+    W = mo.C.transpose();
+    whiten(S_factor, W);
+    TangentOf<X> dx;
+    if constexpr (kProjectsGain) {
+      K = ldlt_solve(S_factor, mo.C.transpose()).transpose();  // K = C S⁻¹, S symmetric
+      policy.project_gain(K);
+      dx.noalias() = K * report.innovation;
     } else {
-      K = S_llt.solve(mo.C.transpose()).transpose();  // K = C S⁻¹ with S symmetric
+      dx.noalias() = W.transpose() * nu_white;  // K ν = C S⁻¹ ν = Wᵀ L⁻¹ ν
     }
-    if constexpr (kProjectsGain) policy.project_gain(K);
-    const TangentOf<X> dx = K * report.innovation;
     if (!all_finite(dx)) {
       report.status = Status::NumericalFailure;
       return report;
@@ -175,9 +190,11 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
 
   bool corrected;
   if constexpr (kSqrt) {
-    corrected = correct_sqrt_covariance<N, M>(belief.sqrt_cov, K, S_llt);
+    corrected = correct_sqrt_covariance<N, M>(belief.sqrt_cov, W);
+  } else if constexpr (kProjectsGain) {
+    corrected = correct_covariance_joseph<N, M>(belief.cov, K, *S_eff, mo.C);
   } else {
-    corrected = correct_covariance<N, M>(belief.cov, K, S_eff, mo.C, !kProjectsGain);
+    corrected = correct_covariance_whitened<N, M>(belief.cov, W);
   }
   if (!corrected) {
     report.status = Status::NumericalFailure;
@@ -185,10 +202,10 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
   }
   belief.mean = posterior;
   report.status = Status::Accepted;
-  if (S_used) *S_used = S_eff;
+  if (S_used) *S_used = *S_eff;
   if constexpr (LearningPolicy<std::remove_cvref_t<Policy>, M>) {
     MeasurementPosterior<M> post;
-    measurement_posterior<M>(report.innovation, mo.Pzz, S_llt, post);
+    measurement_posterior<M>(report.innovation, mo.Pzz, S_factor, post);
     policy.learn(UpdateOutcome<M>{report.innovation, mo.Pzz, R_eff, post.residual, post.Pzz, report.nis});
   }
   return report;

@@ -22,19 +22,14 @@ class Kf : public MeasurementUpdates<Kf<Fm>, Gaussian<typename Fm::State>> {
   /// Propagates the belief by dt. `C_prev_next`, if given, receives cov(x_k, x_k+1) = P Fᵀ
   /// for the RTS smoother.
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
-    if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
-    decltype(auto) F = model.F(dt);  // a reference when the model stores F
-    return commit_jacobian_prediction(b, State(F * b.mean), F, model.Q(dt), C_prev_next);
+    return linear_prediction(model, b, dt, C_prev_next);
   }
 
   template <class Hm>
   requires LinearMeasurementModel<Hm, State>
   bool measurement_moments(const Belief& prior, const Hm& h, const State&,
                            MeasurementMoments<N, Hm::kDim>& out) const {
-    decltype(auto) H = h.H();
-    out.z_hat.noalias() = H * prior.mean;
-    out.C.noalias() = prior.cov * H.transpose();
-    out.Pzz.noalias() = H * out.C;
+    linear_measurement_moments(prior, h.H(), out);
     return true;
   }
   int iterations() const { return 1; }

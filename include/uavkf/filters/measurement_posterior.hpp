@@ -18,11 +18,12 @@ struct MeasurementPosterior {
   Mat<M, M> Pzz;
 };
 
+/// Given S's factor (S = L D Lᵀ).
 template <int M>
-void measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz, const Eigen::LLT<Mat<M, M>>& S_llt,
+void measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz, const LdltFactor<M>& S_factor,
                            MeasurementPosterior<M>& out) {
-  out.residual = nu - Pzz * S_llt.solve(nu);
-  out.Pzz = Pzz - Pzz * S_llt.solve(Pzz);
+  out.residual = nu - Pzz * ldlt_solve(S_factor, nu);
+  out.Pzz = Pzz - Pzz * ldlt_solve(S_factor, Pzz);
   symmetrize(out.Pzz);
 }
 
@@ -30,11 +31,11 @@ void measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz, const Eigen::
 template <int M>
 bool measurement_posterior(const Vec<M>& nu, const Mat<M, M>& Pzz, const Mat<M, M>& R,
                            MeasurementPosterior<M>& out) {
-  Eigen::LLT<Mat<M, M>> S_llt(nu.size());
   Mat<M, M> S = Pzz + R;
   symmetrize(S);
-  if (!factor_llt(S, S_llt)) return false;
-  measurement_posterior<M>(nu, Pzz, S_llt, out);
+  LdltFactor<M> S_factor;
+  if (!ldlt_factor(S, S_factor)) return false;
+  measurement_posterior<M>(nu, Pzz, S_factor, out);
   return true;
 }
 

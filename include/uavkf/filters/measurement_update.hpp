@@ -22,14 +22,14 @@ namespace uavkf {
 // A state is finite when its self-difference is: NaN/Inf in any coordinate (vector or
 // quaternion) propagates through boxminus.
 template <ManifoldState X>
-bool state_is_finite(const X& x) {
+UAVKF_INLINE bool state_is_finite(const X& x) {
   return all_finite(boxminus(x, x));
 }
 
 // A square-root belief's factor is only checked finite (its entries need not satisfy a
 // covariance's minors); a covariance must pass may_be_covariance.
 template <class Belief>
-bool belief_is_valid(const Belief& b) {
+UAVKF_INLINE bool belief_is_valid(const Belief& b) {
   const auto& P = covariance_storage(b);
   const int n = dof(b.mean);
   if (P.rows() != n || P.cols() != n || !state_is_finite(b.mean)) return false;
@@ -71,7 +71,7 @@ struct RowBelief<Belief, true> {
 };
 
 template <int M>
-bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
+UAVKF_INLINE bool measurement_is_valid(const Vec<M>& z, const Mat<M, M>& R, int m) {
   return z.size() == m && R.rows() == m && R.cols() == m && all_finite(z) && all_finite(R);
 }
 

@@ -10,7 +10,7 @@
 namespace uavkf {
 
 template <class Belief>
-bool prediction_input_is_valid(const Belief& b, double dt) {
+UAVKF_INLINE bool prediction_input_is_valid(const Belief& b, double dt) {
   return std::isfinite(dt) && dt >= 0.0 && belief_is_valid(b);
 }
 
@@ -38,7 +38,7 @@ constexpr int dynamic_dof() {
 // the same sums as the dense product without the terms of F's zero entries, in ~(D/N)·(1 + D/N)/2
 // of its flops (INS: 9 of 16 rows, ~45%).
 template <int D, class Cov, class FMat>
-void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
+UAVKF_INLINE void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
   constexpr int N = Cov::RowsAtCompileTime, Nb = N - D;
   // A model that declares kDynamicDof wrongly would be silently wrong: checked with Eigen's
   // assertions on (the test build).
@@ -59,27 +59,36 @@ void propagate_covariance(const Cov& P, const FMat& F, Cov& P_next, Cov& PFt) {
 // P⁺ = F P Fᵀ + Q, and cov(x_k, x_k+1) = P Fᵀ into `C_prev_next` for the RTS smoother.
 // kDynamicRows < N: F's rows from there on are the identity's (see dynamic_dof()).
 template <int kDynamicRows = Dynamic, ManifoldState X, class FMat, class QMat>
-[[nodiscard]] Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F, const QMat& Q,
-                                                CovOf<X>* C_prev_next) {
+[[nodiscard]] UAVKF_INLINE Status commit_jacobian_prediction(Gaussian<X>& b, const X& x, const FMat& F,
+                                                             const QMat& Q, CovOf<X>* C_prev_next) {
   if (!may_be_covariance(Q)) return Status::InvalidInput;  // the model's Q(dt): a negative variance
-  auto commit = [&](CovOf<X>& P, const CovOf<X>& PFt) {
-    symmetrize(P);
-    if (!all_finite(P) || !all_finite(F) || !state_is_finite(x)) return Status::NumericalFailure;
-    if (C_prev_next) *C_prev_next = PFt;
-    b.mean = x;
-    b.cov = P;
-    return Status::Accepted;
-  };
+  CovOf<X> P, PFt;
   if constexpr (kDynamicRows != Dynamic && kDynamicRows < kDof<X>) {
-    CovOf<X> P, PFt;
     propagate_covariance<kDynamicRows>(b.cov, F, P, PFt);
-    P += Q;
-    return commit(P, PFt);
   } else {
-    const CovOf<X> PFt = b.cov * F.transpose();
-    CovOf<X> P = F * PFt + Q;
-    return commit(P, PFt);
+    PFt.noalias() = b.cov * F.transpose();
+    P.noalias() = F * PFt;
   }
+  P += Q;
+  symmetrize(P);
+  // A NaN or infinity in F reaches P (Inf·0 is NaN too), so F needs no check of its own.
+  if (!all_finite(P) || !state_is_finite(x)) return Status::NumericalFailure;
+  if (C_prev_next) *C_prev_next = PFt;
+  b.mean = x;
+  b.cov = P;
+  return Status::Accepted;
+}
+
+// The prediction of a linear process model x⁺ = F x (the KF's, and the UKF's when the model
+// declares F: the unscented transform of a linear map is exactly F P Fᵀ, and its sigma-point
+// cross-covariance exactly P Fᵀ).
+template <LinearProcessModel Fm>
+[[nodiscard]] UAVKF_INLINE Status linear_prediction(const Fm& model, Gaussian<typename Fm::State>& b,
+                                                    double dt, CovOf<typename Fm::State>* C_prev_next) {
+  using X = typename Fm::State;
+  if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
+  decltype(auto) F = model.F(dt);  // a reference when the model stores F
+  return commit_jacobian_prediction(b, X(F * b.mean), F, model.Q(dt), C_prev_next);
 }
 
 }  // namespace uavkf

@@ -2,6 +2,11 @@
 // Unscented Kalman filter (Julier & Uhlmann 1997; Wan & Van der Merwe 2000) on manifolds:
 // sigma points in the tangent space, means by the manifold fixed point, measurement residuals
 // through the model's residual (angle wrapping). The correction is the shared moment one.
+// A model that declares itself linear (F(dt) for the process, H() for a measurement) is
+// propagated by its matrices: the unscented transform of a linear map is exact, so the result
+// is the same in exact arithmetic (checked against the sigma points in
+// test_filter_equivalence.cpp) at a fraction of the cost; a nonlinear process with a linear
+// measurement (a GNSS position) takes sigma points for the one and matrices for the other.
 #include "uavkf/filters/prediction.hpp"
 #include "uavkf/filters/unscented_transform.hpp"
 
@@ -22,13 +27,13 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
   /// `C_prev_next` receives the sigma-point cross-covariance Σ Wc (X_j ⊟ x)(Y_j ⊟ x⁺)ᵀ,
   /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
+    if constexpr (LinearProcessModel<Fm>) return linear_prediction(model, b, dt, C_prev_next);
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
-    Eigen::LLT<CovOf<State>> llt(dof(b.mean));
-    if (!factor_llt(b.cov, llt)) return Status::NumericalFailure;
+    CovOf<State> L;
+    if (!cholesky_lower(b.cov, L)) return Status::NumericalFailure;
     const SigmaWeights w = sigma.weights(dof(b.mean));
     UnscentedPropagation<State> up;
-    if (!unscented_propagate(model, b.mean, CovOf<State>(llt.matrixL()), dt, w, up))
-      return Status::NumericalFailure;
+    if (!unscented_propagate(model, b.mean, L, dt, w, up)) return Status::NumericalFailure;
     // Q(dt) after the points: a model may size it from the state it propagated (Python's).
     const CovOf<State> Q = model.Q(dt);
     if (!may_be_covariance(Q)) return Status::InvalidInput;
@@ -44,10 +49,13 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
   template <class Hm>
   bool measurement_moments(const Belief& prior, const Hm& h, const State&,
                            MeasurementMoments<N, Hm::kDim>& out) const {
-    Eigen::LLT<CovOf<State>> llt(dof(prior.mean));
-    if (!factor_llt(prior.cov, llt)) return false;
-    return unscented_measurement_moments(h, prior.mean, CovOf<State>(llt.matrixL()),
-                                         sigma.weights(dof(prior.mean)), out);
+    if constexpr (LinearMeasurementModel<Hm, State>) {
+      linear_measurement_moments(prior, h.H(), out);
+      return true;
+    }
+    CovOf<State> L;
+    if (!cholesky_lower(prior.cov, L)) return false;
+    return unscented_measurement_moments(h, prior.mean, L, sigma.weights(dof(prior.mean)), out);
   }
   int iterations() const { return 1; }
 };

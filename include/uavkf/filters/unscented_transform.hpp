@@ -17,13 +17,14 @@ struct UnscentedPropagation {
   Mat<N, sigma_count(N)> prior_offsets;  ///< X_j ⊟ x, column j (for the smoother gain)
 };
 
-// Σ_j Wc_j a_j b_jᵀ over the columns of a and b.
+// Σ_j Wc_j a_j b_jᵀ over the columns of a and b, as one product (a diag(Wc)) bᵀ.
 template <class A, class B>
 auto weighted_outer(const A& a, const B& b, const SigmaWeights& w) {
   using Out = Mat<A::RowsAtCompileTime, B::RowsAtCompileTime>;
-  Out out = Out::Zero(a.rows(), b.rows());
-  for (Eigen::Index j = 0; j < a.cols(); ++j)
-    out.noalias() += cov_weight(w, j) * a.col(j) * b.col(j).transpose();
+  typename A::PlainObject aw = a * w.wi;
+  aw.col(0) = a.col(0) * w.wc0;
+  Out out(a.rows(), b.rows());
+  out.noalias() = aw * b.transpose();
   return out;
 }
 
