@@ -53,10 +53,12 @@ UAVKF_INLINE bool may_be_covariance(const Eigen::MatrixBase<Derived>& A_in) {
 // S = L D Lᵀ (L unit lower-triangular, D diagonal) for the innovation covariance of every
 // update, with what the correction needs of it: D⁻¹ and D^-½. The pivots form a chain of
 // divisions only; the square roots of D⁻¹, independent of each other, come after it, where a
-// Cholesky factor puts a square root and a division on the chain at every pivot (on a 2×2,
-// 4 of the 8 long-latency operations of an update). Written by hand for the same reason:
-// Eigen's LLT and LDLT run dynamic-size column loops (and LDLT pivots) even on a fixed 3×3,
-// ~4× the time of this fixed loop.
+// Cholesky factor puts a square root and a division on the chain at every pivot. Written by
+// hand: Eigen's LLT and its
+// triangular solve run dynamic-size column loops (and, for a matrix right-hand side, the
+// blocked kernel's panel packing) even on a fixed 3×3; the factor and the whitening of a
+// 6-column right-hand side here take 1/2.1–1/2.8 of their time at m = 1..6 (-O3, measured
+// beside them).
 template <int M>
 struct LdltFactor {
   Mat<M, M> L;        ///< unit lower-triangular; only the strict lower triangle is stored
@@ -89,9 +91,7 @@ UAVKF_INLINE bool ldlt_factor(const Mat<M, M>& A, LdltFactor<M>& f) {
   return true;
 }
 
-// B ← L⁻¹ B for the unit lower L of a factor (forward substitution, row by row). Written by
-// hand because Eigen's triangular solve with a matrix right-hand side runs its blocked kernel
-// (panel packing) even for a 3×6 system.
+// B ← L⁻¹ B for the unit lower L of a factor (forward substitution, row by row; see above).
 template <int M, class MatB>
 UAVKF_INLINE void unit_forward_substitute(const LdltFactor<M>& f, MatB& B) {
   for (Eigen::Index i = 1; i < B.rows(); ++i)
@@ -121,7 +121,7 @@ typename MatB::PlainObject ldlt_solve(const LdltFactor<M>& f, const MatB& B) {
 // upper triangle is zero); false (L partly written) unless A is numerically positive definite
 // and finite: every pivot must be positive and finite, and a NaN or an infinite entry reaches
 // a pivot. Written by hand for the sigma points of every UKF step: Eigen's LLT runs its
-// dynamic-size column loop even on a fixed 6×6, 1.7–2.3× the time of this loop at n = 4..16.
+// dynamic-size column loop even on a fixed 6×6, 1.8–2.3× the time of this loop at n = 4..16.
 template <class MatA, class MatL>
 UAVKF_INLINE bool cholesky_lower(const MatA& A, MatL& L) {
   const Eigen::Index n = A.rows();
