@@ -39,13 +39,18 @@ struct HandwrittenKf {
     S += R;
     Mat<N, M> K;
     if constexpr (M != uavkf::Dynamic && M <= 4) {
-      K.noalias() = PHt * S.inverse();
+      // S read as symmetric (its lower triangle), as a Cholesky solve reads it: with the full,
+      // slightly asymmetric S of a P −= K Cᵀ that is never symmetrised, the inverse's gain
+      // feeds the asymmetry back and the n=6/m=3 problem drifts 5e-4 off the exact filter.
+      const Mat<M, M> S_sym = S.template selfadjointView<Eigen::Lower>();
+      K.noalias() = PHt * S_sym.inverse();
     } else {
       const Eigen::LLT<Mat<M, M>> llt(S);
       if (llt.info() != Eigen::Success) return false;
       K = llt.solve(PHt.transpose()).transpose();
     }
-    x.noalias() += K * (z - H * x);
+    const Vec<M> y = z - H * x;  // first: x must not be read while it is written
+    x.noalias() += K * y;
     P.noalias() -= K * PHt.transpose();
     return true;
   }
@@ -80,7 +85,7 @@ template <int N, int M, int NN, int MM, Op op>
 void baseline(benchmark::State& state) {
   const auto& p = linear_problem<N, M>();
   if (const double d = disagreement<NN, MM>(p, 300); !(d < 1e-9)) {
-    state.SkipWithError("baseline disagrees with uavkf::Kf");
+    state.SkipWithError(("baseline disagrees with uavkf::Kf by " + std::to_string(d)).c_str());
     return;
   }
   const HandwrittenKf<NN, MM> base{p.F, p.Q, p.H, p.R};
