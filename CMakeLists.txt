@@ -25,6 +25,9 @@ if(UAVKF_TOP_LEVEL)
   # left to the user (CMAKE_CXX_FLAGS), for a binary that runs on the machine it was built on.
   set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
   add_compile_options(-Wall -Wextra -Wpedantic)
+  # GCC 12 at -O3 reports std::string's own memcpy as overlapping (GCC bug 105329, a false
+  # -Wrestrict in char_traits.h): silenced for that compiler and build type only.
+  add_compile_options($<$<AND:$<CXX_COMPILER_ID:GNU>,$<CONFIG:Release>>:-Wno-restrict>)
   if(UAVKF_SANITIZE)
     add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
     if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
