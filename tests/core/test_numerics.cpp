@@ -73,7 +73,6 @@ TEST(Numerics, CholeskyDowndateThatWouldLosePositivityFailsAndLeavesFactor) {
   EXPECT_EQ(L, before);
 }
 
-// Reference values: NIST/SEMATECH e-Handbook, table 1.3.6.7.4 (critical values of chi-square).
 // The hand-written fixed-size LDLᵀ against Eigen's LLT: S⁻¹ B and the whitening agree to
 // rounding (1e-12 on O(1) entries of a well-conditioned SPD matrix), fixed and Dynamic.
 template <int M>
@@ -105,8 +104,24 @@ TEST(Numerics, LdltFactorMatchesEigenAndRefusesWhatIsNotPositiveDefinite) {
   EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 0.0}, {nan, 1.0}}, f));  // NaN below the diagonal
   EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{inf, 0.0}, {0.0, 1.0}}, f));
   EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1.0, 0.0}, {inf, 1.0}}, f));
+  EXPECT_FALSE(ldlt_factor(Mat<2, 2>{{1e-310, 0.0}, {0.0, 1.0}}, f));  // a subnormal pivot: 1/d = inf
 }
 
+// The hand-written Cholesky factor of the sigma points against Eigen's, 1e-12 on O(1) entries.
+TEST(Numerics, CholeskyLowerMatchesEigenAndRefusesWhatIsNotPositiveDefinite) {
+  const Mat<6, 6> P = test::random_spd<6>();
+  Mat<6, 6> L;
+  ASSERT_TRUE(cholesky_lower(P, L));
+  EXPECT_LT(test::max_abs_diff(L, Mat<6, 6>(P.llt().matrixL())), 1e-12);
+  MatX Ld;
+  ASSERT_TRUE(cholesky_lower(MatX(P), Ld));
+  EXPECT_LT(test::max_abs_diff(MatX(L), Ld), 0.0 + 1e-300);  // the same loop
+  Mat<2, 2> L2;
+  EXPECT_FALSE(cholesky_lower(Mat<2, 2>{{1.0, 2.0}, {2.0, 1.0}}, L2));
+  EXPECT_FALSE(cholesky_lower(Mat<2, 2>{{1.0, 0.0}, {std::numeric_limits<double>::quiet_NaN(), 1.0}}, L2));
+}
+
+// Reference values: NIST/SEMATECH e-Handbook, table 1.3.6.7.4 (critical values of chi-square).
 TEST(ChiSquare, QuantilesMatchTabulatedValues) {
   struct Row {
     double p, dof, value;

@@ -67,18 +67,20 @@ struct LdltFactor {
 };
 
 // False (f partly written) unless A (its lower triangle is read) is numerically positive
-// definite and finite: every pivot must be positive and finite, and a NaN or infinite entry
-// reaches a pivot.
+// definite and finite: every pivot must be a normal positive number, and a NaN or infinite
+// entry reaches a pivot.
 template <int M>
 UAVKF_INLINE bool ldlt_factor(const Mat<M, M>& A, LdltFactor<M>& f) {
   const Eigen::Index m = A.rows();
   f.L.resize(m, m);
   f.inv_d.resize(m);
-  Vec<M> D(m);
+  Vec<M> D;
+  D.resize(m);
   for (Eigen::Index j = 0; j < m; ++j) {
     double d = A(j, j);
     for (Eigen::Index k = 0; k < j; ++k) d -= f.L(j, k) * f.L(j, k) * D(k);
-    if (!(d > 0.0 && d <= std::numeric_limits<double>::max())) return false;
+    // A normal, finite pivot: a subnormal one would make D⁻¹ infinite.
+    if (!(d >= std::numeric_limits<double>::min() && d <= std::numeric_limits<double>::max())) return false;
     D(j) = d;
     f.inv_d(j) = 1.0 / d;
     for (Eigen::Index i = j + 1; i < m; ++i) {

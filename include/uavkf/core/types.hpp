@@ -18,10 +18,10 @@ using MatX = Mat<Dynamic, Dynamic>;
 
 // On the small numerical kernels of a filter step (a 2×2 factor, a 4×4 finiteness check, a
 // 3×6 whitening, the correction itself): always inlined into the step. GCC's -O2 heuristics
-// otherwise leave them as calls, measured 1.2–1.3× an update's time at n = 4..6
+// otherwise leave them as calls, measured 1.1–1.3× an update's time at n = 4..6
 // (../shared/perf side by side). Only the library's own kernels: a model's code is inlined or
 // not as the compiler decides (flattening the whole step inlined a Python model's pybind11
-// call machinery too, for a compile of half an hour). Builds with assertions on (the
+// call machinery too: its compile ran for more than 28 minutes). Builds with assertions on (the
 // sanitized suite, at -O0 and -O1) are left as they are.
 #if defined(__GNUC__) && defined(__OPTIMIZE__) && defined(NDEBUG)
 #define UAVKF_INLINE [[gnu::always_inline]] inline

@@ -1,15 +1,16 @@
 #pragma once
 // The single correction every filter uses, written once on the moments (ẑ, Pzz, C):
 //
-//   S = Pzz + R_eff,  K = C S⁻¹ (by Cholesky solve, never S⁻¹),  x⁺ = x ⊞ K ν,
+//   S = Pzz + R_eff,  K = C S⁻¹ (by S's factor, never S⁻¹),  x⁺ = x ⊞ K ν,
 //   P⁺ = P − K Cᵀ − C Kᵀ + K S Kᵀ.
 //
 // With C = PHᵀ and Pzz = HPHᵀ the covariance line is exactly the Joseph form
 // (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968), expanded so it needs no H and holds for
-// the UKF too. For the Kalman gain it is P − C S⁻¹ Cᵀ, and with S = L Lᵀ and the whitened
-// cross-covariance W = L⁻¹ Cᵀ (M×N) both lines need neither K nor S⁻¹:
+// the UKF too. For the Kalman gain it is P − C S⁻¹ Cᵀ, and with S = L D Lᵀ (ldlt_factor,
+// core/numerics.hpp), G = L D^½ and the whitened cross-covariance W = G⁻¹ Cᵀ (M×N) both lines
+// need neither K nor S⁻¹:
 //
-//   K ν = Wᵀ (L⁻¹ ν),   P⁺ = P − Wᵀ W,
+//   K ν = Wᵀ (G⁻¹ ν),   P⁺ = P − Wᵀ W,
 //
 // the rank-M generalisation of the rank-one P − u uᵀ, u = c/√s, of one row (the INS fuses ~10
 // per GNSS fix). Each entry of Wᵀ W is a dot product of two columns of W, so P⁺ is exactly
@@ -19,8 +20,8 @@
 // takes ~3n²m. A policy that projects the gain (consider states, filters/consider_states.hpp)
 // makes K no longer the Kalman gain, so its covariance takes the general expansion, which
 // like Joseph holds for any gain. A square-root belief is corrected by Cholesky downdates of
-// its factor with the columns of K·chol(S) (the update step of Van der Merwe & Wan 2001)
-// instead; that needs the Kalman gain.
+// its factor with the rows of W (the columns of K G: the update step of Van der Merwe & Wan
+// 2001) instead; that needs the Kalman gain.
 //
 // Iteration: the moments come from a callable evaluated at a linearisation point, so the
 // iterated EKF (Bell & Cathey 1993) re-evaluates them at the latest posterior mean. The
@@ -40,12 +41,14 @@
 
 namespace uavkf {
 
-// P⁺ = P − Wᵀ W for the Kalman gain (W = L⁻¹ Cᵀ), in place; false (P untouched) when a new
+// P⁺ = P − Wᵀ W for the Kalman gain (W = G⁻¹ Cᵀ), in place; false (P untouched) when a new
 // variance would be negative or NaN.
 template <int N, int M>
 UAVKF_INLINE bool correct_covariance_whitened(Mat<N, N>& P, const Mat<M, N>& W) {
-  if (!((P.diagonal() - W.colwise().squaredNorm().transpose()).array() >= 0.0).all()) return false;
+  const Vec<N> variances = P.diagonal() - W.colwise().squaredNorm().transpose();
+  if (!(variances.array() >= 0.0).all()) return false;
   P.noalias() -= W.transpose() * W;
+  P.diagonal() = variances;  // the values checked (the product sums in another order)
   return true;
 }
 
@@ -60,7 +63,7 @@ bool correct_covariance_joseph(Mat<N, N>& P, const Mat<N, M>& K, const Mat<M, M>
   return true;
 }
 
-// The Cholesky factor L of P⁺ = L Lᵀ − Wᵀ W (Kalman gain only: K G = C G⁻ᵀ = Wᵀ for S = G Gᵀ), by a
+// The Cholesky factor L of P⁺ = L Lᵀ − Wᵀ W (Kalman gain only: K G = C G⁻ᵀ = Wᵀ), by a
 // downdate per row of W; false (L untouched) when a downdate fails.
 template <int N, int M>
 bool correct_sqrt_covariance(Mat<N, N>& L_out, const Mat<M, N>& W) {
@@ -117,13 +120,13 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
   const Mat<M, M>& R_nom = kEstimatesNoise ? R_estimate : R;
 
   // Sized, not initialised: every iteration writes them before any read, and the commit
-  // after the loop reads the last iteration's (a fixed-size zero fill is a `rep stos`, a
-  // fifth of a small update's time).
+  // after the loop reads the last iteration's (a fixed-size zero fill compiles to a
+  // `rep stos`, 22% of the samples of an n=6 update's own code in its profile).
   auto mo = MeasurementMoments<N, M>::sized(n, m);
   Mat<M, M> R_eff, S_reweighted;
   LdltFactor<M> S_factor;  // of S_eff
   const Mat<M, M>* S_eff = &report.S;
-  Mat<M, N> W;  // L_S⁻¹ Cᵀ
+  Mat<M, N> W;  // G⁻¹ Cᵀ (the Kalman gain's paths)
   Mat<N, M> K;  // the projected gain
   Vec<M> nu_white;
   X point = belief.mean;
@@ -146,7 +149,7 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
     }
     nu_white = report.innovation;
     whiten(S_factor, nu_white);
-    report.nis = nu_white.squaredNorm();  // νᵀ S⁻¹ ν = ‖L⁻¹ν‖²
+    report.nis = nu_white.squaredNorm();  // νᵀ S⁻¹ ν = ‖G⁻¹ν‖²
 
     R_eff = R_nom;
     decision = decide<M>(policy, Innovation<M>{report.innovation, mo.Pzz, R_nom, report.nis, it}, R_eff);
@@ -164,18 +167,20 @@ template <class Belief, int M, class MomentsAt, class Residual, class Policy>
         report.status = Status::NumericalFailure;
         return report;
       }
-      nu_white = report.innovation;
-      whiten(S_factor, nu_white);
     }
-    W = mo.C.transpose();
-    whiten(S_factor, W);
     TangentOf<X> dx;
     if constexpr (kProjectsGain) {
       K = ldlt_solve(S_factor, mo.C.transpose()).transpose();  // K = C S⁻¹, S symmetric
       policy.project_gain(K);
       dx.noalias() = K * report.innovation;
     } else {
-      dx.noalias() = W.transpose() * nu_white;  // K ν = C S⁻¹ ν = Wᵀ L⁻¹ ν
+      if (S_eff != &report.S) {  // re-weighted: whiten with the new factor
+        nu_white = report.innovation;
+        whiten(S_factor, nu_white);
+      }
+      W = mo.C.transpose();
+      whiten(S_factor, W);
+      dx.noalias() = W.transpose() * nu_white;  // K ν = C S⁻¹ ν = Wᵀ G⁻¹ ν
     }
     if (!all_finite(dx)) {
       report.status = Status::NumericalFailure;

@@ -6,8 +6,6 @@
 //
 // Iterative robust and variational policies (Huber, Student-t, VB-AKF) evaluate a trial R with
 // it, so they iterate without re-running the filter's moments.
-#include <Eigen/Cholesky>
-
 #include "uavkf/core/numerics.hpp"
 
 namespace uavkf {

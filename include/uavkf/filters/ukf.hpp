@@ -5,8 +5,10 @@
 // A model that declares itself linear (F(dt) for the process, H() for a measurement) is
 // propagated by its matrices: the unscented transform of a linear map is exact, so the result
 // is the same in exact arithmetic (checked against the sigma points in
-// test_filter_equivalence.cpp) at a fraction of the cost; a nonlinear process with a linear
-// measurement (a GNSS position) takes sigma points for the one and matrices for the other.
+// test_filter_equivalence.cpp) at a fraction of the cost, and a singular covariance, which
+// has no Cholesky factor to draw points from, is propagated too; a nonlinear process with a
+// linear measurement (a GNSS position) takes sigma points for the one and matrices for the
+// other.
 #include "uavkf/filters/prediction.hpp"
 #include "uavkf/filters/unscented_transform.hpp"
 
@@ -27,7 +29,29 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
   /// `C_prev_next` receives the sigma-point cross-covariance Σ Wc (X_j ⊟ x)(Y_j ⊟ x⁺)ᵀ,
   /// the quantity the unscented RTS smoother needs (Särkkä 2008, eq. 12).
   [[nodiscard]] Status predict(Belief& b, double dt, CovOf<State>* C_prev_next = nullptr) const {
-    if constexpr (LinearProcessModel<Fm>) return linear_prediction(model, b, dt, C_prev_next);
+    if constexpr (LinearProcessModel<Fm>) {
+      return linear_prediction(model, b, dt, C_prev_next);
+    } else {
+      return sigma_point_prediction(b, dt, C_prev_next);
+    }
+  }
+
+  template <class Hm>
+  bool measurement_moments(const Belief& prior, const Hm& h, const State&,
+                           MeasurementMoments<N, Hm::kDim>& out) const {
+    if constexpr (LinearMeasurementModel<Hm, State>) {
+      linear_measurement_moments(prior, h.H(), out);
+      return true;
+    } else {
+      CovOf<State> L;
+      if (!cholesky_lower(prior.cov, L)) return false;
+      return unscented_measurement_moments(h, prior.mean, L, sigma.weights(dof(prior.mean)), out);
+    }
+  }
+  int iterations() const { return 1; }
+
+ private:
+  Status sigma_point_prediction(Belief& b, double dt, CovOf<State>* C_prev_next) const {
     if (!prediction_input_is_valid(b, dt)) return Status::InvalidInput;
     CovOf<State> L;
     if (!cholesky_lower(b.cov, L)) return Status::NumericalFailure;
@@ -45,19 +69,6 @@ class Ukf : public MeasurementUpdates<Ukf<Fm, Sigma>, Gaussian<typename Fm::Stat
     b.cov = P;
     return Status::Accepted;
   }
-
-  template <class Hm>
-  bool measurement_moments(const Belief& prior, const Hm& h, const State&,
-                           MeasurementMoments<N, Hm::kDim>& out) const {
-    if constexpr (LinearMeasurementModel<Hm, State>) {
-      linear_measurement_moments(prior, h.H(), out);
-      return true;
-    }
-    CovOf<State> L;
-    if (!cholesky_lower(prior.cov, L)) return false;
-    return unscented_measurement_moments(h, prior.mean, L, sigma.weights(dof(prior.mean)), out);
-  }
-  int iterations() const { return 1; }
 };
 
 }  // namespace uavkf

@@ -23,7 +23,7 @@ auto weighted_outer(const A& a, const B& b, const SigmaWeights& w) {
   using Out = Mat<A::RowsAtCompileTime, B::RowsAtCompileTime>;
   typename A::PlainObject aw = a * w.wi;
   aw.col(0) = a.col(0) * w.wc0;
-  Out out(a.rows(), b.rows());
+  Out out;
   out.noalias() = aw * b.transpose();
   return out;
 }
