@@ -29,22 +29,6 @@ void kf_fixed(benchmark::State& state) {
   run_filter<op>(state, kf, Gaussian<Vec<N>>{p.x0, p.P0}, h, p.z, p.R);
 }
 
-/// The linear models with their matrices hidden (no F(), no H()), so that the UKF propagates
-/// its sigma points through them.
-template <int N>
-struct SigmaPointProcess {
-  using State = Vec<N>;
-  LinearProcess<N> linear;
-  State operator()(const State& x, double dt) const { return linear(x, dt); }
-  const Mat<N, N>& Q(double dt) const { return linear.Q(dt); }
-};
-template <int M, int N>
-struct SigmaPointObservation {
-  static constexpr int kDim = M;
-  LinearObservation<M, N> linear;
-  Vec<M> operator()(const Vec<N>& x) const { return linear(x); }
-};
-
 template <int N, int M>
 void ukf_linear(benchmark::State& state) {
   const auto& p = linear_problem<N, M>();
@@ -55,9 +39,10 @@ void ukf_linear(benchmark::State& state) {
 template <int N, int M>
 void ukf_sigma_points(benchmark::State& state) {
   const auto& p = linear_problem<N, M>();
-  const uavkf::Ukf<SigmaPointProcess<N>> ukf(SigmaPointProcess<N>{LinearProcess<N>{p.F, p.Q}});
-  run_filter<Op::Step>(state, ukf, Gaussian<Vec<N>>{p.x0, p.P0},
-                       SigmaPointObservation<M, N>{LinearObservation<M, N>{p.H}}, p.z, p.R);
+  const uavkf::Ukf<uavkf::SigmaPointsOnlyProcess<LinearProcess<N>>> ukf({LinearProcess<N>{p.F, p.Q}});
+  run_filter<Op::Step>(
+      state, ukf, Gaussian<Vec<N>>{p.x0, p.P0},
+      uavkf::SigmaPointsOnlyMeasurement<LinearObservation<M, N>>{LinearObservation<M, N>{p.H}}, p.z, p.R);
 }
 
 template <int N, int M, Op op>

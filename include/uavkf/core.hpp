@@ -41,3 +41,4 @@
 #include "uavkf/models/linear.hpp"
 #include "uavkf/models/range_bearing.hpp"
 #include "uavkf/models/short_period.hpp"
+#include "uavkf/models/sigma_points_only.hpp"

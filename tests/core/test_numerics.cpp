@@ -115,7 +115,7 @@ TEST(Numerics, CholeskyLowerMatchesEigenAndRefusesWhatIsNotPositiveDefinite) {
   EXPECT_LT(test::max_abs_diff(L, Mat<6, 6>(P.llt().matrixL())), 1e-12);
   MatX Ld;
   ASSERT_TRUE(cholesky_lower(MatX(P), Ld));
-  EXPECT_LT(test::max_abs_diff(MatX(L), Ld), 0.0 + 1e-300);  // the same loop
+  EXPECT_LT(test::max_abs_diff(MatX(L), Ld), 1e-300);  // the same loop
   Mat<2, 2> L2;
   EXPECT_FALSE(cholesky_lower(Mat<2, 2>{{1.0, 2.0}, {2.0, 1.0}}, L2));
   EXPECT_FALSE(cholesky_lower(Mat<2, 2>{{1.0, 0.0}, {std::numeric_limits<double>::quiet_NaN(), 1.0}}, L2));

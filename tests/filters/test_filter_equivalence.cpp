@@ -41,20 +41,6 @@ LinearProblem make_linear_problem(int steps) {
   return p;
 }
 
-// The problem's linear models without their matrices (no F(), no H()): the UKF propagates
-// sigma points through them instead of taking the matrices' exact moments.
-struct SigmaPointProcess {
-  using State = Vec<N>;
-  LinearProcess<N> linear;
-  State operator()(const State& x, double dt) const { return linear(x, dt); }
-  Mat<N, N> Q(double dt) const { return linear.Q(dt); }
-};
-struct SigmaPointObservation {
-  static constexpr int kDim = M;
-  LinearObservation<M, N> linear;
-  Vec<M> operator()(const Vec<N>& x) const { return linear(x); }
-};
-
 template <class Filter, class Belief, class Observation = LinearObservation<M, N>>
 std::vector<Gaussian<Vec<N>>> run(const Filter& f, Belief b, const LinearProblem& p,
                                   const Observation* h = nullptr) {
@@ -95,8 +81,9 @@ TEST(Equivalence, IteratedEkfEqualsKfOnLinearModel) {
 TEST(Equivalence, UkfEqualsKfOnLinearModelForEverySigmaScheme) {
   const LinearProblem p = make_linear_problem(100);
   const auto kf = run(Kf{p.process}, p.prior, p);
-  const SigmaPointProcess f{p.process};
-  const SigmaPointObservation h{p.observation};
+  // The models with their matrices hidden: the UKF takes its sigma points through them.
+  const SigmaPointsOnlyProcess<LinearProcess<N>> f{p.process};
+  const SigmaPointsOnlyMeasurement<LinearObservation<M, N>> h{p.observation};
   expect_same(run(Ukf{f}, p.prior, p, &h), kf, 1e-9);
   expect_same(run(Ukf{f, JulierSigmaPoints{}}, p.prior, p, &h), kf, 1e-9);
   // α = 1e-3 weighs the central point by 1 − 1/α² = −1e6 against the others' +5e5: each

@@ -123,7 +123,9 @@ typename MatB::PlainObject ldlt_solve(const LdltFactor<M>& f, const MatB& B) {
 // upper triangle is zero); false (L partly written) unless A is numerically positive definite
 // and finite: every pivot must be positive and finite, and a NaN or an infinite entry reaches
 // a pivot. Written by hand for the sigma points of every UKF step: Eigen's LLT runs its
-// dynamic-size column loop even on a fixed 6×6, 1.8–2.3× the time of this loop at n = 4..16.
+// dynamic-size column loop even on a fixed 6×6, 1.7–2.3× the time of this loop at n = 4..16.
+// Not derived from ldlt_factor: G = L D^½ from it (one more product per inner term, and the
+// scaling) measured 1.1–1.9× this loop's time at n = 4..16.
 template <class MatA, class MatL>
 UAVKF_INLINE bool cholesky_lower(const MatA& A, MatL& L) {
   const Eigen::Index n = A.rows();
